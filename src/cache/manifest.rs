@@ -1,0 +1,74 @@
+//! `cache.json`: what a cache holds. Unknown fields are kept (`extra`) so that
+//! a tool rewriting the manifest (re-meshing, flood maps) never drops what a
+//! newer tool added.
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+pub const FORMAT: &str = "flip-cache";
+pub const VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Generator {
+    pub name: String,
+    pub version: String,
+}
+
+impl Default for Generator {
+    fn default() -> Self {
+        Generator { name: "flip".into(), version: env!("CARGO_PKG_VERSION").into() }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Manifest {
+    pub format: String,
+    pub version: u32,
+    pub generator: Generator,
+    pub scene: Value,
+    pub fps: f64,
+    pub frame_start: u32,
+    pub frame_end: u32,
+    pub cell_size: f64,
+    pub grid: [u32; 3],
+    pub particle_radius: f64,
+    pub domain: Bounds,
+    pub up_axis: String,
+    pub units: String,
+    pub complete: bool,
+    pub frames: Vec<FrameEntry>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct FrameEntry {
+    pub frame: u32,
+    pub time: f64,
+    pub points: String,
+    pub count: u64,
+    pub bbox: Bounds,
+    pub max_speed: f64,
+    pub substeps: u32,
+    pub pressure_iterations: u32,
+    pub pressure_residual: f64,
+    pub fluid_volume: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub triangles: Option<u64>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl Manifest {
+    pub fn frame(&self, n: u32) -> Option<&FrameEntry> {
+        self.frames.iter().find(|f| f.frame == n)
+    }
+}

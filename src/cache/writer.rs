@@ -1,0 +1,118 @@
+//! Writes a cache frame by frame. Each frame file is written atomically and the
+//! manifest is rewritten after it, so the cache is valid after any frame.
+
+use super::atomic::write_atomic_with;
+use super::manifest::{Bounds, FrameEntry, Generator, Manifest, FORMAT, VERSION};
+use super::{frame_file_name, ply, PointFrame};
+use crate::error::CacheError;
+use crate::scene::Scene;
+use std::path::{Path, PathBuf};
+
+pub struct CacheWriter {
+    dir: PathBuf,
+    manifest: Manifest,
+}
+
+/// Is `dir` an existing flip cache (has a readable manifest of our format)?
+pub fn is_cache(dir: &Path) -> bool {
+    std::fs::read(dir.join("cache.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(|f| f == FORMAT))
+        .unwrap_or(false)
+}
+
+impl CacheWriter {
+    /// Prepares `dir` for a new bake. An existing cache is replaced; any other
+    /// non-empty folder is refused unless `force`.
+    pub fn create(dir: &Path, scene: &Scene, force: bool) -> Result<CacheWriter, CacheError> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(CacheError::Refused { path: dir.into(), message: "output path exists and is not a folder".into() });
+        }
+        if dir.is_dir() {
+            let non_empty = std::fs::read_dir(dir).map_err(|e| CacheError::io(dir, e))?.next().is_some();
+            if non_empty && !force && !is_cache(dir) {
+                return Err(CacheError::Refused {
+                    path: dir.into(),
+                    message: "folder is not empty and is not a flip cache; pass --force to write into it".into(),
+                });
+            }
+            for sub in ["points", "mesh", "flood"] {
+                let p = dir.join(sub);
+                if p.is_dir() {
+                    std::fs::remove_dir_all(&p).map_err(|e| CacheError::io(&p, e))?;
+                }
+            }
+        }
+        let points = dir.join("points");
+        std::fs::create_dir_all(&points).map_err(|e| CacheError::io(&points, e))?;
+        let manifest = Manifest {
+            format: FORMAT.into(),
+            version: VERSION,
+            generator: Generator::default(),
+            scene: serde_json::to_value(scene).map_err(|e| CacheError::format(dir, e.to_string()))?,
+            fps: scene.output.fps,
+            frame_start: 1,
+            frame_end: scene.output.frames,
+            cell_size: scene.domain.cell_size,
+            grid: scene.domain.grid(),
+            particle_radius: scene.particle_radius(),
+            domain: Bounds { min: scene.domain.min, max: scene.domain.max },
+            up_axis: "Z".into(),
+            units: "m".into(),
+            complete: false,
+            frames: Vec::new(),
+            extra: Default::default(),
+        };
+        let w = CacheWriter { dir: dir.to_owned(), manifest };
+        w.write_manifest()?;
+        Ok(w)
+    }
+
+    /// Continues an existing cache (resume): keeps frames up to `keep_until`.
+    pub fn reopen(dir: &Path, manifest: Manifest, keep_until: u32) -> Result<CacheWriter, CacheError> {
+        let mut manifest = manifest;
+        manifest.frames.retain(|f| f.frame <= keep_until);
+        manifest.complete = false;
+        let w = CacheWriter { dir: dir.to_owned(), manifest };
+        w.write_manifest()?;
+        Ok(w)
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    pub fn write_manifest(&self) -> Result<(), CacheError> {
+        let path = self.dir.join("cache.json");
+        let text = serde_json::to_vec_pretty(&self.manifest).map_err(|e| CacheError::format(&path, e.to_string()))?;
+        write_atomic_with(&path, |w| std::io::Write::write_all(w, &text))
+    }
+
+    /// Writes the particle file of `entry.frame`, then lists it in the manifest.
+    pub fn write_frame(&mut self, mut entry: FrameEntry, points: &PointFrame) -> Result<(), CacheError> {
+        let rel = format!("points/{}", frame_file_name(entry.frame));
+        let path = self.dir.join(&rel);
+        let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);
+        write_atomic_with(&path, |w| ply::write_points(w, points, &comment))?;
+        entry.points = rel;
+        self.manifest.frames.retain(|f| f.frame != entry.frame);
+        self.manifest.frames.push(entry);
+        self.manifest.frames.sort_by_key(|f| f.frame);
+        self.manifest.complete = self.manifest.frames.len() as u32 >= self.manifest.frame_end;
+        self.write_manifest()
+    }
+
+    /// Attaches a mesh file that was written beside frame `frame`.
+    pub fn set_mesh(&mut self, frame: u32, rel: String, triangles: u64) -> Result<(), CacheError> {
+        if let Some(f) = self.manifest.frames.iter_mut().find(|f| f.frame == frame) {
+            f.mesh = Some(rel);
+            f.triangles = Some(triangles);
+        }
+        self.write_manifest()
+    }
+}

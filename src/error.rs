@@ -1,0 +1,95 @@
+//! Errors of each pipeline stage. The library returns these; the CLI adds
+//! context with `anyhow` and maps them to exit code 1.
+
+use std::path::PathBuf;
+
+/// A scene file that cannot be read, parsed or accepted.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Malformed JSON or a value of the wrong type; `field` is the JSON path.
+    #[error("{path}: {field}: {message}")]
+    Parse {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    /// Well-formed JSON that describes an impossible scene.
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
+
+/// An STL obstacle that cannot be loaded or voxelised.
+#[derive(Debug, thiserror::Error)]
+pub enum StlError {
+    #[error("cannot read STL file {path}: {message}")]
+    Read { path: PathBuf, message: String },
+    #[error("STL file {path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+/// A cache folder or file that cannot be written or read back.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Refused { path: PathBuf, message: String },
+}
+
+impl CacheError {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        CacheError::Io { path: path.into(), source }
+    }
+    pub fn format(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        CacheError::Format { path: path.into(), message: message.into() }
+    }
+}
+
+/// GPU set-up or simulation failures.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error(
+        "no GPU adapter found ({0}).\n  On a machine without a GPU install Mesa's software Vulkan driver:\n    sudo apt-get install mesa-vulkan-drivers libvulkan1   (Debian/Ubuntu)\n  On a machine with a GPU, install its vendor's Vulkan (or Metal/DX12) driver.\n  WGPU_BACKEND=vulkan|gl|metal|dx12 picks a backend."
+    )]
+    NoAdapter(String),
+    #[error("cannot create the GPU device on {adapter}: {message}")]
+    Device { adapter: String, message: String },
+    #[error("scene needs {needed} on the GPU but the adapter allows {limit} ({what}); try a larger domain.cell_size (memory grows as 1/cell_size^3)")]
+    TooLarge { what: String, needed: String, limit: String },
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+    #[error("simulation blew up at frame {frame}, t = {time:.4} s: {cause}")]
+    BlowUp { frame: u32, time: f64, cause: String },
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Stl(#[from] StlError),
+    #[error(transparent)]
+    Cache(#[from] CacheError),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("interrupted")]
+    Interrupted,
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,147 @@
+#!/usr/bin/env python3
+"""Write a small flip cache following docs/cache-format.md exactly (pure Python).
+
+Independent of the add-on's reader (uses struct), so tests compare the add-on
+against values computed here.  Usage:
+    python3 make_cache.py OUT_DIR [--frames 4] [--count 500] [--mesh] [--incomplete]
+"""
+
+import argparse
+import json
+import math
+import os
+import struct
+import sys
+
+RADIUS = 0.0078125
+CELL = 0.03125
+
+
+def point_count(frame, count):
+    """Particles in a frame: varies per frame so a test can tell frames apart."""
+    return count - 3 * (frame - 1)
+
+
+def particle(frame, i):
+    """(x, y, z, vx, vy, vz, id) of particle i at frame (deterministic)."""
+    t = (frame - 1) / 30.0
+    x = 0.05 + (i % 17) * 0.02 + 0.1 * t
+    y = 0.05 + ((i // 17) % 13) * 0.03
+    z = 0.02 + (i // 221) * 0.025 + 0.001 * frame
+    vx = 0.5 + 0.001 * i
+    vy = -0.25 * frame
+    vz = math.sin(i * 0.1)
+    return (x, y, z, vx, vy, vz, i)
+
+
+def _atomic_write(path, data):
+    d = os.path.dirname(path)
+    tmp = os.path.join(d, "." + os.path.basename(path) + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+def write_points(path, frame, n):
+    head = ("ply\nformat binary_little_endian 1.0\ncomment flip-cache frame %d time %g\n"
+            "element vertex %d\nproperty float x\nproperty float y\nproperty float z\n"
+            "property float vx\nproperty float vy\nproperty float vz\nproperty uint id\n"
+            "end_header\n" % (frame, (frame - 1) / 30.0, n)).encode("ascii")
+    rec = struct.Struct("<6fI")
+    body = b"".join(rec.pack(*particle(frame, i)) for i in range(n))
+    _atomic_write(path, head + body)
+    return [particle(frame, i) for i in range(n)]
+
+
+def mesh_data(frame):
+    """A closed octahedron around the liquid, growing with the frame: (verts, tris)."""
+    s = 0.2 + 0.02 * frame
+    c = (0.3, 0.3, 0.2)
+    dirs = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
+    verts = []
+    for d in dirs:
+        verts.append((c[0] + s * d[0], c[1] + s * d[1], c[2] + s * d[2], d[0], d[1], d[2],
+                      0.1 * frame, 0.0, -0.2))
+    tris = [(0, 2, 4), (2, 1, 4), (1, 3, 4), (3, 0, 4), (2, 0, 5), (1, 2, 5), (3, 1, 5), (0, 3, 5)]
+    return verts, tris
+
+
+def write_mesh(path, frame):
+    verts, tris = mesh_data(frame)
+    head = ("ply\nformat binary_little_endian 1.0\nelement vertex %d\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            "property float nx\nproperty float ny\nproperty float nz\n"
+            "property float vx\nproperty float vy\nproperty float vz\n"
+            "element face %d\nproperty list uchar uint vertex_indices\nend_header\n"
+            % (len(verts), len(tris))).encode("ascii")
+    body = b"".join(struct.pack("<9f", *v) for v in verts)
+    body += b"".join(struct.pack("<B3I", 3, *t) for t in tris)
+    _atomic_write(path, head + body)
+    return verts, tris
+
+
+def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=None,
+               scene=None, progress=None, delay=0.0):
+    os.makedirs(os.path.join(out, "points"), exist_ok=True)
+    if mesh:
+        os.makedirs(os.path.join(out, "mesh"), exist_ok=True)
+    manifest = {
+        "format": "flip-cache",
+        "version": 1,
+        "generator": {"name": "make_cache.py", "version": "0.0.1"},
+        "scene": scene or {"name": "synthetic"},
+        "fps": 30.0,
+        "frame_start": 1,
+        "frame_end": frame_end or frames,
+        "cell_size": CELL,
+        "grid": [32, 16, 16],
+        "particle_radius": RADIUS,
+        "domain": {"min": [0.0, 0.0, 0.0], "max": [1.0, 0.5, 0.5]},
+        "up_axis": "Z",
+        "units": "m",
+        "complete": False,
+        "frames": [],
+        "future_field_readers_must_ignore": {"x": 1},
+    }
+    for f in range(1, frames + 1):
+        n = point_count(f, count)
+        rel = "points/frame_%06d.ply" % f
+        pts = write_points(os.path.join(out, rel), f, n)
+        xs = [p[0] for p in pts]; ys = [p[1] for p in pts]; zs = [p[2] for p in pts]
+        entry = {
+            "frame": f, "time": (f - 1) / 30.0, "points": rel, "count": n,
+            "bbox": {"min": [min(xs), min(ys), min(zs)], "max": [max(xs), max(ys), max(zs)]},
+            "max_speed": 1.0, "substeps": 0 if f == 1 else 2, "pressure_iterations": 10,
+            "pressure_residual": 1e-4, "fluid_volume": 0.01, "unknown_per_frame": True,
+        }
+        if mesh:
+            mrel = "mesh/frame_%06d.ply" % f
+            _v, t = write_mesh(os.path.join(out, mrel), f)
+            entry["mesh"] = mrel
+            entry["triangles"] = len(t)
+        manifest["frames"].append(entry)
+        manifest["complete"] = complete and f == frames
+        _atomic_write(os.path.join(out, "cache.json"), json.dumps(manifest, indent=1).encode())
+        if progress:
+            progress(f, frames)
+        if delay:
+            import time
+            time.sleep(delay)
+    return manifest
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("out")
+    ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--count", type=int, default=500)
+    ap.add_argument("--mesh", action="store_true")
+    ap.add_argument("--incomplete", action="store_true")
+    a = ap.parse_args(argv)
+    make_cache(a.out, a.frames, a.count, a.mesh, complete=not a.incomplete,
+               frame_end=a.frames + (2 if a.incomplete else 0))
+    print("wrote", a.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
