@@ -1,0 +1,146 @@
+"""Application handlers: per-frame loading, file load/save, renders, undo.
+
+All handlers are ``@persistent`` so they survive loading another .blend; the
+``load_post`` handler also re-registers the frame handler should anything have
+removed it, and loads the current frame of every cache object of the new file.
+"""
+
+import os
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import cache
+
+
+def _scene_arg(args):
+    for a in args:
+        if isinstance(a, bpy.types.Scene):
+            return a
+    return bpy.context.scene
+
+
+@persistent
+def flip_frame_change_pre(*args):
+    scene = _scene_arg(args)
+    if scene is None:
+        return
+    for obj in cache.cache_objects(scene):
+        if obj.flip_cache.load_mode == "PYTHON":
+            cache.update_object(obj, scene)
+
+
+@persistent
+def flip_load_post(*args):
+    cache.forget_all()
+    ensure_frame_handler()
+    scene = bpy.context.scene
+    for obj in cache.cache_objects():
+        if obj.flip_cache.load_mode == "NODES":
+            cache.update_object(obj, scene)
+        elif scene is not None and obj.name in scene.objects:
+            cache.update_object(obj, scene, force=True)
+
+
+def _new_blend_path(args):
+    for a in args:
+        if isinstance(a, str) and a:
+            return a
+    return bpy.data.filepath
+
+
+@persistent
+def flip_save_pre(*args):
+    """Store cache folders relative to the .blend being written (when possible)."""
+    target = _new_blend_path(args)
+    if not target:
+        return
+    start = os.path.dirname(os.path.abspath(target))
+    for obj in cache.cache_objects():
+        s = obj.flip_cache
+        try:
+            directory = cache.cache_dir(s)
+        except cache.CacheError:
+            continue
+        try:
+            rel = "//" + os.path.relpath(directory, start).replace(os.sep, "/")
+        except ValueError:
+            rel = directory
+        obj["_flip_building"] = 1  # no reload for a path rewrite
+        try:
+            if s.cache_dir != rel:
+                s.cache_dir = rel
+            if s.cache_dir_abs != directory:
+                s.cache_dir_abs = directory
+        finally:
+            del obj["_flip_building"]
+
+
+@persistent
+def flip_render_init(*args):
+    cache.rendering = True
+
+
+@persistent
+def flip_render_done(*args):
+    cache.rendering = False
+
+
+@persistent
+def flip_undo_post(*args):
+    cache.forget_all()
+
+
+_HANDLERS = (
+    ("frame_change_pre", flip_frame_change_pre),
+    ("load_post", flip_load_post),
+    ("save_pre", flip_save_pre),
+    ("render_init", flip_render_init),
+    ("render_complete", flip_render_done),
+    ("render_cancel", flip_render_done),
+    ("undo_post", flip_undo_post),
+    ("redo_post", flip_undo_post),
+)
+
+
+def _add(name, fn):
+    lst = getattr(bpy.app.handlers, name)
+    for h in list(lst):  # drop stale copies (add-on reloaded)
+        if getattr(h, "__name__", "") == fn.__name__ and h is not fn:
+            lst.remove(h)
+    if fn not in lst:
+        lst.append(fn)
+
+
+def ensure_frame_handler():
+    _add("frame_change_pre", flip_frame_change_pre)
+
+
+def register():
+    for name, fn in _HANDLERS:
+        _add(name, fn)
+    # an add-on enabled after the file was loaded (e.g. blender -b f.blend --python ...)
+    bpy.app.timers.register(_initial_load, first_interval=0.0) if not bpy.app.background else None
+    if bpy.app.background:
+        try:
+            _initial_load()
+        except Exception as exc:  # restricted context at startup
+            print("flip: initial load skipped:", exc)
+
+
+def _initial_load():
+    try:
+        scene = bpy.context.scene
+        if scene is not None:
+            for obj in cache.cache_objects(scene):
+                cache.update_object(obj, scene, force=True)
+    except AttributeError:
+        pass
+    return None
+
+
+def unregister():
+    for name, fn in _HANDLERS:
+        lst = getattr(bpy.app.handlers, name)
+        while fn in lst:
+            lst.remove(fn)
