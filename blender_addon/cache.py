@@ -125,12 +125,22 @@ def _set_attr(mesh, name, type_, key, data):
     attr.data.foreach_set(key, data)
 
 
+def _set_positions(mesh, co):
+    # Blender 3.5+ stores positions as the "position" attribute: its foreach_set is a
+    # plain copy, while vertices.foreach_set("co") goes item by item there (0.3 s / 1M)
+    pos = mesh.attributes.get("position")
+    if pos is not None and pos.data_type == "FLOAT_VECTOR":
+        pos.data.foreach_set("vector", co)
+    else:
+        mesh.vertices.foreach_set("co", co)
+
+
 def fill_points(mesh, frame):
     """Put a PointFrame into a mesh: vertices only + velocity + id attributes."""
     _clear(mesh)
     if frame.count:
         mesh.vertices.add(frame.count)
-        mesh.vertices.foreach_set("co", frame.co)
+        _set_positions(mesh, frame.co)
         if frame.velocity is not None:
             _set_attr(mesh, "velocity", "FLOAT_VECTOR", "vector", frame.velocity)
         if frame.ids is not None:
@@ -143,7 +153,7 @@ def fill_surface(mesh, frame):
     _clear(mesh)
     if frame.vertex_count:
         mesh.vertices.add(frame.vertex_count)
-        mesh.vertices.foreach_set("co", frame.co)
+        _set_positions(mesh, frame.co)
         if frame.triangle_count:
             mesh.loops.add(len(frame.indices))
             mesh.loops.foreach_set("vertex_index", frame.indices)

@@ -51,8 +51,21 @@ def _new_blend_path(args):
 
 @persistent
 def flip_save_pre(*args):
-    """Store cache folders relative to the .blend being written (when possible)."""
-    target = _new_blend_path(args)
+    """Store cache folders relative to the .blend being written (when possible).
+
+    Blender 4.x passes the new file path; 3.x does not, so there the path of the
+    file as it was opened is used (and save_post fixes a first "Save As")."""
+    _make_relative(_new_blend_path(args))
+
+
+@persistent
+def flip_save_post(*args):
+    # Blender 3.x: after a first Save As the relative path is known only now; it is
+    # written with the next save (the absolute path stored meanwhile still works).
+    _make_relative(bpy.data.filepath)
+
+
+def _make_relative(target):
     if not target:
         return
     start = os.path.dirname(os.path.abspath(target))
@@ -95,6 +108,7 @@ _HANDLERS = (
     ("frame_change_pre", flip_frame_change_pre),
     ("load_post", flip_load_post),
     ("save_pre", flip_save_pre),
+    ("save_post", flip_save_post),
     ("render_init", flip_render_init),
     ("render_complete", flip_render_done),
     ("render_cancel", flip_render_done),

@@ -17,6 +17,18 @@ LOAD_ITEMS = (
 )
 
 
+def _path_options():
+    """Blender 4.5+ warns on "//" paths unless the property says it supports them."""
+    try:
+        bpy.props.StringProperty(options={"PATH_SUPPORTS_BLEND_RELATIVE"})
+        return {"PATH_SUPPORTS_BLEND_RELATIVE"}
+    except TypeError:
+        return set()
+
+
+PATH_OPTIONS = _path_options()
+
+
 def _refresh(self, context):
     obj = self.id_data
     if isinstance(obj, bpy.types.Object) and self.is_cache:
@@ -28,7 +40,7 @@ class FlipCacheSettings(bpy.types.PropertyGroup):
     cache_dir: bpy.props.StringProperty(
         name="Cache folder",
         description="Folder holding cache.json (relative to the .blend when it starts with //)",
-        subtype="DIR_PATH", update=_refresh)
+        subtype="DIR_PATH", update=_refresh, options=PATH_OPTIONS)
     cache_dir_abs: bpy.props.StringProperty(
         name="Absolute cache folder",
         description="Absolute path of the cache folder, used when the relative one is not found")
@@ -68,9 +80,11 @@ class FlipCacheSettings(bpy.types.PropertyGroup):
 
 class FlipBakeSettings(bpy.types.PropertyGroup):
     scene_path: bpy.props.StringProperty(name="Scene file", subtype="FILE_PATH",
-                                         description="flip scene description (scene.json)")
+                                         description="flip scene description (scene.json)",
+                                         options=PATH_OPTIONS)
     output_dir: bpy.props.StringProperty(name="Output folder", subtype="DIR_PATH",
-                                         description="Cache folder the bake writes (overwritten)")
+                                         description="Cache folder the bake writes (overwritten)",
+                                         options=PATH_OPTIONS)
     frames: bpy.props.IntProperty(name="Frames", default=0, min=0,
                                   description="Number of frames to bake (0: as the scene says)")
 

@@ -218,6 +218,24 @@ def _column(body, record, count, prop, swap, step=1, out_code=None):
     return col
 
 
+def _vector(body, record, count, props, swap, step):
+    """Three float properties -> one interleaved float32 array (x0 y0 z0 x1 ...).
+
+    Fast path (all float32, 4-byte aligned records, native byte order): three
+    strided copies straight from the file buffer into the result.
+    """
+    if (not swap and record % 4 == 0 and all(p.code == "f" and p.offset % 4 == 0 for p in props)):
+        n = len(range(0, count, step))
+        out = array.array("f", bytes(12 * n))
+        dst = memoryview(out)
+        words = memoryview(body)[: record * count].cast("f")
+        w = record // 4 * step
+        for k, p in enumerate(props):
+            dst[k::3] = words[p.offset // 4 :: w]
+        return out
+    return _interleave([_column(body, record, count, p, swap, step, "f") for p in props], "f")
+
+
 def _interleave(cols, code):
     """[a, b, c] equal-length arrays -> a0 b0 c0 a1 b1 c1 ... (strided copies)."""
     n = len(cols[0])
@@ -315,10 +333,10 @@ def read_points(path, step=1, data=None, use_numpy=None, expected_count=None):
         return frame
     rec = vert.record_size
     n = vert.count
-    frame.co = _interleave([_column(body, rec, n, vert.property(c), swap, step, "f") for c in "xyz"], "f")
+    frame.co = _vector(body, rec, n, [vert.property(c) for c in "xyz"], swap, step)
     if has_vel:
-        frame.velocity = _interleave(
-            [_column(body, rec, n, vert.property(c), swap, step, "f") for c in ("vx", "vy", "vz")], "f")
+        frame.velocity = _vector(body, rec, n, [vert.property(c) for c in ("vx", "vy", "vz")],
+                                 swap, step)
     if has_id:
         ids = _column(body, rec, n, vert.property("id"), swap, step)
         if ids.typecode != "i":

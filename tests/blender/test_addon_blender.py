@@ -1,0 +1,810 @@
+"""Tests of the add-on inside real Blender.
+
+    blender -b --factory-startup --python tests/blender/test_addon_blender.py
+    .venv-bpy/bin/python tests/blender/test_addon_blender.py        # bpy module (4.5)
+
+Installs the add-on from the zip that blender_addon/build_zip.py builds (legacy
+install on Blender < 4.2, extension install on 4.2+) into throw-away user
+folders, imports generated caches (tests/blender/make_cache.py) and, when
+FLIP_TEST_CACHE names a cache baked by the real engine, that one too.
+Prints "RESULT: passed=N failed=M"; exits 1 on any failure.
+"""
+
+import os
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+TMP = tempfile.mkdtemp(prefix="flip-blender-test-")
+# throw-away user folders, before bpy starts when this runs as the bpy module
+for _k, _sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                 ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "data")):
+    os.environ.setdefault(_k, os.path.join(TMP, "user", _sub))
+os.environ["FLIP_DEBUG"] = "1"
+
+import array  # noqa: E402
+import json  # noqa: E402
+import shutil  # noqa: E402
+import struct  # noqa: E402
+import subprocess  # noqa: E402
+import time  # noqa: E402
+import traceback  # noqa: E402
+
+import bpy  # noqa: E402
+
+sys.path.insert(0, HERE)
+import make_cache  # noqa: E402
+
+V = bpy.app.version
+TAG = "Blender %s" % bpy.app.version_string
+RESULTS = []
+STATE = {}
+TIMINGS = []
+
+
+class Skip(Exception):
+    """A case that does not apply to this Blender/environment (not counted as passed)."""
+
+
+def case(fn):
+    RESULTS.append(fn)
+    return fn
+
+
+def check(cond, msg="check failed"):
+    if not cond:
+        raise AssertionError(msg)
+
+
+def eq(a, b, msg=""):
+    if a != b:
+        raise AssertionError("%s: %r != %r" % (msg or "values differ", a, b))
+
+
+def close(a, b, tol=1e-6, msg=""):
+    if abs(a - b) > tol:
+        raise AssertionError("%s: %r != %r" % (msg or "values differ", a, b))
+
+
+def read_ply_points(path):
+    """Independent reader (struct) of the documented x y z vx vy vz id layout."""
+    data = open(path, "rb").read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    return list(struct.iter_unpack("<6fI", data[end:]))
+
+
+def mesh_values(me):
+    n = len(me.vertices)
+    co = array.array("f", bytes(12 * n))
+    me.vertices.foreach_get("co", co)
+    vel = ids = None
+    a = me.attributes.get("velocity")
+    if a is not None:
+        eq((a.data_type, a.domain), ("FLOAT_VECTOR", "POINT"), "velocity attribute type")
+        vel = array.array("f", bytes(12 * n))
+        a.data.foreach_get("vector", vel)
+    a = me.attributes.get("id")
+    if a is not None:
+        eq((a.data_type, a.domain), ("INT", "POINT"), "id attribute type")
+        ids = array.array("i", bytes(4 * n))
+        a.data.foreach_get("value", ids)
+    return co, vel, ids
+
+
+def compare_to_ply(obj, path, step=1):
+    rows = read_ply_points(path)[::step]
+    co, vel, ids = mesh_values(obj.data)
+    eq(len(obj.data.vertices), len(rows), "vertex count vs %s" % path)
+    check(vel is not None and ids is not None, "velocity/id attributes missing")
+    for i, r in enumerate(rows):
+        for k in range(3):
+            if co[3 * i + k] != r[k] or vel[3 * i + k] != r[3 + k]:
+                raise AssertionError("vertex %d differs from %s: %r vs %r"
+                                     % (i, path, (co[3 * i:3 * i + 3], vel[3 * i:3 * i + 3]), r))
+        if ids[i] != r[6]:
+            raise AssertionError("id %d differs: %d vs %d" % (i, ids[i], r[6]))
+    return len(rows)
+
+
+def op_error(fn, *a, **kw):
+    """Run an operator expected to report an ERROR; return the message."""
+    try:
+        fn(*a, **kw)
+    except RuntimeError as exc:
+        msg = str(exc)
+        check("Traceback" not in msg, "a traceback reached the user: " + msg)
+        return msg
+    raise AssertionError("operator did not report an error")
+
+
+def new_scene():
+    # read_homefile keeps the preferences (read_factory_settings would disable the add-on)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    return scene
+
+
+def cache_obj():
+    return STATE["obj"]
+
+
+def addon_module():
+    return STATE.get("module", "flip_fluid")
+
+
+# -------------------------------------------------------------------------
+
+@case
+def test_install_from_zip():
+    out = subprocess.run([sys.executable if not bpy.app.binary_path or "python" in
+                          os.path.basename(sys.executable) else shutil.which("python3") or "python3",
+                          os.path.join(ROOT, "blender_addon", "build_zip.py"), "-o",
+                          os.path.join(TMP, "dist")], capture_output=True, text=True)
+    check(out.returncode == 0, "build_zip failed: " + out.stderr)
+    zpath = out.stdout.strip().splitlines()[-1]
+    check(os.path.isfile(zpath), "zip not built")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    import addon_utils
+    if V >= (4, 2, 0):
+        r = bpy.ops.extensions.package_install_files(filepath=zpath, repo="user_default",
+                                                     enable_on_install=True)
+        eq(r, {"FINISHED"}, "extension install")
+        name = "bl_ext.user_default.flip_fluid"
+    else:
+        r = bpy.ops.preferences.addon_install(filepath=zpath)
+        eq(r, {"FINISHED"}, "legacy add-on install")
+        name = "flip_fluid"
+        addon_utils.enable(name, default_set=True)
+    check(name in bpy.context.preferences.addons.keys(), "%s not enabled" % name)
+    mod = sys.modules[name]
+    check(os.path.abspath(mod.__file__).startswith(os.path.join(TMP, "user")),
+          "add-on loaded from %s, not from the installed copy" % mod.__file__)
+    check(hasattr(bpy.ops.import_scene, "flip_cache"), "import operator missing")
+    check(any(getattr(h, "__name__", "") == "flip_frame_change_pre"
+              for h in bpy.app.handlers.frame_change_pre), "frame handler not registered")
+    STATE["module"] = name
+    STATE["cache"] = sys.modules[name + ".cache"]
+
+
+@case
+def test_import_points():
+    d = os.path.join(TMP, "cache_a")
+    make_cache.make_cache(d, frames=4, count=500, mesh=True)
+    STATE["cache_a"] = d
+    scene = new_scene()
+    scene.render.fps = 24
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+    eq(r, {"FINISHED"}, "import")
+    obj = bpy.context.object
+    STATE["obj"] = obj
+    check(obj.flip_cache.is_cache, "not a cache object")
+    m = json.load(open(os.path.join(d, "cache.json")))
+    eq(len(obj.data.vertices), m["frames"][0]["count"], "vertex count (frame 1)")
+    compare_to_ply(obj, os.path.join(d, m["frames"][0]["points"]))
+    mod = obj.modifiers.get("FLIP Points")
+    check(mod is not None and mod.type == "NODES", "no Geometry Nodes modifier")
+    m2p = [n for n in mod.node_group.nodes if n.bl_idname == "GeometryNodeMeshToPoints"]
+    eq(len(m2p), 1, "Mesh to Points nodes")
+    close(m2p[0].inputs["Radius"].default_value, m["particle_radius"], 1e-9, "radius")
+    check(obj.data.materials and obj.data.materials[0].name == "FLIP Water", "material")
+    eq(scene.render.fps, 30, "scene fps set from cache")
+    eq((scene.frame_start, scene.frame_end), (1, 4), "scene frame range")
+    eq(obj.flip_cache.loaded_frame, 1, "loaded frame")
+
+
+@case
+def test_evaluated_point_cloud():
+    obj = cache_obj()
+    dg = bpy.context.evaluated_depsgraph_get()
+    ev = obj.evaluated_get(dg)
+    n = len(obj.data.vertices)
+    if hasattr(ev, "evaluated_geometry"):  # 4.4+
+        geo = ev.evaluated_geometry()
+        pc = geo.pointcloud
+        check(pc is not None, "no point cloud in the evaluated geometry")
+        eq(len(pc.points), n, "points after Mesh to Points")
+        check("velocity" in pc.attributes, "velocity not carried to the point cloud")
+    else:
+        types = set()
+        for inst in dg.object_instances:  # instances are valid only inside the loop
+            if inst.object.original == obj or inst.object.name == obj.name:
+                types.add(inst.object.type)
+        check(types, "object not in the depsgraph")
+        check("POINTCLOUD" in types, "no point cloud evaluated (types %s)" % types)
+
+
+@case
+def test_frame_set_loads_frame():
+    obj = cache_obj()
+    d = STATE["cache_a"]
+    scene = bpy.context.scene
+    for f in (3, 2, 4):
+        scene.frame_set(f)
+        eq(obj.flip_cache.loaded_frame, f, "loaded frame after frame_set(%d)" % f)
+        eq(len(obj.data.vertices), make_cache.point_count(f, 500), "count at frame %d" % f)
+    compare_to_ply(obj, os.path.join(d, "points/frame_000004.ply"))
+
+
+@case
+def test_offset_speed_hold():
+    obj = cache_obj()
+    s = obj.flip_cache
+    scene = bpy.context.scene
+    s.frame_offset = 2
+    scene.frame_set(1)
+    eq(s.loaded_frame, 1, "held first frame before the offset start")
+    scene.frame_set(5)
+    eq(s.loaded_frame, 3, "offset 2: scene 5 -> cache 3")
+    s.hold_start = False
+    scene.frame_set(2)
+    eq(len(obj.data.vertices), 0, "no hold_start: nothing before the cache")
+    eq(s.loaded_frame, 0, "loaded frame 0 when nothing is shown")
+    scene.frame_set(3)
+    eq(len(obj.data.vertices), make_cache.point_count(1, 500), "scene 3 -> cache 1")
+    scene.frame_set(40)
+    eq(s.loaded_frame, 4, "hold last frame")
+    s.hold_end = False
+    eq(len(obj.data.vertices), 0, "no hold_end (update on change): nothing after the cache")
+    s.frame_offset = 0
+    s.speed = 0.5
+    scene.frame_set(4)
+    eq(s.loaded_frame, 2, "speed 0.5: scene 4 -> cache 2")
+    scene.frame_set(7)
+    eq(s.loaded_frame, 4, "speed 0.5: scene 7 -> cache 4")
+    s.speed = 1.0
+    s.hold_start = s.hold_end = True
+    scene.frame_set(2)
+    eq(s.loaded_frame, 2, "back to identity")
+
+
+@case
+def test_frame_current_assignment_alone_does_not_load():
+    # documents the Blender behaviour scripts must know: use frame_set
+    obj = cache_obj()
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    scene.frame_current = 3
+    eq(obj.flip_cache.loaded_frame, 2, "assignment did not fire the handler")
+    scene.frame_set(3)
+    eq(obj.flip_cache.loaded_frame, 3, "frame_set fired it")
+
+
+@case
+def test_preview_every_kth():
+    obj = cache_obj()
+    s = obj.flip_cache
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    s.preview_step = 7
+    s.use_preview = True
+    n = make_cache.point_count(2, 500)
+    eq(len(obj.data.vertices), len(range(0, n, 7)), "preview count")
+    compare_to_ply(obj, os.path.join(STATE["cache_a"], "points/frame_000002.ply"), step=7)
+    _co, _v, ids = mesh_values(obj.data)
+    eq(list(ids[:4]), [0, 7, 14, 21], "every 7th id")
+    c = STATE["cache"]
+    c.rendering = True  # what render_init sets: renders load every particle
+    try:
+        scene.frame_set(3)
+        eq(len(obj.data.vertices), make_cache.point_count(3, 500), "full count while rendering")
+    finally:
+        c.rendering = False
+    s.use_preview = False
+    eq(len(obj.data.vertices), make_cache.point_count(3, 500), "preview off")
+
+
+@case
+def test_panel_draws():
+    obj = cache_obj()
+    panel_cls = getattr(bpy.types, "OBJECT_PT_flip_cache", None)
+    check(panel_cls is not None, "panel not registered")
+    m = STATE["cache"].object_manifest(obj)
+    eq((len(m.frames), m.complete, m.fps), (4, True, 30.0), "panel data from the manifest")
+    r = bpy.ops.flip.check()
+    eq(r, {"FINISHED"}, "check operator")
+    r = bpy.ops.flip.reload()
+    eq(r, {"FINISHED"}, "reload operator")
+
+
+@case
+def test_save_reopen_relative():
+    obj = cache_obj()
+    name = obj.name
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    bdir = os.path.join(TMP, "blend")
+    os.makedirs(bdir, exist_ok=True)
+    path = os.path.join(bdir, "scene.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    if V < (4, 0, 0):
+        # 3.x gives save_pre no target path: relative from the next save on
+        bpy.ops.wm.save_mainfile()
+    eq(bpy.data.objects[name].flip_cache.cache_dir, "//../cache_a", "relative path stored")
+    # move the .blend and the cache together: the relative path must find the copy
+    moved = os.path.join(TMP, "moved")
+    os.makedirs(os.path.join(moved, "blend"))
+    shutil.copy(path, os.path.join(moved, "blend", "scene.blend"))
+    shutil.copytree(STATE["cache_a"], os.path.join(moved, "cache_a"))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(moved, "blend", "scene.blend"))
+    check(any(getattr(h, "__name__", "") == "flip_frame_change_pre"
+              for h in bpy.app.handlers.frame_change_pre), "frame handler gone after load")
+    obj = bpy.data.objects[name]
+    STATE["obj"] = obj
+    scene = bpy.context.scene
+    # make the copy distinguishable: frame 3 of the copy holds frame 4's file
+    shutil.copy(os.path.join(moved, "cache_a", "points/frame_000004.ply"),
+                os.path.join(moved, "cache_a", "points/frame_000003.ply"))
+    mpath = os.path.join(moved, "cache_a", "cache.json")
+    m = json.load(open(mpath))
+    m["frames"][2]["count"] = m["frames"][3]["count"]
+    json.dump(m, open(mpath, "w"))
+    scene.frame_set(3)
+    eq(obj.flip_cache.loaded_frame, 3, "frame loads after reopen")
+    eq(len(obj.data.vertices), make_cache.point_count(4, 500), "loaded from the moved copy")
+    scene.frame_set(1)
+    compare_to_ply(obj, os.path.join(moved, "cache_a", "points/frame_000001.ply"))
+    # reopen the original: loads again
+    bpy.ops.wm.open_mainfile(filepath=path)
+    obj = STATE["obj"] = bpy.data.objects[name]
+    bpy.context.scene.frame_set(3)
+    eq(len(obj.data.vertices), make_cache.point_count(3, 500), "original reopened")
+    eq(obj.flip_cache.loaded_frame, 3, "loaded frame after reopen")
+
+
+def setup_render(scene, res=32):
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    scene.cycles.device = "CPU"
+    if hasattr(scene.cycles, "use_denoising"):
+        scene.cycles.use_denoising = False
+    scene.render.resolution_x = scene.render.resolution_y = res
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    if scene.camera is None:
+        cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+        scene.collection.objects.link(cam)
+        cam.location = (0.35, -0.9, 0.45)
+        cam.rotation_euler = (1.3, 0.0, 0.0)
+        scene.camera = cam
+        light = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+        light.data.energy = 5.0
+        scene.collection.objects.link(light)
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("W")
+    scene.world.color = (0.0, 0.0, 0.0)
+    scene.world.use_nodes = False
+
+
+def render_pixels(scene, path):
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True)
+    check(os.path.isfile(path), "no image written: " + path)
+    img = bpy.data.images.load(path)
+    try:
+        eq(tuple(img.size), (scene.render.resolution_x, scene.render.resolution_y), "image size")
+        px = array.array("f", bytes(4 * 4 * img.size[0] * img.size[1]))
+        img.pixels.foreach_get(px)
+    finally:
+        bpy.data.images.remove(img)
+    return px
+
+
+@case
+def test_cycles_render():
+    obj = cache_obj()
+    scene = bpy.context.scene
+    setup_render(scene)
+    scene.frame_set(2)
+    obj.flip_cache.particle_radius = 0.02  # bigger spheres for a 32x32 image
+    t = time.perf_counter()
+    with_liquid = render_pixels(scene, os.path.join(TMP, "render", "with.png"))
+    TIMINGS.append("Cycles 32x32 1 sample render of %d points: %.2f s"
+                   % (len(obj.data.vertices), time.perf_counter() - t))
+    obj.hide_render = True
+    without = render_pixels(scene, os.path.join(TMP, "render", "without.png"))
+    obj.hide_render = False
+    diff = sum(abs(a - b) for a, b in zip(with_liquid, without))
+    check(diff > 0.01, "the liquid does not show in the render (pixel difference %g)" % diff)
+
+
+@case
+def test_animation_render_fires_handler():
+    obj = cache_obj()
+    scene = bpy.context.scene
+    setup_render(scene, 16)
+    scene.frame_start, scene.frame_end = 2, 3
+    scene.render.filepath = os.path.join(TMP, "anim", "f_####")
+    seen = []
+
+    def spy(sc, *args):
+        seen.append((sc.frame_current, obj.flip_cache.loaded_frame, len(obj.data.vertices)))
+
+    bpy.app.handlers.render_post.append(spy)
+    try:
+        scene.frame_set(1)
+        bpy.ops.render.render(animation=True)
+    finally:
+        bpy.app.handlers.render_post.remove(spy)
+    eq([s[:2] for s in seen], [(2, 2), (3, 3)], "frames loaded when each frame rendered")
+    eq(seen[1][2], make_cache.point_count(3, 500), "frame 3 count during render")
+    for f in (2, 3):
+        check(os.path.isfile(os.path.join(TMP, "anim", "f_%04d.png" % f)), "frame %d image" % f)
+    scene.frame_start, scene.frame_end = 1, 4
+
+
+@case
+def test_headless_render_command():
+    exe = bpy.app.binary_path
+    if not exe or not os.path.isfile(exe) or "python" in os.path.basename(exe).lower() \
+            or exe.endswith(".so"):
+        exe = shutil.which("blender")
+        if V >= (4, 0, 0):
+            # the bpy module has no Blender executable of its own version; the
+            # command is exercised with the blender binary in the 3.4 run
+            raise Skip("bpy module has no blender executable of its own; the command runs "
+                       "in the Blender 3.4 run, handlers during -a renders are checked above")
+    check(exe, "no blender executable")
+    scene = bpy.context.scene
+    setup_render(scene, 16)
+    scene.frame_start, scene.frame_end = 1, 4
+    path = os.path.join(TMP, "blend", "headless.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    out = os.path.join(TMP, "headless", "frame_####")
+    env = dict(os.environ, FLIP_DEBUG="1")
+    for k in ("BLENDER_USER_SCRIPTS", "BLENDER_USER_CONFIG", "BLENDER_USER_EXTENSIONS"):
+        env.pop(k, None)  # prove the script enables the add-on from the repo folder
+    env["BLENDER_USER_SCRIPTS"] = os.path.join(TMP, "empty_scripts")
+    cmd = [exe, "-b", path, "--python", os.path.join(ROOT, "blender_addon", "headless.py"),
+           "-o", out, "-s", "2", "-e", "3", "-a"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    log = p.stdout + p.stderr
+    check(p.returncode == 0, "headless render failed (%d): %s" % (p.returncode, log[-2000:]))
+    for f in (2, 3):
+        check(os.path.isfile(os.path.join(TMP, "headless", "frame_%04d.png" % f)),
+              "headless frame %d missing; log: %s" % (f, log[-1500:]))
+    check("loaded frame 3 of" in log, "frame 3 not loaded during the headless render: " + log[-1500:])
+
+
+@case
+def test_surface_mode():
+    obj = cache_obj()
+    s = obj.flip_cache
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    s.display_mode = "SURFACE"
+    me = obj.data
+    verts, tris = make_cache.mesh_data(2)
+    eq((len(me.vertices), len(me.polygons)), (len(verts), len(tris)), "surface mesh size")
+    eq(sorted(tuple(p.vertices) for p in me.polygons), sorted(tris), "triangles")
+    co, vel, _ids = mesh_values(me)
+    for i, v in enumerate(verts):
+        for k in range(3):
+            close(co[3 * i + k], v[k], 1e-6, "surface vertex")
+            close(vel[3 * i + k], v[6 + k], 1e-6, "surface velocity")
+    check(all(p.use_smooth for p in me.polygons), "smooth shading")
+    check(obj.modifiers.get("FLIP Points") is None, "points modifier left in surface mode")
+    scene.frame_set(3)
+    co3, _v, _i = mesh_values(me)
+    close(co3[0], make_cache.mesh_data(3)[0][0][0], 1e-6, "surface follows the frame")
+    s.display_mode = "POINTS"
+    eq(len(me.vertices), make_cache.point_count(3, 500), "back to points")
+    check(obj.modifiers.get("FLIP Points") is not None, "points modifier restored")
+
+
+@case
+def test_surface_mode_without_meshes_reports():
+    d = os.path.join(TMP, "cache_nomesh")
+    make_cache.make_cache(d, frames=2, count=50)
+    msg = op_error(bpy.ops.import_scene.flip_cache, filepath=os.path.join(d, "cache.json"),
+                   display_mode="SURFACE")
+    check("cache.json" in msg and "surface" in msg, msg)
+
+
+@case
+def test_error_missing_cache():
+    path = os.path.join(TMP, "does_not_exist", "cache.json")
+    msg = op_error(bpy.ops.import_scene.flip_cache, filepath=path)
+    check(path in msg and "not found" in msg, msg)
+
+
+@case
+def test_error_bad_manifest():
+    d = os.path.join(TMP, "cache_bad")
+    make_cache.make_cache(d, frames=2, count=50)
+    p = os.path.join(d, "cache.json")
+    m = json.load(open(p))
+    m["format"] = "something-else"
+    json.dump(m, open(p, "w"))
+    msg = op_error(bpy.ops.import_scene.flip_cache, filepath=p)
+    check(p in msg and "format" in msg, msg)
+    with open(p, "w") as f:
+        f.write('{"format": "flip-cache", ')
+    msg = op_error(bpy.ops.import_scene.flip_cache, filepath=p)
+    check(p in msg and "JSON" in msg, msg)
+
+
+@case
+def test_error_truncated_ply():
+    d = os.path.join(TMP, "cache_trunc")
+    make_cache.make_cache(d, frames=3, count=80)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    f1 = os.path.join(d, "points", "frame_000001.ply")
+    data = open(f1, "rb").read()
+    open(f1, "wb").write(data[:-13])
+    n_before = len(bpy.data.objects)
+    msg = op_error(bpy.ops.import_scene.flip_cache, filepath=os.path.join(d, "cache.json"))
+    check(f1 in msg and "truncated" in msg, msg)
+    eq(len(bpy.data.objects), n_before, "no half-made object left")
+    open(f1, "wb").write(data)
+    f3 = os.path.join(d, "points", "frame_000003.ply")
+    data3 = open(f3, "rb").read()
+    open(f3, "wb").write(data3[:-5])
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+    eq(r, {"FINISHED"}, "import with a damaged later frame (warning)")
+    obj = bpy.context.object
+    scene.frame_set(3)  # the handler must not raise: the error goes to status
+    check(f3 in obj.flip_cache.status, "status names the bad file: " + obj.flip_cache.status)
+    eq(len(obj.data.vertices), 0, "bad frame shows nothing")
+    msg = op_error(bpy.ops.flip.reload)
+    check(f3 in msg, msg)
+    msg = op_error(bpy.ops.flip.check)
+    check(f3 in msg, msg)
+    scene.frame_set(2)
+    eq(obj.flip_cache.status, "", "status cleared on a good frame")
+    eq(len(obj.data.vertices), make_cache.point_count(2, 80), "good frame loads")
+    bpy.data.objects.remove(obj)
+
+
+def fake_flip():
+    path = os.path.join(HERE, "fake_flip.py")
+    os.chmod(path, 0o755)
+    return path
+
+
+def set_binary(path):
+    prefs = bpy.context.preferences.addons[addon_module()].preferences
+    prefs.flip_binary = path
+
+
+@case
+def test_bake_blocking():
+    set_binary(fake_flip())
+    scene_json = os.path.join(TMP, "scene_ok.json")
+    open(scene_json, "w").write('{"name": "ok"}')
+    out = os.path.join(TMP, "bake_out")
+    n = len(bpy.data.objects)
+    r = bpy.ops.flip.bake(scene_path=scene_json, output_dir=out, frames=3, blocking=True)
+    eq(r, {"FINISHED"}, "bake")
+    eq(len(bpy.data.objects), n + 1, "baked cache imported")
+    obj = bpy.context.object
+    check(obj.flip_cache.is_cache, "imported object")
+    eq(len(obj.data.vertices), make_cache.point_count(bpy.context.scene.frame_current, 200)
+       if bpy.context.scene.frame_current <= 3 else make_cache.point_count(3, 200), "baked count")
+    # baking again into the same folder refreshes that object instead of adding one
+    r = bpy.ops.flip.bake(scene_path=scene_json, output_dir=out, frames=2, blocking=True)
+    eq(len(bpy.data.objects), n + 1, "re-bake reuses the object")
+    bpy.data.objects.remove(obj)
+
+
+@case
+def test_bake_errors_reported():
+    set_binary(fake_flip())
+    bad = os.path.join(TMP, "scene_fail.json")
+    open(bad, "w").write('{"fail": true}')
+    msg = op_error(bpy.ops.flip.bake, scene_path=bad, output_dir=os.path.join(TMP, "bake_bad"),
+                   blocking=True)
+    check("flip bake failed" in msg and "invalid field 'fail'" in msg, msg)
+    msg = op_error(bpy.ops.flip.bake, scene_path=os.path.join(TMP, "nope.json"),
+                   output_dir=os.path.join(TMP, "bake_bad"), blocking=True)
+    check("nope.json" in msg and "not found" in msg, msg)
+    set_binary(os.path.join(TMP, "no", "such", "flip"))
+    ok = os.path.join(TMP, "scene_ok.json")
+    msg = op_error(bpy.ops.flip.bake, scene_path=ok, output_dir=os.path.join(TMP, "bake_bad"),
+                   blocking=True)
+    check("flip binary not found" in msg, msg)
+    set_binary(fake_flip())
+
+
+@case
+def test_bake_job_polling():
+    # the non-blocking (modal) operator drives this job from a timer
+    ops_mod = sys.modules[addon_module() + ".operators"]
+    scene_json = os.path.join(TMP, "scene_ok.json")
+    out = os.path.join(TMP, "bake_poll")
+    os.environ["FAKE_FLIP_DELAY"] = "0.3"
+    try:
+        job = ops_mod.BakeJob(fake_flip(), scene_json, out, frames=4)
+        job.start()
+        progress = []
+        deadline = time.monotonic() + 30
+        while job.poll() is None and time.monotonic() < deadline:
+            p = job.progress()
+            if p and (not progress or progress[-1] != p):
+                progress.append(p)
+            time.sleep(0.05)
+    finally:
+        os.environ.pop("FAKE_FLIP_DELAY", None)
+    eq(job.returncode, 0, "job exit status")
+    check(len(progress) >= 2 and progress[0][0] < progress[-1][0],
+          "progress seen while running: %r" % progress)
+    check("frame 4/4" in job.output_tail(), "process output captured: " + job.output_tail())
+    job.cleanup()
+    # cancel
+    os.environ["FAKE_FLIP_DELAY"] = "2"
+    try:
+        job = ops_mod.BakeJob(fake_flip(), scene_json, os.path.join(TMP, "bake_cancel"), frames=4)
+        job.start()
+        time.sleep(0.5)
+        job.cancel()
+    finally:
+        os.environ.pop("FAKE_FLIP_DELAY", None)
+    check(job.returncode is not None and job.returncode != 0, "cancelled job stopped")
+    job.cleanup()
+
+
+@case
+def test_node_mode():
+    c = STATE["cache"]
+    if not hasattr(bpy.types, "GeometryNodeImportPLY"):
+        check(not c.has_import_ply_node(), "capability check")
+        raise Skip("no Geometry Nodes Import PLY node in this Blender: node mode not offered")
+    scene = new_scene()
+    d = STATE["cache_a"]
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"), load_mode="NODES")
+    eq(r, {"FINISHED"}, "node-mode import")
+    obj = bpy.context.object
+    eq(len(obj.data.vertices), 0, "the mesh itself stays empty")
+    check(obj.modifiers.get("FLIP Nodes") is not None, "node modifier")
+    handlers = list(bpy.app.handlers.frame_change_pre)
+    for h in handlers:  # prove no Python runs per frame: take the handler out
+        bpy.app.handlers.frame_change_pre.remove(h)
+    try:
+        for f in (2, 4, 3):
+            scene.frame_set(f)
+            dg = bpy.context.evaluated_depsgraph_get()
+            geo = obj.evaluated_get(dg).evaluated_geometry()  # keep alive while pc is used
+            pc = geo.pointcloud
+            check(pc is not None, "no point cloud at frame %d" % f)
+            eq(len(pc.points), make_cache.point_count(f, 500), "node-mode count at frame %d" % f)
+            check("velocity" in pc.attributes, "velocity in node mode")
+            rows = read_ply_points(os.path.join(d, "points/frame_%06d.ply" % f))
+            pos = array.array("f", bytes(12 * len(pc.points)))
+            pc.attributes["position"].data.foreach_get("vector", pos)
+            vel = array.array("f", bytes(12 * len(pc.points)))
+            pc.attributes["velocity"].data.foreach_get("vector", vel)
+            for i in (0, 17, len(rows) - 1):
+                eq(tuple(pos[3 * i:3 * i + 3]), rows[i][:3], "node-mode position %d" % i)
+                eq(tuple(vel[3 * i:3 * i + 3]), rows[i][3:6], "node-mode velocity %d" % i)
+            ida = pc.attributes.get("id")
+            check(ida is not None and ida.data_type == "INT", "node-mode id attribute")
+        s = obj.flip_cache
+        s.hold_end = False
+        scene.frame_set(9)
+        dg = bpy.context.evaluated_depsgraph_get()
+        geo = obj.evaluated_get(dg).evaluated_geometry()
+        pc = geo.pointcloud
+        check(pc is None or len(pc.points) == 0, "node mode: nothing after the cache")
+        s.hold_end = True
+        s.frame_offset = 1
+        scene.frame_set(3)
+        dg = bpy.context.evaluated_depsgraph_get()
+        geo = obj.evaluated_get(dg).evaluated_geometry()
+        pc = geo.pointcloud
+        eq(len(pc.points), make_cache.point_count(2, 500), "node mode offset")
+        s.frame_offset = 0
+        s.display_mode = "SURFACE"
+        scene.frame_set(2)
+        dg = bpy.context.evaluated_depsgraph_get()
+        me = obj.evaluated_get(dg).to_mesh()
+        eq((len(me.vertices), len(me.polygons)), (6, 8), "node-mode surface")
+        obj.evaluated_get(dg).to_mesh_clear()
+    finally:
+        for h in handlers:
+            bpy.app.handlers.frame_change_pre.append(h)
+
+
+@case
+def test_real_engine_cache():
+    d = os.environ.get("FLIP_TEST_CACHE")
+    if not d:
+        raise Skip("FLIP_TEST_CACHE not set: no engine cache to import")
+    scene = new_scene()
+    m = json.load(open(os.path.join(d, "cache.json")))
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+    eq(r, {"FINISHED"}, "import of the engine cache")
+    obj = bpy.context.object
+    for fr in (m["frames"][0], m["frames"][-1]):
+        scene.frame_set(fr["frame"])
+        eq(obj.flip_cache.loaded_frame, fr["frame"], "engine cache frame")
+        eq(len(obj.data.vertices), fr["count"], "engine cache count, frame %d" % fr["frame"])
+        compare_to_ply(obj, os.path.join(d, fr["points"]))
+
+
+@case
+def test_load_time_1m_points():
+    c = STATE["cache"]
+    ply_mod = sys.modules[addon_module() + ".io.ply"]
+    d = os.path.join(TMP, "cache_1m")
+    os.makedirs(os.path.join(d, "points"))
+    n = 1_000_000
+    co = array.array("f", range(3 * n))
+    vel = array.array("f", bytes(12 * n))
+    ply_mod.write_points(os.path.join(d, "points", "frame_000001.ply"), co, vel, range(n))
+    man = json.load(open(os.path.join(STATE["cache_a"], "cache.json")))
+    man["frames"] = [dict(man["frames"][0], count=n, points="points/frame_000001.ply")]
+    man.pop("mesh", None)
+    man["frames"][0].pop("mesh", None)
+    man["frame_end"] = 1
+    json.dump(man, open(os.path.join(d, "cache.json"), "w"))
+    scene = new_scene()
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+    eq(r, {"FINISHED"}, "1M import")
+    obj = bpy.context.object
+    times = []
+    for _ in range(3):
+        t = time.perf_counter()
+        c.load_into(obj, 1, force=True)
+        times.append(time.perf_counter() - t)
+    eq(len(obj.data.vertices), n, "1M vertices")
+    v = obj.data.vertices[n - 1].co
+    eq(tuple(v), (3 * n - 3.0, 3 * n - 2.0, 3 * n - 1.0), "last vertex")
+    TIMINGS.append("load one frame of %d points (%s): best %.3f s, mean %.3f s"
+                   % (n, "numpy" if ply_mod.HAVE_NUMPY else "no numpy", min(times),
+                      sum(times) / len(times)))
+    obj.flip_cache.use_preview = True
+    obj.flip_cache.preview_step = 10
+    t = time.perf_counter()
+    c.load_into(obj, 1, force=True)
+    TIMINGS.append("same frame in preview (every 10th): %.3f s" % (time.perf_counter() - t))
+    check(min(times) < 2.0, "1M-point frame took %.2f s" % min(times))
+
+
+def main():
+    passed = failed = skipped = 0
+    print("=== %s (%s) ===" % (TAG, "numpy" if _has_numpy() else "no numpy"), flush=True)
+    for fn in RESULTS:
+        t = time.perf_counter()
+        try:
+            fn()
+        except Skip as exc:
+            skipped += 1
+            print("skip %s: %s" % (fn.__name__, exc))
+        except Exception:
+            failed += 1
+            print("FAIL %s (%.2f s)" % (fn.__name__, time.perf_counter() - t))
+            traceback.print_exc()
+        else:
+            passed += 1
+            print("ok   %s (%.2f s)" % (fn.__name__, time.perf_counter() - t))
+        sys.stdout.flush()
+    for line in TIMINGS:
+        print("TIMING [%s]: %s" % (TAG, line))
+    print("RESULT: passed=%d failed=%d skipped=%d" % (passed, failed, skipped))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    shutil.rmtree(TMP, ignore_errors=True)
+    return 1 if failed else 0
+
+
+def _has_numpy():
+    try:
+        import numpy  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+if __name__ == "__main__":
+    code = 1
+    try:
+        code = main()
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)

@@ -1,0 +1,440 @@
+#!/usr/bin/env python3
+"""Unit tests of blender_addon/io (pure Python, no Blender): python3 tests/blender/test_io.py
+
+Prints "RESULT: passed=N failed=M" and exits non-zero on any failure.
+"""
+
+import array
+import json
+import math
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+import zipfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, HERE)
+
+from blender_addon.io import manifest as mf  # noqa: E402
+from blender_addon.io import ply  # noqa: E402
+import make_cache  # noqa: E402
+
+
+def write_ply(path, header_lines, body, fmt="binary_little_endian"):
+    head = "ply\nformat %s 1.0\n" % fmt + "".join(l + "\n" for l in header_lines) + "end_header\n"
+    with open(path, "wb") as f:
+        f.write(head.encode("ascii") + body)
+    return len(head)
+
+
+class Tmp(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="flip-io-")
+
+    def tearDown(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def p(self, name):
+        return os.path.join(self.dir, name)
+
+
+class HeaderTests(Tmp):
+    def test_header_fields_and_comments_anywhere(self):
+        path = self.p("a.ply")
+        write_ply(path, ["comment first", "element vertex 2", "comment between",
+                         "property float x", "obj_info made by hand", "property float y",
+                         "property float z", "comment last"], struct.pack("<6f", *range(6)))
+        data = open(path, "rb").read()
+        h = ply.parse_header(data, path)
+        self.assertEqual(h.format, "binary_little_endian")
+        self.assertEqual(h.comments, ["first", "between", "made by hand", "last"])
+        v = h.element("vertex")
+        self.assertEqual(v.count, 2)
+        self.assertEqual(v.names(), ["x", "y", "z"])
+        self.assertEqual(v.record_size, 12)
+        self.assertEqual(data[h.length:], struct.pack("<6f", *range(6)))
+        fr = ply.read_points(path, use_numpy=False)
+        self.assertEqual(list(fr.co), [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+        self.assertIsNone(fr.velocity)
+        self.assertIsNone(fr.ids)
+
+    def test_crlf_header(self):
+        path = self.p("crlf.ply")
+        head = b"ply\r\nformat binary_little_endian 1.0\r\nelement vertex 1\r\nproperty float x\r\n" \
+               b"property float y\r\nproperty float z\r\nend_header\r\n"
+        with open(path, "wb") as f:
+            f.write(head + struct.pack("<3f", 1, 2, 3))
+        self.assertEqual(list(ply.read_points(path, use_numpy=False).co), [1.0, 2.0, 3.0])
+
+    def test_not_ply_and_ascii_refused(self):
+        path = self.p("x.ply")
+        with open(path, "wb") as f:
+            f.write(b"hello")
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path)
+        self.assertIn(path, str(cm.exception))
+        write_ply(path, ["element vertex 1", "property float x", "property float y",
+                         "property float z"], b"1 2 3\n", fmt="ascii")
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path)
+        self.assertIn("ascii", str(cm.exception))
+        self.assertIn(path, str(cm.exception))
+
+    def test_missing_end_header(self):
+        path = self.p("noend.ply")
+        with open(path, "wb") as f:
+            f.write(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n")
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path)
+        self.assertIn("end_header", str(cm.exception))
+        self.assertIn(path, str(cm.exception))
+
+    def test_missing_file_named(self):
+        path = self.p("nope/frame_000001.ply")
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path)
+        self.assertIn(path, str(cm.exception))
+        self.assertIn("not found", str(cm.exception))
+
+    def test_unknown_keyword_and_bad_type(self):
+        path = self.p("bad.ply")
+        write_ply(path, ["element vertex 1", "property quux x"], b"")
+        with self.assertRaises(ply.PlyError):
+            ply.read_points(path)
+        write_ply(path, ["elephant vertex 1"], b"")
+        with self.assertRaises(ply.PlyError):
+            ply.read_points(path)
+
+
+ORDER = ["id", "vz", "x", "vy", "z", "vx", "y"]
+
+
+def shuffled_points(path, n, extra=None, fmt="binary_little_endian"):
+    """Vertices with properties in a scrambled order; returns the expected values."""
+    e = ">" if fmt == "binary_big_endian" else "<"
+    props = list(ORDER)
+    types = {"id": "I"}
+    lines = ["element vertex %d" % n]
+    for name in props:
+        lines.append("property %s %s" % ("uint" if name == "id" else "float", name))
+    if extra:
+        for name, t, code in extra:
+            lines.append("property %s %s" % (t, name))
+    body = b""
+    rows = []
+    for i in range(n):
+        vals = {"x": i * 0.5, "y": -i * 0.25, "z": 1.0 + i, "vx": 0.125 * i, "vy": 2.0, "vz": -1.0 * i,
+                "id": i}
+        rows.append(vals)
+        rec = b"".join(struct.pack(e + types.get(nm, "f"), vals[nm]) for nm in props)
+        if extra:
+            rec += b"".join(struct.pack(e + code, 7) for _n, _t, code in extra)
+        body += rec
+    write_ply(path, lines, body, fmt)
+    return rows
+
+
+class PointTests(Tmp):
+    def check(self, fr, rows, step=1):
+        sel = rows[::step]
+        self.assertEqual(fr.count, len(sel))
+        self.assertEqual(list(fr.co), [v for r in sel for v in (r["x"], r["y"], r["z"])])
+        self.assertEqual(list(fr.velocity), [v for r in sel for v in (r["vx"], r["vy"], r["vz"])])
+        self.assertEqual(list(fr.ids), [r["id"] for r in sel])
+
+    def modes(self):
+        return [False, True] if ply.HAVE_NUMPY else [False]
+
+    def test_property_order_by_name(self):
+        path = self.p("order.ply")
+        rows = shuffled_points(path, 37)
+        for np in self.modes():
+            self.check(ply.read_points(path, use_numpy=np), rows)
+
+    def test_unaligned_extra_properties(self):
+        # uchar + double break 4-byte alignment: the byte-strided path is used
+        path = self.p("extra.ply")
+        rows = shuffled_points(path, 23, extra=[("flag", "uchar", "B"), ("density", "double", "d")])
+        for np in self.modes():
+            self.check(ply.read_points(path, use_numpy=np), rows)
+            self.check(ply.read_points(path, step=4, use_numpy=np), rows, step=4)
+
+    def test_big_endian(self):
+        path = self.p("be.ply")
+        rows = shuffled_points(path, 11, fmt="binary_big_endian")
+        for np in self.modes():
+            self.check(ply.read_points(path, use_numpy=np), rows)
+
+    def test_preview_step(self):
+        path = self.p("step.ply")
+        rows = shuffled_points(path, 100)
+        for np in self.modes():
+            for k in (1, 2, 3, 7, 100, 1000):
+                fr = ply.read_points(path, step=k, use_numpy=np)
+                self.check(fr, rows, step=k)
+                self.assertEqual(fr.file_count, 100)
+
+    def test_truncated_file_named(self):
+        path = self.p("points/frame_000002.ply")
+        os.makedirs(os.path.dirname(path))
+        shuffled_points(path, 50)
+        data = open(path, "rb").read()
+        with open(path, "wb") as f:
+            f.write(data[:-10])
+        for np in self.modes():
+            with self.assertRaises(ply.PlyError) as cm:
+                ply.read_points(path, use_numpy=np)
+            msg = str(cm.exception)
+            self.assertIn(path, msg)
+            self.assertIn("truncated", msg)
+
+    def test_count_size_mismatch(self):
+        path = self.p("extra_bytes.ply")
+        shuffled_points(path, 5)
+        with open(path, "ab") as f:
+            f.write(b"\0" * 28)
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path)
+        self.assertIn("disagrees with the file size", str(cm.exception))
+        self.assertIn(path, str(cm.exception))
+
+    def test_manifest_count_mismatch(self):
+        path = self.p("c.ply")
+        shuffled_points(path, 5)
+        self.assertEqual(ply.read_points(path, expected_count=5).count, 5)
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_points(path, expected_count=6)
+        self.assertIn("count 6", str(cm.exception))
+
+    def test_empty_frame(self):
+        path = self.p("empty.ply")
+        rows = shuffled_points(path, 0)
+        for np in self.modes():
+            fr = ply.read_points(path, use_numpy=np)
+            self.assertEqual(fr.count, 0)
+            self.assertEqual(len(fr.co), 0)
+        self.assertEqual(rows, [])
+
+    def test_writer_roundtrip(self):
+        path = self.p("w.ply")
+        co = array.array("f", [0.5 * i for i in range(30)])
+        vel = array.array("f", [-0.25 * i for i in range(30)])
+        ply.write_points(path, co, vel, range(10), comments=["flip-cache frame 1 time 0"])
+        fr = ply.read_points(path, use_numpy=False)
+        self.assertEqual(list(fr.co), list(co))
+        self.assertEqual(list(fr.velocity), list(vel))
+        self.assertEqual(list(fr.ids), list(range(10)))
+        self.assertEqual(os.path.getsize(path), ply.parse_header(open(path, "rb").read()).length + 280)
+
+    def test_make_cache_values(self):
+        d = self.p("cache")
+        make_cache.make_cache(d, frames=2, count=300)
+        m = mf.load(d)
+        for f in (1, 2):
+            fr = ply.read_points(m.points_path(f), use_numpy=False, expected_count=m.frames[f].count)
+            exp = [make_cache.particle(f, i) for i in range(make_cache.point_count(f, 300))]
+            self.assertEqual(fr.count, len(exp))
+            for i in (0, 1, 150, len(exp) - 1):
+                for k in range(3):
+                    self.assertAlmostEqual(fr.co[3 * i + k], exp[i][k], places=6)
+                    self.assertAlmostEqual(fr.velocity[3 * i + k], exp[i][3 + k], places=6)
+                self.assertEqual(fr.ids[i], exp[i][6])
+
+
+class MeshTests(Tmp):
+    def test_triangles(self):
+        d = self.p("cache")
+        make_cache.make_cache(d, frames=2, count=50, mesh=True)
+        m = mf.load(d)
+        mesh = ply.read_mesh(m.mesh_path(2))
+        verts, tris = make_cache.mesh_data(2)
+        self.assertEqual(mesh.vertex_count, 6)
+        self.assertEqual(mesh.triangle_count, 8)
+        self.assertEqual(list(mesh.indices), [i for t in tris for i in t])
+        self.assertEqual(list(mesh.loop_start), [0, 3, 6, 9, 12, 15, 18, 21])
+        self.assertEqual(list(mesh.loop_total), [3] * 8)
+        for i, v in enumerate(verts):
+            for k in range(3):
+                self.assertAlmostEqual(mesh.co[3 * i + k], v[k], places=6)
+                self.assertAlmostEqual(mesh.normals[3 * i + k], v[3 + k], places=6)
+                self.assertAlmostEqual(mesh.velocity[3 * i + k], v[6 + k], places=6)
+
+    def _mesh(self, faces, nverts=4, cut=0):
+        lines = ["element vertex %d" % nverts, "property float x", "property float y",
+                 "property float z", "element face %d" % len(faces),
+                 "property list uchar uint vertex_indices"]
+        body = b"".join(struct.pack("<3f", i, 0, 0) for i in range(nverts))
+        body += b"".join(struct.pack("<B%dI" % len(f), len(f), *f) for f in faces)
+        path = self.p("m.ply")
+        write_ply(path, lines, body[: len(body) - cut])
+        return path
+
+    def test_quads_fallback(self):
+        path = self._mesh([(0, 1, 2, 3), (0, 1, 2)])
+        mesh = ply.read_mesh(path)
+        self.assertEqual(list(mesh.indices), [0, 1, 2, 3, 0, 1, 2])
+        self.assertEqual(list(mesh.loop_start), [0, 4])
+        self.assertEqual(list(mesh.loop_total), [4, 3])
+
+    def test_bad_index_and_truncated(self):
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_mesh(self._mesh([(0, 1, 9)]))
+        self.assertIn("out of range", str(cm.exception))
+        path = self._mesh([(0, 1, 2), (1, 2, 3)], cut=5)
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_mesh(path)
+        self.assertIn(path, str(cm.exception))
+        self.assertIn("truncated", str(cm.exception))
+
+
+class ManifestTests(Tmp):
+    def make(self, **kw):
+        d = self.p("c")
+        make_cache.make_cache(d, frames=3, count=40, **kw)
+        return d
+
+    def edit(self, d, fn):
+        path = os.path.join(d, "cache.json")
+        data = json.load(open(path))
+        fn(data)
+        with open(path, "w") as f:
+            json.dump(data, f)
+        return path
+
+    def test_load(self):
+        d = self.make(mesh=True)
+        m = mf.load(os.path.join(d, "cache.json"))
+        self.assertEqual(m.frame_numbers, [1, 2, 3])
+        self.assertEqual((m.first_frame, m.last_frame), (1, 3))
+        self.assertEqual(m.fps, 30.0)
+        self.assertTrue(m.complete)
+        self.assertTrue(m.has_mesh)
+        self.assertEqual(m.particle_radius, make_cache.RADIUS)
+        self.assertEqual(m.domain_max, (1.0, 0.5, 0.5))
+        self.assertEqual(m.frames[2].count, make_cache.point_count(2, 40))
+        self.assertEqual(m.points_path(3), os.path.join(os.path.abspath(d), "points/frame_000003.ply"))
+        self.assertTrue(m.standard_names("points"))
+        self.assertTrue(m.standard_names("mesh"))
+        self.assertTrue(m.contiguous())
+        self.assertEqual(mf.load(d).frame_numbers, [1, 2, 3])  # folder works too
+
+    def test_incomplete_and_unknown_fields_ignored(self):
+        d = self.make(complete=False, frame_end=10)
+        m = mf.load(d)
+        self.assertFalse(m.complete)
+        self.assertEqual(m.frame_end, 10)
+        self.assertFalse(m.has_mesh)
+        self.assertIsNone(m.mesh_path(1))
+
+    def test_errors_name_the_file(self):
+        d = self.make()
+        cases = [
+            (lambda x: x.update(format="other"), "format"),
+            (lambda x: x.update(version=2), "version"),
+            (lambda x: x.pop("fps"), "fps"),
+            (lambda x: x.update(frames=[{"frame": 1}]), "frame entry"),
+            (lambda x: x["frames"].reverse(), "ascending"),
+            (lambda x: x.update(fps=0), "fps"),
+            (lambda x: x.update(up_axis="Y"), "up_axis"),
+        ]
+        for fn, word in cases:
+            shutil.rmtree(d)
+            d = self.make()
+            path = self.edit(d, fn)
+            with self.assertRaises(mf.ManifestError) as cm:
+                mf.load(path)
+            self.assertIn(path, str(cm.exception))
+            self.assertIn(word, str(cm.exception))
+
+    def test_bad_json_and_missing(self):
+        d = self.make()
+        path = os.path.join(d, "cache.json")
+        with open(path, "w") as f:
+            f.write("{ not json")
+        with self.assertRaises(mf.ManifestError) as cm:
+            mf.load(path)
+        self.assertIn(path, str(cm.exception))
+        self.assertIn("JSON", str(cm.exception))
+        with self.assertRaises(mf.ManifestError) as cm:
+            mf.load(self.p("missing"))
+        self.assertIn("not found", str(cm.exception))
+
+
+class FrameMapTests(unittest.TestCase):
+    def test_identity_and_offset(self):
+        f = lambda s, **kw: mf.cache_frame(s, 1, 10, **kw)  # noqa: E731
+        self.assertEqual([f(s) for s in (1, 5, 10)], [1, 5, 10])
+        self.assertEqual(f(15, offset=5), 10)
+        self.assertEqual(f(6, offset=5), 1)
+        self.assertEqual(f(3, offset=5), 1)
+        self.assertIsNone(f(3, offset=5, hold_start=False))
+        self.assertEqual(f(0), 1)
+        self.assertIsNone(f(0, hold_start=False))
+        self.assertEqual(f(11), 10)
+        self.assertIsNone(f(11, hold_end=False))
+        self.assertEqual(f(-3, offset=-10), 7)
+
+    def test_speed(self):
+        f = lambda s, sp: mf.cache_frame(s, 1, 100, speed=sp)  # noqa: E731
+        self.assertEqual([f(s, 0.5) for s in range(1, 7)], [1, 1, 2, 2, 3, 3])
+        self.assertEqual([f(s, 2.0) for s in range(1, 5)], [1, 3, 5, 7])
+        self.assertEqual([f(s, 1.0 / 3.0) for s in range(1, 8)], [1, 1, 1, 2, 2, 2, 3])
+
+    def test_empty_cache(self):
+        self.assertIsNone(mf.cache_frame(1, None, None))
+
+
+class PackagingTests(Tmp):
+    def test_zip_builds_with_manifest(self):
+        out = subprocess.run([sys.executable, os.path.join(ROOT, "blender_addon", "build_zip.py"),
+                              "-o", self.dir], capture_output=True, text=True, check=True)
+        path = out.stdout.strip().splitlines()[-1]
+        self.assertTrue(os.path.isfile(path), path)
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+            self.assertIn("flip_fluid/blender_manifest.toml", names)
+            self.assertIn("flip_fluid/__init__.py", names)
+            self.assertIn("flip_fluid/io/ply.py", names)
+            self.assertFalse([n for n in names if "__pycache__" in n or n.endswith(".pyc")])
+            toml_text = z.read("flip_fluid/blender_manifest.toml").decode()
+            init = z.read("flip_fluid/__init__.py").decode()
+        self.assertIn("bl_info", init)
+        try:
+            import tomllib
+        except ImportError:  # Python < 3.11
+            tomllib = None
+        if tomllib is not None:
+            t = tomllib.loads(toml_text)
+            for key in ("schema_version", "id", "version", "name", "tagline", "maintainer", "type",
+                        "blender_version_min", "license"):
+                self.assertIn(key, t)
+            self.assertEqual(t["id"], "flip_fluid")
+            self.assertEqual(t["type"], "add-on")
+
+    def test_io_has_no_bpy(self):
+        for name in ("ply.py", "manifest.py", "__init__.py"):
+            text = open(os.path.join(ROOT, "blender_addon", "io", name)).read()
+            self.assertNotIn("import bpy", text)
+
+
+class Result(unittest.TextTestResult):
+    pass
+
+
+def main():
+    suite = unittest.defaultTestLoader.loadTestsFromModule(sys.modules[__name__])
+    res = unittest.TextTestRunner(verbosity=2, resultclass=Result).run(suite)
+    failed = len(res.failures) + len(res.errors) + len(res.unexpectedSuccesses)
+    passed = res.testsRun - failed - len(res.skipped)
+    print("RESULT: passed=%d failed=%d" % (passed, failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
