@@ -18,12 +18,11 @@ LOAD_ITEMS = (
 
 
 def _path_options():
-    """Blender 4.5+ warns on "//" paths unless the property says it supports them."""
-    try:
-        bpy.props.StringProperty(options={"PATH_SUPPORTS_BLEND_RELATIVE"})
+    """Blender 4.5+ warns on "//" paths unless the property says it supports them;
+    older versions reject that option.  Feature check through RNA, not the version."""
+    if "is_path_supports_blend_relative" in bpy.types.Property.bl_rna.properties:
         return {"PATH_SUPPORTS_BLEND_RELATIVE"}
-    except TypeError:
-        return set()
+    return set()
 
 
 PATH_OPTIONS = _path_options()

@@ -768,6 +768,10 @@ def main():
     print("=== %s (%s) ===" % (TAG, "numpy" if _has_numpy() else "no numpy"), flush=True)
     for fn in RESULTS:
         t = time.perf_counter()
+        if fn is not test_install_from_zip and "module" not in STATE:
+            failed += 1
+            print("FAIL %s: not run, the add-on did not install" % fn.__name__)
+            continue
         try:
             fn()
         except Skip as exc:
