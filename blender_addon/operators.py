@@ -286,7 +286,7 @@ class FLIP_OT_bake(bpy.types.Operator):
         except cache.CacheError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        if self.blocking or bpy.app.background or context.window is None:
+        if self.blocking or context.window is None:  # background mode has no window
             job.proc.wait()
             job.poll()
             return self._finish(context, job)

@@ -376,6 +376,17 @@ def setup_render(scene, res=32):
         scene.world = bpy.data.worlds.new("W")
     scene.world.color = (0.0, 0.0, 0.0)
     scene.world.use_nodes = False
+    # clear water in a black world is nearly invisible at 1 sample: make the test
+    # material opaque and bright so the checks see the geometry, not the shading
+    mat = bpy.data.materials.get("FLIP Water")
+    if mat is not None and mat.node_tree is not None:
+        for n in mat.node_tree.nodes:
+            if n.type == "BSDF_PRINCIPLED":
+                for name in ("Transmission Weight", "Transmission"):
+                    if name in n.inputs:
+                        n.inputs[name].default_value = 0.0
+                n.inputs["Base Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+                n.inputs["Roughness"].default_value = 1.0
 
 
 def render_pixels(scene, path):
@@ -644,6 +655,204 @@ def test_bake_job_polling():
         os.environ.pop("FAKE_FLIP_DELAY", None)
     check(job.returncode is not None and job.returncode != 0, "cancelled job stopped")
     job.cleanup()
+
+
+class FakeLayout:
+    """Records panel drawing; checks every drawn property exists on its data."""
+
+    def __init__(self, log):
+        self.log = log
+        self.enabled = True
+
+    def prop(self, data, name, **kw):
+        check(name in data.bl_rna.properties, "panel draws unknown property %r" % name)
+        self.log.append(("prop", name))
+
+    def operator(self, idname, **kw):
+        mod, _, op = idname.partition(".")
+        check(hasattr(getattr(bpy.ops, mod), op), "panel shows unknown operator %r" % idname)
+        self.log.append(("operator", idname))
+
+    def label(self, text="", **kw):
+        self.log.append(("label", text))
+
+    def box(self):
+        return self
+
+    def column(self, **kw):
+        return self
+
+    def row(self, **kw):
+        return self
+
+    def separator(self, **kw):
+        pass
+
+
+class FakeContext:
+    """bpy.context with a window, a window manager and a workspace that record calls."""
+
+    def __init__(self, **over):
+        self.__dict__.update(over)
+
+    def __getattr__(self, name):
+        return getattr(bpy.context, name)
+
+
+@case
+def test_panels_draw():
+    obj = cache_obj()
+    mods = sys.modules[addon_module() + ".panels"]
+    log = []
+    ctx = FakeContext(object=obj)
+    check(mods.OBJECT_PT_flip_cache.poll(ctx), "object panel poll")
+    mods.OBJECT_PT_flip_cache.draw(FakeContext(layout=FakeLayout(log)), ctx)
+    labels = " ".join(t for k, t in log if k == "label")
+    m = STATE["cache"].object_manifest(obj)
+    for text in ("Frames: 4 listed", "Particles per frame: 491..500", "Domain:", "fps 30",
+                 "Surface meshes: yes"):
+        check(text in labels, "panel lacks %r: %s" % (text, labels))
+    check(("operator", "flip.reload") in log, "reload button")
+    check(("prop", "display_mode") in log, "display mode")
+    mods.SCENE_PT_flip_bake.draw(FakeContext(layout=FakeLayout(log)), ctx)
+    check(("operator", "flip.bake") in log, "bake button")
+    eq(m.complete, True, "complete")
+
+
+class FakeWM:
+    def __init__(self):
+        self.calls = []
+
+    def event_timer_add(self, step, window=None):
+        self.calls.append("timer_add")
+        return "TIMER"
+
+    def event_timer_remove(self, t):
+        self.calls.append("timer_remove")
+
+    def modal_handler_add(self, op):
+        self.calls.append("modal")
+
+    def progress_begin(self, a, b):
+        self.calls.append("progress_begin")
+
+    def progress_update(self, v):
+        self.calls.append(("progress", v))
+
+    def progress_end(self):
+        self.calls.append("progress_end")
+
+
+class FakeWorkspace:
+    def __init__(self):
+        self.texts = []
+
+    def status_text_set(self, text):
+        self.texts.append(text)
+
+
+@case
+def test_modal_bake_driven_by_timer():
+    """The interactive (non-blocking) bake path, with a fake window and timer events."""
+    ops_mod = sys.modules[addon_module() + ".operators"]
+    cls = ops_mod.FLIP_OT_bake
+    set_binary(fake_flip())
+    scene_json = os.path.join(TMP, "scene_ok.json")
+    open(scene_json, "w").write('{"name": "ok"}')
+    out = os.path.join(TMP, "bake_modal")
+    wm, ws = FakeWM(), FakeWorkspace()
+    ctx = FakeContext(window="WINDOW", window_manager=wm, workspace=ws)
+    reports = []
+
+    class Self:  # stands in for the operator instance (properties + bound methods)
+        scene_path = scene_json
+        output_dir = out
+        frames = 4
+        blocking = False
+        import_result = True
+        display_mode = "POINTS"
+        _job = None
+        _timer = None
+
+        def report(self, kind, msg):
+            reports.append((set(kind), msg))
+
+    me = Self()
+    for name in ("_resolve", "_stop_ui", "_finish", "modal", "execute"):
+        setattr(me, name, getattr(cls, name).__get__(me))
+    n_objects = len(bpy.data.objects)
+    os.environ["FAKE_FLIP_DELAY"] = "0.2"
+    try:
+        eq(me.execute(ctx), {"RUNNING_MODAL"}, "execute starts the bake and returns at once")
+        check(me._job.poll() is None, "process still running after execute")
+        result = None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            result = me.modal(ctx, type("E", (), {"type": "TIMER"})())
+            if result != {"PASS_THROUGH"}:
+                break
+            time.sleep(0.1)
+    finally:
+        os.environ.pop("FAKE_FLIP_DELAY", None)
+    eq(result, {"FINISHED"}, "modal finishes")
+    check(any(t and "frame" in t and "/ 4" in t for t in ws.texts),
+          "status bar progress: %r" % ws.texts[-3:])
+    check(ws.texts[-1] is None, "status bar cleared")
+    check("timer_remove" in wm.calls and "progress_end" in wm.calls, "timer/progress cleaned up")
+    check(any(isinstance(c, tuple) and c[1] > 0 for c in wm.calls), "progress updates")
+    eq(len(bpy.data.objects), n_objects + 1, "bake result imported")
+    check(any("Imported" in m for _k, m in reports), "import reported: %r" % reports)
+    # Esc cancels a running bake
+    os.environ["FAKE_FLIP_DELAY"] = "2"
+    try:
+        me._job = None
+        me.output_dir = os.path.join(TMP, "bake_modal_cancel")
+        eq(me.execute(ctx), {"RUNNING_MODAL"}, "second bake starts")
+        job = me._job
+        eq(me.modal(ctx, type("E", (), {"type": "ESC"})()), {"CANCELLED"}, "Esc cancels")
+        check(job.returncode is not None, "process ended on cancel")
+        check(any("cancelled" in m for _k, m in reports), "cancel reported")
+    finally:
+        os.environ.pop("FAKE_FLIP_DELAY", None)
+    bpy.data.objects.remove(bpy.context.view_layer.objects.active)
+
+
+@case
+def test_motion_blur_uses_velocity():
+    """Cycles motion blur of the points follows the velocity attribute."""
+    c = STATE["cache"]
+    ply_mod = sys.modules[addon_module() + ".io.ply"]
+    scene = new_scene()
+    setup_render(scene, 32)
+    imgs = []
+    for speed in (0.0, 30.0):
+        d = os.path.join(TMP, "cache_blur_%d" % speed)
+        os.makedirs(os.path.join(d, "points"))
+        n = 60
+        co = array.array("f", [v for i in range(n) for v in (0.1 + 0.01 * i, 0.3, 0.2)])
+        vel = array.array("f", [v for i in range(n) for v in (0.0, 0.0, speed)])
+        ply_mod.write_points(os.path.join(d, "points", "frame_000001.ply"), co, vel, range(n))
+        man = {"format": "flip-cache", "version": 1, "fps": 30.0, "frame_start": 1,
+               "frame_end": 1, "particle_radius": 0.02, "complete": True,
+               "frames": [{"frame": 1, "points": "points/frame_000001.ply", "count": n}]}
+        json.dump(man, open(os.path.join(d, "cache.json"), "w"))
+        for o in list(bpy.data.objects):
+            if o.type == "MESH":
+                bpy.data.objects.remove(o)
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"),
+                                           set_scene_range=False), {"FINISHED"}, "import")
+        scene.render.use_motion_blur = True
+        setup_render(scene, 32)  # material of the new import
+        scene.frame_set(1)
+        imgs.append(render_pixels(scene, os.path.join(TMP, "render", "blur_%d.png" % speed)))
+    # control: the same moving points without motion blur render like the static ones
+    scene.render.use_motion_blur = False
+    still = render_pixels(scene, os.path.join(TMP, "render", "noblur.png"))
+    control = sum(abs(a - b) for a, b in zip(imgs[0], still))
+    check(control < 1e-3, "without motion blur velocity should not matter (diff %g)" % control)
+    diff = sum(abs(a - b) for a, b in zip(imgs[0], imgs[1]))
+    print("  motion blur pixel difference %.3f; sums %.3f %.3f" % (diff, sum(imgs[0]), sum(imgs[1])))
+    check(diff > 0.05, "velocity did not change the motion-blurred render (diff %g)" % diff)
 
 
 @case
