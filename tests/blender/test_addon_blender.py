@@ -477,6 +477,14 @@ def test_headless_render_command():
         check(os.path.isfile(os.path.join(TMP, "headless", "frame_%04d.png" % f)),
               "headless frame %d missing; log: %s" % (f, log[-1500:]))
     check("loaded frame 3 of" in log, "frame 3 not loaded during the headless render: " + log[-1500:])
+    # one frame with -f
+    cmd = [exe, "-b", path, "--python", os.path.join(ROOT, "blender_addon", "headless.py"),
+           "-o", out, "-f", "4"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    log = p.stdout + p.stderr
+    check(p.returncode == 0 and os.path.isfile(os.path.join(TMP, "headless", "frame_0004.png")),
+          "headless -f 4 failed: " + log[-1500:])
+    check("loaded frame 4 of" in log, "frame 4 not loaded for -f 4: " + log[-1500:])
 
 
 @case
