@@ -156,7 +156,11 @@ def fill_surface(mesh, frame):
         _set_positions(mesh, frame.co)
         if frame.triangle_count:
             mesh.loops.add(len(frame.indices))
-            mesh.loops.foreach_set("vertex_index", frame.indices)
+            corner = mesh.attributes.get(".corner_vert")  # 4.0+: a plain copy, 100x faster
+            if corner is not None and corner.data_type == "INT":
+                corner.data.foreach_set("value", frame.indices)
+            else:
+                mesh.loops.foreach_set("vertex_index", frame.indices)
             mesh.polygons.add(frame.triangle_count)
             mesh.polygons.foreach_set("loop_start", frame.loop_start)
             if not bpy.types.MeshPolygon.bl_rna.properties["loop_total"].is_readonly:

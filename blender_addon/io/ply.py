@@ -409,13 +409,11 @@ def read_mesh(path, data=None):
     vbody = memoryview(data)[header.length : header.length + vbytes]
     rec = vert.record_size
     n = vert.count
-    out.co = _interleave([_column(vbody, rec, n, vert.property(c), swap, 1, "f") for c in "xyz"], "f")
+    out.co = _vector(vbody, rec, n, [vert.property(c) for c in "xyz"], swap, 1)
     if all(vert.property(c) is not None for c in ("nx", "ny", "nz")):
-        out.normals = _interleave([_column(vbody, rec, n, vert.property(c), swap, 1, "f")
-                                   for c in ("nx", "ny", "nz")], "f")
+        out.normals = _vector(vbody, rec, n, [vert.property(c) for c in ("nx", "ny", "nz")], swap, 1)
     if all(vert.property(c) is not None for c in ("vx", "vy", "vz")):
-        out.velocity = _interleave([_column(vbody, rec, n, vert.property(c), swap, 1, "f")
-                                    for c in ("vx", "vy", "vz")], "f")
+        out.velocity = _vector(vbody, rec, n, [vert.property(c) for c in ("vx", "vy", "vz")], swap, 1)
     fstart = header.length + vbytes
     if face is None or face.count == 0:
         _check_size(path, data, header, vbytes, "%d vertices and no faces" % n)
@@ -439,11 +437,9 @@ def read_mesh(path, data=None):
     if counts_ok:
         # all triangles: fixed 13-byte (uchar + 3 uint) records, strided copies
         _check_size(path, data, header, vbytes + tri_bytes, "%d vertices and %d triangles" % (n, m))
-        cols = [_column(fbody, tri_rec, m, _FakeProp(csize + k * isize, isize, icode), swap, 1, "i")
-                for k in range(3)]
-        out.indices = _interleave(cols, "i")
+        out.indices = _triangle_indices(fbody, tri_rec, m, csize, isize, icode, swap)
         out.loop_total = array.array("i", [3]) * m
-        out.loop_start = array.array("i", range(0, 3 * m, 3))
+        out.loop_start = _loop_starts(m)
         out.triangle_count = m
     else:
         # general polygons (never written by flip): walk the faces one by one
@@ -470,10 +466,42 @@ def read_mesh(path, data=None):
         out.indices, out.loop_start, out.loop_total = idx, starts, totals
         out.triangle_count = m
     if len(out.indices):
-        lo, hi = min(out.indices), max(out.indices)
+        if _np is not None:
+            arr = _np.frombuffer(out.indices, dtype=_np.int32)
+            lo, hi = int(arr.min()), int(arr.max())
+        else:  # one pass: as unsigned, a negative index is huge too
+            lo, hi = 0, max(memoryview(out.indices).cast("B").cast("I"))
         if lo < 0 or hi >= n:
             raise PlyError("%s: face vertex index out of range (0..%d): %d..%d" % (path, n - 1, lo, hi))
     return out
+
+
+_LOOP_STARTS = array.array("i")
+
+
+def _loop_starts(m):
+    """[0, 3, 6, ...] of length m, sliced from a cached array (grown when needed)."""
+    global _LOOP_STARTS
+    if len(_LOOP_STARTS) < m:
+        _LOOP_STARTS = array.array("i", range(0, 3 * max(m, 2 * len(_LOOP_STARTS)), 3))
+    return _LOOP_STARTS[:m]
+
+
+def _triangle_indices(fbody, rec, m, csize, isize, icode, swap):
+    """3 indices per fixed-size face record -> int32 array, by strided byte copies
+    (the 12 index bytes of a uchar+3*uint record are copied as they are)."""
+    if isize == 4 and not swap:
+        raw = bytearray(12 * m)
+        dst = memoryview(raw)
+        src = fbody[: rec * m]
+        for k in range(12):
+            dst[k::12] = src[csize + k :: rec]
+        out = array.array("i")
+        out.frombytes(bytes(raw))  # uint -> int: same bits below 2**31
+        return out
+    cols = [_column(fbody, rec, m, _FakeProp(csize + k * isize, isize, icode), swap, 1, "i")
+            for k in range(3)]
+    return _interleave(cols, "i")
 
 
 class _FakeProp:
