@@ -134,12 +134,13 @@ def register():
     for name, fn in _HANDLERS:
         _add(name, fn)
     # an add-on enabled after the file was loaded (e.g. blender -b f.blend --python ...)
-    bpy.app.timers.register(_initial_load, first_interval=0.0) if not bpy.app.background else None
     if bpy.app.background:
         try:
             _initial_load()
         except Exception as exc:  # restricted context at startup
             print("flip: initial load skipped:", exc)
+    else:  # the UI may still be starting: load from a timer
+        bpy.app.timers.register(_initial_load, first_interval=0.0)
 
 
 def _initial_load():

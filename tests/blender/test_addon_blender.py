@@ -346,8 +346,13 @@ def test_save_reopen_relative():
     eq(len(obj.data.vertices), make_cache.point_count(4, 500), "loaded from the moved copy")
     scene.frame_set(1)
     compare_to_ply(obj, os.path.join(moved, "cache_a", "points/frame_000001.ply"))
-    # reopen the original: loads again
+    # reopen the original: loads again, and load_post puts back a removed frame handler
+    for h in [h for h in bpy.app.handlers.frame_change_pre
+              if getattr(h, "__name__", "") == "flip_frame_change_pre"]:
+        bpy.app.handlers.frame_change_pre.remove(h)
     bpy.ops.wm.open_mainfile(filepath=path)
+    check(any(getattr(h, "__name__", "") == "flip_frame_change_pre"
+              for h in bpy.app.handlers.frame_change_pre), "load_post did not re-register")
     obj = STATE["obj"] = bpy.data.objects[name]
     bpy.context.scene.frame_set(3)
     eq(len(obj.data.vertices), make_cache.point_count(3, 500), "original reopened")
@@ -919,6 +924,21 @@ def test_node_mode():
         me = obj.evaluated_get(dg).to_mesh()
         eq((len(me.vertices), len(me.polygons)), (6, 8), "node-mode surface")
         obj.evaluated_get(dg).to_mesh_clear()
+        # save, reopen: the node tree still loads the frames (no handler in the list)
+        s.display_mode = "POINTS"
+        name = obj.name
+        path = os.path.join(TMP, "blend", "nodes.blend")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        for h in [h for h in bpy.app.handlers.frame_change_pre
+                  if getattr(h, "__name__", "") == "flip_frame_change_pre"]:
+            bpy.app.handlers.frame_change_pre.remove(h)
+        obj = bpy.data.objects[name]
+        bpy.context.scene.frame_set(4)
+        dg = bpy.context.evaluated_depsgraph_get()
+        geo = obj.evaluated_get(dg).evaluated_geometry()
+        eq(len(geo.pointcloud.points), make_cache.point_count(4, 500), "node mode after reopen")
     finally:
         for h in handlers:
             bpy.app.handlers.frame_change_pre.append(h)
@@ -939,6 +959,26 @@ def test_real_engine_cache():
         eq(obj.flip_cache.loaded_frame, fr["frame"], "engine cache frame")
         eq(len(obj.data.vertices), fr["count"], "engine cache count, frame %d" % fr["frame"])
         compare_to_ply(obj, os.path.join(d, fr["points"]))
+
+
+@case
+def test_bake_real_engine():
+    exe = os.environ.get("FLIP_TEST_BIN")
+    if not exe:
+        raise Skip("FLIP_TEST_BIN not set: no engine binary to bake with")
+    scene_json = os.path.join(ROOT, "samples", "dam_break", "scene.json")
+    out = os.path.join(TMP, "bake_real")
+    new_scene()
+    set_binary(exe)
+    try:
+        r = bpy.ops.flip.bake(scene_path=scene_json, output_dir=out, frames=1, blocking=True)
+    finally:
+        set_binary(fake_flip())
+    eq(r, {"FINISHED"}, "real bake")
+    m = json.load(open(os.path.join(out, "cache.json")))
+    obj = bpy.context.object
+    eq(len(obj.data.vertices), m["frames"][0]["count"], "real bake count")
+    compare_to_ply(obj, os.path.join(out, m["frames"][0]["points"]))
 
 
 @case
