@@ -278,9 +278,11 @@ def water_material():
     if mat is not None:
         return mat
     mat = bpy.data.materials.new(MATERIAL_NAME)
-    mat.use_nodes = True
+    if mat.node_tree is None:  # Blender < 5.0 (5.0 deprecates use_nodes: always on)
+        mat.use_nodes = True
     mat.diffuse_color = (0.2, 0.45, 0.8, 1.0)
-    bsdf = next((n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+    nodes = mat.node_tree.nodes if mat.node_tree is not None else ()
+    bsdf = next((n for n in nodes if n.type == "BSDF_PRINCIPLED"), None)
     if bsdf is not None:
         for names, value in (
             (("Base Color",), (0.55, 0.75, 0.95, 1.0)),
@@ -456,15 +458,15 @@ def build_node_tree(obj):
     ng.links.new(comb.outputs[0], st.inputs["Value"])
     geo = st.outputs["Geometry"]
     if kind == "points":
-        na = ng.nodes.new("GeometryNodeInputNamedAttribute")
-        na.data_type = "FLOAT"
-        na.inputs["Name"].default_value = "id"
+        # Blender's PLY reader drops the uint `id` property; the cache format stores
+        # particles in id order with ids 0..count-1, so the id is the point index
+        na = ng.nodes.new("GeometryNodeInputIndex")
         sti = ng.nodes.new("GeometryNodeStoreNamedAttribute")
         sti.data_type = "INT"
         sti.domain = "POINT"
         sti.inputs["Name"].default_value = "id"
         ng.links.new(geo, sti.inputs["Geometry"])
-        ng.links.new(na.outputs["Attribute"], sti.inputs["Value"])
+        ng.links.new(na.outputs[0], sti.inputs["Value"])
         geo = sti.outputs["Geometry"]
     if hasattr(bpy.types, "GeometryNodeRemoveAttribute"):
         for name in ("vx", "vy", "vz", "nx", "ny", "nz"):

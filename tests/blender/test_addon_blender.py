@@ -903,6 +903,9 @@ def test_node_mode():
                 eq(tuple(vel[3 * i:3 * i + 3]), rows[i][3:6], "node-mode velocity %d" % i)
             ida = pc.attributes.get("id")
             check(ida is not None and ida.data_type == "INT", "node-mode id attribute")
+            ids = array.array("i", bytes(4 * len(pc.points)))
+            ida.data.foreach_get("value", ids)
+            eq(list(ids), [r[6] for r in rows], "node-mode ids")
         s = obj.flip_cache
         s.hold_end = False
         scene.frame_set(9)
