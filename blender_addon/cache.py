@@ -4,6 +4,7 @@ No per-vertex Python loops: the io readers return flat buffers that go
 straight into ``foreach_set``.
 """
 
+import itertools
 import os
 import time
 
@@ -22,6 +23,7 @@ MATERIAL_NAME = "FLIP Water"
 _loaded = {}
 # absolute cache.json path -> (mtime_ns, size, Manifest)
 _manifests = {}
+_serials = itertools.count(1)
 # set while an animation render runs (render_init .. render_complete/cancel)
 rendering = False
 
@@ -98,6 +100,7 @@ def get_manifest(directory):
         m = mf.load(path)
     except mf.ManifestError as exc:
         raise CacheError(str(exc))
+    m.serial = next(_serials)
     _manifests[path] = (st.st_mtime_ns, st.st_size, m)
     return m
 
@@ -187,8 +190,8 @@ def load_into(obj, scene_frame, force=False):
     m = get_manifest(directory)
     cf = cache_frame_for(s, m, scene_frame)
     step = s.preview_step if (s.use_preview and not rendering and s.display_mode == "POINTS") else 1
-    key = (directory, m.path, cf, s.display_mode, step,
-           None if cf is None else m.frames[cf].count if cf in m.frames else None)
+    # the serial changes whenever cache.json is re-read (rewritten by a bake): reload then
+    key = (directory, m.serial, cf, s.display_mode, step)
     ptr = mesh.as_pointer()
     if not force and _loaded.get(ptr) == key:
         return cf

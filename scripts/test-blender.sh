@@ -9,7 +9,7 @@
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-VENV="$ROOT/.venv-bpy"
+VENV="${FLIP_BPY_VENV:-$ROOT/.venv-bpy}"
 export PYTHONDONTWRITEBYTECODE=1
 LOG_DIR="$(mktemp -d "${TMPDIR:-/tmp}/flip-test-blender.XXXXXX")"
 trap 'rm -rf "$LOG_DIR"' EXIT

@@ -228,6 +228,35 @@ def test_frame_set_loads_frame():
 
 
 @case
+def test_follows_rewritten_cache():
+    """A bake rewriting the cache (manifest rewritten) makes the shown frame reload."""
+    d = os.path.join(TMP, "cache_rebake")
+    make_cache.make_cache(d, frames=2, count=60)
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json")), {"FINISHED"},
+       "import")
+    obj = bpy.context.object
+    ply_mod = sys.modules[addon_module() + ".io.ply"]
+    n = make_cache.point_count(2, 60)
+    f2 = os.path.join(d, "points", "frame_000002.ply")
+    co = array.array("f", [5.0 + 0.001 * i for i in range(3 * n)])
+    ply_mod.write_points(f2, co, array.array("f", bytes(12 * n)), range(n))
+    scene.frame_set(2)
+    co_now, _v, _i = mesh_values(obj.data)
+    check(co_now[0] != 5.0, "no reload while cache.json is unchanged (frame cache works)")
+    mpath = os.path.join(d, "cache.json")
+    data = open(mpath, "rb").read()
+    open(mpath, "wb").write(data)
+    st = os.stat(mpath)
+    os.utime(mpath, ns=(st.st_atime_ns, st.st_mtime_ns + 2_000_000_000))
+    scene.frame_set(2)
+    compare_to_ply(obj, f2)
+    bpy.data.objects.remove(obj)
+    bpy.context.view_layer.objects.active = cache_obj()
+
+
+@case
 def test_offset_speed_hold():
     obj = cache_obj()
     s = obj.flip_cache
