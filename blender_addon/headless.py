@@ -1,16 +1,27 @@
-"""Enable the FLIP add-on in a headless Blender, then let Blender's own arguments render.
+"""Headless use of the FLIP add-on.
 
-    blender -b scene.blend --python blender_addon/headless.py -o //render/frame_#### -a
+1. Render a .blend that holds a FLIP cache object: enable the add-on, then let
+   Blender's own arguments render (Blender runs its arguments in order: it loads
+   the file, runs this script, then renders):
 
-Blender runs arguments in order: it loads scene.blend, runs this script (which
-enables the add-on when it is not enabled yet, so its frame handler is
-registered and the current frame is loaded), then renders the animation with
-`-a` (or one frame with `-f N`): the handler loads each frame's cache before
-it is rendered.  Not needed when the add-on is installed and enabled in the
-saved preferences, nor for objects that use the Geometry Nodes loading mode.
+       blender -b scene.blend --python blender_addon/headless.py -o //render/frame_#### -a
+       blender -b scene.blend --python blender_addon/headless.py -f 12
+
+2. Render a cache without any .blend: import it into an empty scene with a
+   camera framing the domain, a sun and a floor, then render the animation:
+
+       blender -b --factory-startup --python blender_addon/headless.py -- \\
+           --cache OUT_DIR --output /tmp/render/frame_#### --frames 1-60 \\
+           --resolution 960x540 --samples 32 [--surface] [--motion-blur] [--denoise] \\
+           [--save scene.blend] --render
+
+The add-on is enabled from the installed copy (legacy `flip_fluid` or the
+extension) when there is one, else from the folder this script sits in.
 """
 
+import argparse
 import importlib
+import json
 import os
 import sys
 
@@ -38,4 +49,95 @@ def enable():
     return here
 
 
+def _parse(argv):
+    ap = argparse.ArgumentParser(prog="blender -b --python headless.py --",
+                                 description="Import a flip cache and render it.")
+    ap.add_argument("--cache", required=True, help="cache folder (holding cache.json)")
+    ap.add_argument("--surface", action="store_true", help="show the meshed surface")
+    ap.add_argument("--output", default="//render/frame_####", help="render output path")
+    ap.add_argument("--frames", default=None, help="A-B (default: the whole cache)")
+    ap.add_argument("--resolution", default="960x540", help="WxH")
+    ap.add_argument("--samples", type=int, default=32)
+    ap.add_argument("--motion-blur", action="store_true")
+    ap.add_argument("--denoise", action="store_true",
+                    help="Cycles denoising (needs a Blender built with OpenImageDenoise; "
+                         "Debian's 3.4 is not)")
+    ap.add_argument("--save", default=None, help="save the scene to this .blend")
+    ap.add_argument("--render", action="store_true", help="render the animation")
+    return ap.parse_args(argv)
+
+
+def build_scene(args):
+    """Import the cache into the current (emptied) scene and set up a render."""
+    from mathutils import Vector
+
+    scene = bpy.context.scene
+    for obj in list(scene.objects):
+        bpy.data.objects.remove(obj)
+    r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(os.path.abspath(args.cache),
+                                                             "cache.json"),
+                                        display_mode="SURFACE" if args.surface else "POINTS")
+    if r != {"FINISHED"}:
+        raise RuntimeError("import of %s failed" % args.cache)
+    obj = bpy.context.object
+    with open(os.path.join(args.cache, "cache.json")) as f:
+        dom = json.load(f).get("domain") or {}
+    lo = Vector(dom.get("min", (0.0, 0.0, 0.0)))
+    hi = Vector(dom.get("max", (1.0, 1.0, 1.0)))
+    size = hi - lo
+    centre = (lo + hi) / 2
+    # camera: in front (-Y) and above, looking at the domain centre
+    cam = bpy.data.objects.new("FLIP Camera", bpy.data.cameras.new("FLIP Camera"))
+    scene.collection.objects.link(cam)
+    extent = max(size.x, size.y, size.z, 1e-3)
+    cam.location = centre + Vector((0.35 * extent, -1.6 * extent, 0.9 * extent))
+    cam.rotation_euler = (centre - cam.location).to_track_quat("-Z", "Y").to_euler()
+    cam.data.lens = 30
+    scene.camera = cam
+    sun = bpy.data.objects.new("FLIP Sun", bpy.data.lights.new("FLIP Sun", "SUN"))
+    sun.data.energy = 3.0
+    sun.rotation_euler = (0.6, 0.2, 0.4)
+    scene.collection.objects.link(sun)
+    floor_me = bpy.data.meshes.new("FLIP Floor")
+    floor_me.from_pydata([(lo.x, lo.y, lo.z), (hi.x, lo.y, lo.z), (hi.x, hi.y, lo.z),
+                          (lo.x, hi.y, lo.z)], [], [(0, 1, 2, 3)])
+    floor = bpy.data.objects.new("FLIP Floor", floor_me)
+    scene.collection.objects.link(floor)
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("FLIP World")
+    scene.world.color = (0.4, 0.45, 0.5)
+    w, _, h = args.resolution.partition("x")
+    scene.render.resolution_x, scene.render.resolution_y = int(w), int(h)
+    scene.render.resolution_percentage = 100
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = args.samples
+    scene.cycles.device = "CPU"
+    scene.cycles.use_denoising = args.denoise
+    scene.render.use_motion_blur = args.motion_blur
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.filepath = args.output
+    if args.frames:
+        a, _, b = args.frames.partition("-")
+        scene.frame_start, scene.frame_end = int(a), int(b or a)
+    return obj
+
+
+def main(argv):
+    args = _parse(argv)
+    build_scene(args)
+    if args.save:
+        path = os.path.abspath(args.save)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+    if args.render:
+        bpy.ops.render.render(animation=True)
+    return 0
+
+
 print("flip: add-on:", enable(), flush=True)
+if __name__ == "__main__" and "--" in sys.argv:
+    try:
+        main(sys.argv[sys.argv.index("--") + 1:])
+    except (RuntimeError, OSError, ValueError) as exc:  # operator reports arrive as RuntimeError
+        print("flip: error:", exc, file=sys.stderr, flush=True)
+        sys.exit(1)

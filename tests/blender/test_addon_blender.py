@@ -1052,6 +1052,41 @@ def test_load_time_1m_points():
     check(min(times) < 2.0, "1M-point frame took %.2f s" % min(times))
 
 
+@case
+def test_headless_cache_render():
+    """headless.py -- --cache DIR ... --render: a cache rendered without any .blend."""
+    script = os.path.join(ROOT, "blender_addon", "headless.py")
+    out = os.path.join(TMP, "headless_cache")
+    args = ["--cache", STATE["cache_a"], "--output", os.path.join(out, "f_####"), "--frames",
+            "2-3", "--resolution", "24x16", "--samples", "1", "--save",
+            os.path.join(out, "scene.blend"), "--render"]
+    exe = bpy.app.binary_path
+    if exe and os.path.isfile(exe) and "python" not in os.path.basename(exe).lower():
+        p = subprocess.run([exe, "-b", "--factory-startup", "--python", script, "--"] + args,
+                           capture_output=True, text=True, timeout=120,
+                           env=dict(os.environ, FLIP_DEBUG="1"))
+        log = p.stdout + p.stderr
+        check(p.returncode == 0, "headless --cache failed (%d): %s" % (p.returncode, log[-1500:]))
+        check("loaded frame 3 of" in log, "frame 3 not loaded: " + log[-1500:])
+        # a bad cache path is an error exit, not a traceback
+        p = subprocess.run([exe, "-b", "--factory-startup", "--python", script, "--", "--cache",
+                            os.path.join(TMP, "nope")], capture_output=True, text=True,
+                           timeout=60)
+        check(p.returncode == 1 and "cache manifest not found" in p.stdout + p.stderr,
+              "bad cache: rc %d %s" % (p.returncode, (p.stdout + p.stderr)[-500:]))
+    else:  # bpy module: run the script in this process
+        import runpy
+        saved = sys.argv
+        sys.argv = ["headless.py", "--"] + args
+        try:
+            runpy.run_path(script, run_name="__main__")
+        finally:
+            sys.argv = saved
+    for f in (2, 3):
+        check(os.path.isfile(os.path.join(out, "f_%04d.png" % f)), "frame %d image" % f)
+    check(os.path.isfile(os.path.join(out, "scene.blend")), "saved scene")
+
+
 def main():
     passed = failed = skipped = 0
     print("=== %s (%s) ===" % (TAG, "numpy" if _has_numpy() else "no numpy"), flush=True)
