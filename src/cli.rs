@@ -1,7 +1,14 @@
 //! The `flip` command line: raw arguments to checked settings, then the
 //! library. Each subcommand's arguments live beside the code they drive.
 
-use clap::{Parser, Subcommand};
+use crate::bake::{self, BakeOptions};
+use crate::gpu::GpuContext;
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(Parser, Debug)]
 #[command(name = "flip", version, about = "GPU FLIP fluid engine: bake JSON scenes into a Blender-ready cache")]
@@ -12,10 +19,121 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Simulate a scene and write its cache (cache.json + points/frame_NNNNNN.ply).
+    Bake(BakeArgs),
+    /// Print the GPU adapter the engine would use, and its limits.
+    Gpu,
+}
+
+#[derive(Args, Debug)]
+pub struct BakeArgs {
+    /// Scene file (JSON, see docs/scene-format.md).
+    pub scene: PathBuf,
+    /// Output cache folder.
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// Number of frames to write (overrides output.frames).
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// Write into a non-empty folder that is not a cache.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// One line of figures per frame and a summary at the end.
+    #[arg(long)]
+    pub stats: bool,
 }
 
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Bake(a) => run_bake(a),
+        Command::Gpu => run_gpu(),
+    }
+}
+
+fn run_gpu() -> anyhow::Result<()> {
+    let gpu = GpuContext::new()?;
+    println!("adapter: {}", gpu.describe());
+    println!("timestamp queries: {}", if gpu.timestamps { "yes" } else { "no" });
+    println!(
+        "limits: max_buffer_size {} MiB, max_storage_buffer_binding_size {} MiB, storage buffers per stage {}",
+        gpu.limits.max_buffer_size >> 20,
+        gpu.limits.max_storage_buffer_binding_size >> 20,
+        gpu.limits.max_storage_buffers_per_shader_stage
+    );
+    Ok(())
+}
+
+fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
+    let prep = bake::prepare(&a.scene)?;
+    let gpu = GpuContext::new()?;
+    let frames = a.frames.unwrap_or(prep.scene.output.frames);
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C while finishing a frame kills the process as usual.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    let bar = if a.quiet || a.stats {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(frames as u64);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} frame {pos}/{len} [{bar:30}] {elapsed} ETA {eta} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    };
+    if a.stats {
+        println!("adapter: {}", gpu.describe());
+        println!(
+            "grid {}x{}x{} cells, cell {} m, solid cells {}",
+            prep.solids.grid.dims[0], prep.solids.grid.dims[1], prep.solids.grid.dims[2], prep.solids.grid.cell_size,
+            prep.solids.solid_count()
+        );
+        println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
+    }
+    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force };
+    let result = bake::bake(&gpu, &prep, &opts, &stop, |r| {
+        let e = &r.entry;
+        bar.set_position(e.frame as u64);
+        bar.set_message(format!("{} substeps, {} pressure its", e.substeps, r.pressure_iterations_total));
+        if a.stats {
+            println!(
+                "{:5} {:9.4} {:9} {:8} {:11.3e} {:10.4} {:10.6} {:9.1}",
+                e.frame, e.time, e.substeps, e.pressure_iterations, e.pressure_residual, e.max_speed, e.fluid_volume,
+                r.wall_seconds * 1000.0
+            );
+        }
+    });
+    bar.finish_and_clear();
+    match result {
+        Ok(s) => {
+            if !a.quiet {
+                println!(
+                    "baked {} frames of {} particles into {} in {:.2} s ({:.3e} particle-steps/s, {} substeps) on {}",
+                    s.frames,
+                    s.particles,
+                    a.out.display(),
+                    s.wall_seconds,
+                    s.particle_steps as f64 / s.wall_seconds.max(1e-9),
+                    s.substeps,
+                    s.adapter
+                );
+            }
+            Ok(())
+        }
+        Err(crate::Error::Interrupted) => {
+            anyhow::bail!("interrupted: the cache in {} holds every frame finished so far (complete: false)", a.out.display())
+        }
+        Err(e) => Err(e).with_context(|| format!("baking {}", a.scene.display())),
     }
 }

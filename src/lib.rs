@@ -1,6 +1,7 @@
 //! GPU FLIP fluid engine. The pipeline, in module order:
 //! scene -> collision -> sim (GPU passes) -> cache -> mesh -> inspect / flood.
 
+pub mod bake;
 pub mod cache;
 pub mod cli;
 pub mod collision;
@@ -9,3 +10,5 @@ pub mod grid;
 pub mod scene;
 
 pub use error::{Error, Result};
+pub mod gpu;
+pub mod sim;

@@ -36,6 +36,11 @@ def main():
         print("error: %s exists (use --force)" % a.out, file=sys.stderr)
         return 2
 
+    pidfile = os.environ.get("FAKE_FLIP_PIDFILE")
+    if pidfile:
+        with open(pidfile, "w") as f:
+            f.write(str(os.getpid()))
+
     def progress(f, n):
         print("frame %d/%d" % (f, n), file=sys.stderr, flush=True)
 

@@ -1,0 +1,130 @@
+// Shared by every kernel (prepended by the Rust side; WGSL has no include).
+// Layout: binding 0 of group 0 is always the simulation parameters; the
+// kernel's own buffers follow at bindings 1.. of the same group.
+//
+// Grids, x fastest:
+//   cells: nx * ny * nz values at cell centres (pressure, types, sdf)
+//   faces: the three MAC face grids back to back in one array:
+//          u (nx+1, ny, nz) at offset 0, v (nx, ny+1, nz) at face_off.x,
+//          w (nx, ny, nz+1) at face_off.y; face_off.z is the total.
+
+struct Params {
+    origin: vec4<f32>,      // xyz: world position of the grid corner
+    gravity: vec4<f32>,     // xyz: m/s^2
+    dims: vec4<u32>,        // nx, ny, nz, particle count
+    face_off: vec4<u32>,    // start of v, start of w, face count, cell count
+    h: f32,                 // cell size
+    inv_h: f32,
+    dt: f32,                // substep
+    flip_ratio: f32,
+    density_correction: f32,
+    rest_density: f32,      // particles per cell
+    fixed_scale: f32,       // fixed-point scale of the P2G atomics
+    collision_margin: f32,  // metres kept between particles and solids
+};
+
+@group(0) @binding(0) var<uniform> P: Params;
+
+const WG: u32 = 64u;
+const AIR: u32 = 0u;
+const FLUID: u32 = 1u;
+const SOLID: u32 = 2u;
+
+// 1D thread index over a 2D dispatch (65535 workgroups per dimension).
+fn thread_id(wg: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wg.y * nwg.x + wg.x) * WG + lid;
+}
+
+fn cell_count() -> u32 { return P.face_off.w; }
+fn face_count() -> u32 { return P.face_off.z; }
+
+fn cell_index(c: vec3<i32>) -> u32 {
+    let d = vec3<i32>(P.dims.xyz);
+    return u32(c.x + d.x * (c.y + d.y * c.z));
+}
+
+fn cell_inside(c: vec3<i32>) -> bool {
+    let d = vec3<i32>(P.dims.xyz);
+    return all(c >= vec3<i32>(0)) && all(c < d);
+}
+
+fn cell_decode(idx: u32) -> vec3<i32> {
+    let nx = P.dims.x;
+    let ny = P.dims.y;
+    return vec3<i32>(i32(idx % nx), i32((idx / nx) % ny), i32(idx / (nx * ny)));
+}
+
+// Dimensions of face grid `axis`.
+fn face_dims(axis: u32) -> vec3<i32> {
+    var d = vec3<i32>(P.dims.xyz);
+    d[axis] = d[axis] + 1;
+    return d;
+}
+
+fn face_offset(axis: u32) -> u32 {
+    if (axis == 0u) { return 0u; }
+    if (axis == 1u) { return P.face_off.x; }
+    return P.face_off.y;
+}
+
+fn face_index(axis: u32, c: vec3<i32>) -> u32 {
+    let d = face_dims(axis);
+    return face_offset(axis) + u32(c.x + d.x * (c.y + d.y * c.z));
+}
+
+fn face_inside(axis: u32, c: vec3<i32>) -> bool {
+    return all(c >= vec3<i32>(0)) && all(c < face_dims(axis));
+}
+
+// Axis and grid coordinates of a global face index.
+fn face_axis(f: u32) -> u32 {
+    if (f < P.face_off.x) { return 0u; }
+    if (f < P.face_off.y) { return 1u; }
+    return 2u;
+}
+
+fn face_decode(axis: u32, f: u32) -> vec3<i32> {
+    let l = f - face_offset(axis);
+    let d = vec3<u32>(face_dims(axis));
+    return vec3<i32>(i32(l % d.x), i32((l / d.x) % d.y), i32(l / (d.x * d.y)));
+}
+
+fn unit(axis: u32) -> vec3<i32> {
+    var e = vec3<i32>(0);
+    e[axis] = 1;
+    return e;
+}
+
+// Grid coordinates of world point x in the lattice of face grid `axis`
+// (faces sit at integer coordinates along `axis`, at half cells across it).
+fn face_lattice(axis: u32, x: vec3<f32>) -> vec3<f32> {
+    var g = (x - P.origin.xyz) * P.inv_h - vec3<f32>(0.5);
+    g[axis] = g[axis] + 0.5;
+    return g;
+}
+
+// Grid coordinates of x in the lattice of cell centres.
+fn cell_lattice(x: vec3<f32>) -> vec3<f32> {
+    return (x - P.origin.xyz) * P.inv_h - vec3<f32>(0.5);
+}
+
+fn cell_of(x: vec3<f32>) -> vec3<i32> {
+    let c = vec3<i32>(floor((x - P.origin.xyz) * P.inv_h));
+    return clamp(c, vec3<i32>(0), vec3<i32>(P.dims.xyz) - vec3<i32>(1));
+}
+
+// Corner `k` (0..7) offset of a trilinear stencil and its weight.
+fn corner(k: u32) -> vec3<i32> {
+    return vec3<i32>(i32(k & 1u), i32((k >> 1u) & 1u), i32((k >> 2u) & 1u));
+}
+
+fn corner_weight(k: u32, fr: vec3<f32>) -> f32 {
+    let o = vec3<f32>(corner(k));
+    let w = mix(vec3<f32>(1.0) - fr, fr, o);
+    return w.x * w.y * w.z;
+}
+
+// Float bits that order like the float for non-negative values, for atomicMax.
+fn ordered_bits(x: f32) -> u32 {
+    return bitcast<u32>(max(x, 0.0));
+}

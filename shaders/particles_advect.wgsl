@@ -1,0 +1,92 @@
+// Particle advection, the seed's leapfrog/midpoint scheme made second order
+// in time as well: the first stage reads the grid velocity at the start of
+// the substep (faces_old), the midpoint stage the average of start and end
+// (faces_old + faces) / 2, so a body in free fall lands exactly on
+// z0 - g t^2 / 2. Then collisions: particles are projected out of solids
+// along the distance-field gradient (normal velocity into the solid removed)
+// and kept inside the domain walls.
+
+@group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> faces: array<f32>;
+@group(0) @binding(4) var<storage, read> faces_old: array<f32>;
+@group(0) @binding(5) var<storage, read> sdf: array<f32>;
+@group(0) @binding(6) var<storage, read_write> reduce: array<atomic<u32>>;
+
+fn sample_faces(axis: u32, x: vec3<f32>, w_new: f32) -> f32 {
+    let d = vec3<f32>(face_dims(axis));
+    let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
+    let base = min(floor(g), d - vec3<f32>(2.0));
+    let fr = g - base;
+    var s = 0.0;
+    for (var k = 0u; k < 8u; k = k + 1u) {
+        let f = face_index(axis, vec3<i32>(base) + corner(k));
+        s = s + corner_weight(k, fr) * mix(faces_old[f], faces[f], w_new);
+    }
+    return s;
+}
+
+fn grid_velocity(x: vec3<f32>, w_new: f32) -> vec3<f32> {
+    return vec3<f32>(sample_faces(0u, x, w_new), sample_faces(1u, x, w_new), sample_faces(2u, x, w_new));
+}
+
+fn sample_sdf(x: vec3<f32>) -> f32 {
+    let d = vec3<f32>(P.dims.xyz);
+    let g = clamp(cell_lattice(x), vec3<f32>(0.0), d - vec3<f32>(1.0));
+    let base = min(floor(g), max(d - vec3<f32>(2.0), vec3<f32>(0.0)));
+    let fr = g - base;
+    var s = 0.0;
+    for (var k = 0u; k < 8u; k = k + 1u) {
+        let c = min(vec3<i32>(base) + corner(k), vec3<i32>(P.dims.xyz) - vec3<i32>(1));
+        s = s + corner_weight(k, fr) * sdf[cell_index(c)];
+    }
+    return s;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let p = thread_id(wg, nwg, lid);
+    if (p >= P.dims.w) { return; }
+    let x = pos[p].xyz;
+    var v = vel[p].xyz;
+    let k1 = grid_velocity(x, 0.0);
+    let xm = x + 0.5 * P.dt * k1;
+    let k2 = grid_velocity(xm, 0.5);
+    var xn = x + P.dt * k2;
+
+    let m = P.collision_margin;
+    let phi = sample_sdf(xn);
+    if (phi < m) {
+        let e = 0.25 * P.h;
+        let grad = vec3<f32>(
+            sample_sdf(xn + vec3<f32>(e, 0.0, 0.0)) - sample_sdf(xn - vec3<f32>(e, 0.0, 0.0)),
+            sample_sdf(xn + vec3<f32>(0.0, e, 0.0)) - sample_sdf(xn - vec3<f32>(0.0, e, 0.0)),
+            sample_sdf(xn + vec3<f32>(0.0, 0.0, e)) - sample_sdf(xn - vec3<f32>(0.0, 0.0, e)));
+        let len = length(grad);
+        if (len > 1.0e-12) {
+            let n = grad / len;
+            xn = xn + (m - phi) * n;
+            let vn = dot(v, n);
+            if (vn < 0.0) { v = v - vn * n; }
+        }
+    }
+
+    let lo = P.origin.xyz + vec3<f32>(m);
+    let hi = P.origin.xyz + vec3<f32>(P.dims.xyz) * P.h - vec3<f32>(m);
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        if (xn[a] < lo[a]) {
+            xn[a] = lo[a];
+            v[a] = max(v[a], 0.0);
+        }
+        if (xn[a] > hi[a]) {
+            xn[a] = hi[a];
+            v[a] = min(v[a], 0.0);
+        }
+    }
+    pos[p] = vec4<f32>(xn, 0.0);
+    vel[p] = vec4<f32>(v, 0.0);
+    let speed = length(v);
+    // NaN would compare false everywhere: report it as infinity.
+    atomicMax(&reduce[0], select(0x7f800000u, ordered_bits(speed), speed == speed));
+}

@@ -1,0 +1,33 @@
+// One Jacobi sweep (the seed's solver): q_new = (b + sum of fluid
+// neighbours' q) / (number of non-solid neighbours). Air cells hold q = 0.
+
+@group(0) @binding(1) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(2) var<storage, read> rhs: array<f32>;
+@group(0) @binding(3) var<storage, read> q_in: array<f32>;
+@group(0) @binding(4) var<storage, read_write> q_out: array<f32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    if (cell_type[i] != FLUID) {
+        q_out[i] = 0.0;
+        return;
+    }
+    let c = cell_decode(i);
+    var diag = 0.0;
+    var sum = rhs[i];
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        for (var s = -1; s <= 1; s = s + 2) {
+            let n = c + unit(a) * s;
+            if (!cell_inside(n)) { continue; }
+            let j = cell_index(n);
+            let t = cell_type[j];
+            if (t == SOLID) { continue; }
+            diag = diag + 1.0;
+            if (t == FLUID) { sum = sum + q_in[j]; }
+        }
+    }
+    q_out[i] = select(0.0, sum / diag, diag > 0.0);
+}

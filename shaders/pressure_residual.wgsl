@@ -1,0 +1,29 @@
+// max |b - A q| over fluid cells, for the solver's stopping test.
+
+@group(0) @binding(1) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(2) var<storage, read> rhs: array<f32>;
+@group(0) @binding(3) var<storage, read> q: array<f32>;
+@group(0) @binding(4) var<storage, read_write> reduce: array<atomic<u32>>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    if (cell_type[i] != FLUID) { return; }
+    let c = cell_decode(i);
+    var aq = 0.0;
+    let qi = q[i];
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        for (var s = -1; s <= 1; s = s + 2) {
+            let n = c + unit(a) * s;
+            if (!cell_inside(n)) { continue; }
+            let j = cell_index(n);
+            let t = cell_type[j];
+            if (t == SOLID) { continue; }
+            aq = aq + qi;
+            if (t == FLUID) { aq = aq - q[j]; }
+        }
+    }
+    atomicMax(&reduce[1], ordered_bits(abs(rhs[i] - aq)));
+}

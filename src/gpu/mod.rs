@@ -1,0 +1,9 @@
+//! wgpu plumbing shared by every pass: device set-up, kernels, readback.
+
+pub mod context;
+pub mod kernel;
+pub mod readback;
+pub mod shaders;
+
+pub use context::GpuContext;
+pub use kernel::{Binding, Kernel};

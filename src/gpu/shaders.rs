@@ -1,0 +1,30 @@
+//! WGSL sources, embedded at compile time. Every kernel is `common.wgsl`
+//! followed by its own file (WGSL has no include).
+
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+
+/// (name, source) of every kernel file, for pipelines and for validation.
+pub const KERNELS: &[(&str, &str)] = &[
+    ("p2g_scatter", include_str!("../../shaders/p2g_scatter.wgsl")),
+    ("p2g_normalize", include_str!("../../shaders/p2g_normalize.wgsl")),
+    ("cells_classify", include_str!("../../shaders/cells_classify.wgsl")),
+    ("faces_extrapolate", include_str!("../../shaders/faces_extrapolate.wgsl")),
+    ("forces_apply", include_str!("../../shaders/forces_apply.wgsl")),
+    ("boundary_enforce", include_str!("../../shaders/boundary_enforce.wgsl")),
+    ("pressure_rhs", include_str!("../../shaders/pressure_rhs.wgsl")),
+    ("pressure_jacobi", include_str!("../../shaders/pressure_jacobi.wgsl")),
+    ("pressure_residual", include_str!("../../shaders/pressure_residual.wgsl")),
+    ("pressure_apply", include_str!("../../shaders/pressure_apply.wgsl")),
+    ("g2p_gather", include_str!("../../shaders/g2p_gather.wgsl")),
+    ("particles_advect", include_str!("../../shaders/particles_advect.wgsl")),
+];
+
+/// Full source of kernel `name` (common prelude included).
+pub fn source(name: &str) -> String {
+    let body = KERNELS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .unwrap_or_else(|| panic!("unknown kernel {name}: add it to gpu::shaders::KERNELS"));
+    format!("{COMMON}\n{body}")
+}

@@ -1,0 +1,66 @@
+//! The uniform every kernel reads (mirrors `Params` in shaders/common.wgsl).
+
+use crate::grid::Grid;
+use crate::scene::Scene;
+use bytemuck::{Pod, Zeroable};
+
+/// Fixed-point scale of the P2G atomics: 2^18 keeps a weight's rounding error
+/// near 4e-6 while sums of a few dozen particles at 1000 m/s fit in an i32.
+pub const FIXED_SCALE: f32 = 262_144.0;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct Params {
+    pub origin: [f32; 4],
+    pub gravity: [f32; 4],
+    pub dims: [u32; 4],
+    pub face_off: [u32; 4],
+    pub h: f32,
+    pub inv_h: f32,
+    pub dt: f32,
+    pub flip_ratio: f32,
+    pub density_correction: f32,
+    pub rest_density: f32,
+    pub fixed_scale: f32,
+    pub collision_margin: f32,
+}
+
+/// Face counts of the three MAC grids.
+pub fn face_counts(dims: [u32; 3]) -> [u32; 3] {
+    let [nx, ny, nz] = dims;
+    [(nx + 1) * ny * nz, nx * (ny + 1) * nz, nx * ny * (nz + 1)]
+}
+
+impl Params {
+    pub fn new(scene: &Scene, grid: &Grid, particles: u32) -> Params {
+        let [nu, nv, nw] = face_counts(grid.dims);
+        let h = grid.cell_size as f32;
+        let g = scene.physics.gravity;
+        Params {
+            origin: [grid.origin[0] as f32, grid.origin[1] as f32, grid.origin[2] as f32, 0.0],
+            gravity: [g[0] as f32, g[1] as f32, g[2] as f32, 0.0],
+            dims: [grid.dims[0], grid.dims[1], grid.dims[2], particles],
+            face_off: [nu, nu + nv, nu + nv + nw, grid.cell_count() as u32],
+            h,
+            inv_h: 1.0 / h,
+            dt: 0.0,
+            flip_ratio: scene.physics.flip_ratio as f32,
+            density_correction: scene.physics.density_correction as f32,
+            rest_density: scene.physics.particles_per_cell as f32,
+            fixed_scale: FIXED_SCALE,
+            collision_margin: 0.01 * h,
+        }
+    }
+
+    pub fn face_count(&self) -> u32 {
+        self.face_off[2]
+    }
+
+    pub fn cell_count(&self) -> u32 {
+        self.face_off[3]
+    }
+
+    pub fn particle_count(&self) -> u32 {
+        self.dims[3]
+    }
+}

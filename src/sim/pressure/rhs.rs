@@ -1,0 +1,22 @@
+//! Divergence and density-correction target per fluid cell
+//! (shaders/pressure_rhs.wgsl).
+
+use crate::gpu::kernel::{Kernel, RO, RW};
+use crate::sim::state::SimState;
+
+pub struct PressureRhs {
+    kernel: Kernel,
+    group: wgpu::BindGroup,
+}
+
+impl PressureRhs {
+    pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
+        let kernel = Kernel::new(device, "pressure_rhs", &[RO, RO, RO, RW, RW]);
+        let group = kernel.bind(device, &s.params, &[&s.faces, &s.cell_type, &s.density, &s.rhs, &s.reduce]);
+        PressureRhs { kernel, group }
+    }
+
+    pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, s: &SimState) {
+        self.kernel.dispatch(pass, &self.group, s.cells_n);
+    }
+}

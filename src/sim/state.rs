@@ -1,0 +1,128 @@
+//! Every GPU buffer of the simulation. The state stays on the GPU between
+//! steps; only particles (per frame) and a few scalars are read back.
+
+use super::params::Params;
+use crate::collision::SolidField;
+use crate::error::GpuError;
+use wgpu::util::DeviceExt;
+
+/// Slots of the `reduce` buffer (atomic u32, float bits for maxima).
+pub mod slot {
+    pub const MAX_SPEED: u64 = 0;
+    pub const MAX_RESIDUAL: u64 = 1;
+    pub const MAX_RHS: u64 = 2;
+    pub const COUNT: u64 = 4;
+}
+
+pub struct SimState {
+    pub params: wgpu::Buffer,
+    pub pos: wgpu::Buffer,
+    pub vel: wgpu::Buffer,
+    /// P2G accumulators (fixed point).
+    pub mom: wgpu::Buffer,
+    pub wsum: wgpu::Buffer,
+    pub density: wgpu::Buffer,
+    pub count: wgpu::Buffer,
+    /// MAC face velocities: current, start of substep, extrapolation scratch.
+    pub faces: wgpu::Buffer,
+    pub faces_old: wgpu::Buffer,
+    pub faces_tmp: wgpu::Buffer,
+    pub valid: wgpu::Buffer,
+    pub valid_tmp: wgpu::Buffer,
+    /// Cells.
+    pub solid: wgpu::Buffer,
+    pub sdf: wgpu::Buffer,
+    pub cell_type: wgpu::Buffer,
+    pub rhs: wgpu::Buffer,
+    pub pressure: wgpu::Buffer,
+    pub pressure_tmp: wgpu::Buffer,
+    pub reduce: wgpu::Buffer,
+    pub particles: u32,
+    pub faces_n: u32,
+    pub cells_n: u32,
+}
+
+/// Bytes the state needs for `cells` cells, `faces` faces, `particles`
+/// particles; used to refuse a scene before allocating anything.
+pub fn estimate_bytes(cells: u64, faces: u64, particles: u64) -> u64 {
+    particles * 32 + faces * 4 * 7 + cells * 4 * 8 + 256
+}
+
+fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn storage_init(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
+    let mut padded;
+    let contents = if bytes.len() < 16 {
+        padded = bytes.to_vec();
+        padded.resize(16, 0);
+        &padded[..]
+    } else {
+        bytes
+    };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+impl SimState {
+    pub fn new(
+        device: &wgpu::Device,
+        limits: &wgpu::Limits,
+        params: &Params,
+        positions: &[[f32; 4]],
+        velocities: &[[f32; 4]],
+        solids: &SolidField,
+    ) -> Result<SimState, GpuError> {
+        let n = params.particle_count() as u64;
+        let f = params.face_count() as u64;
+        let c = params.cell_count() as u64;
+        let largest = (n * 16).max(f * 4).max(c * 4);
+        let binding_limit = limits.max_storage_buffer_binding_size as u64;
+        if largest > binding_limit || largest > limits.max_buffer_size {
+            return Err(GpuError::TooLarge {
+                what: "largest buffer".into(),
+                needed: format!("{:.1} MiB", largest as f64 / 1048576.0),
+                limit: format!("{:.1} MiB", binding_limit.min(limits.max_buffer_size) as f64 / 1048576.0),
+            });
+        }
+        let solid_u32: Vec<u32> = solids.solid.iter().map(|&s| s as u32).collect();
+        let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(params),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        Ok(SimState {
+            params: params_buf,
+            pos: storage_init(device, "pos", bytemuck::cast_slice(positions)),
+            vel: storage_init(device, "vel", bytemuck::cast_slice(velocities)),
+            mom: storage(device, "mom", f * 4),
+            wsum: storage(device, "wsum", f * 4),
+            density: storage(device, "density", c * 4),
+            count: storage(device, "count", c * 4),
+            faces: storage(device, "faces", f * 4),
+            faces_old: storage(device, "faces_old", f * 4),
+            faces_tmp: storage(device, "faces_tmp", f * 4),
+            valid: storage(device, "valid", f * 4),
+            valid_tmp: storage(device, "valid_tmp", f * 4),
+            solid: storage_init(device, "solid", bytemuck::cast_slice(&solid_u32)),
+            sdf: storage_init(device, "sdf", bytemuck::cast_slice(&solids.sdf)),
+            cell_type: storage(device, "cell_type", c * 4),
+            rhs: storage(device, "rhs", c * 4),
+            pressure: storage(device, "pressure", c * 4),
+            pressure_tmp: storage(device, "pressure_tmp", c * 4),
+            reduce: storage(device, "reduce", slot::COUNT * 4),
+            particles: n as u32,
+            faces_n: f as u32,
+            cells_n: c as u32,
+        })
+    }
+}

@@ -1,0 +1,180 @@
+//! `FlipWorld::step(dt)` records the passes of one FLIP substep in the order
+//! of the seed's algorithm (section 5.1) and owns nothing but the state and
+//! the kernels. Everything stays on the GPU; a step reads back 16 bytes (the
+//! maximum speed, which sets the next substep) plus the solver's residuals.
+
+use super::kernels::*;
+use super::params::Params;
+use super::pressure::{JacobiSolver, PressureRhs, SolveReport};
+use super::seed::seed_particles;
+use super::state::{slot, SimState};
+use crate::cache::PointFrame;
+use crate::collision::SolidField;
+use crate::error::GpuError;
+use crate::gpu::readback::{map_staging, read_buffer};
+use crate::gpu::GpuContext;
+use crate::scene::Scene;
+
+/// Layers of velocity extrapolation, in pairs (4 layers: a particle moving
+/// `cfl` = 2 cells per substep still reads extrapolated velocities).
+const EXTRAPOLATION_PAIRS: u32 = 2;
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepStats {
+    pub dt: f64,
+    pub max_speed: f64,
+    pub pressure: SolveReport,
+}
+
+pub struct FlipWorld<'a> {
+    gpu: &'a GpuContext,
+    pub params: Params,
+    pub state: SimState,
+    tolerance: f64,
+    max_iterations: u32,
+    p2g: P2gScatter,
+    normalize: P2gNormalize,
+    classify: CellsClassify,
+    extrapolate: FacesExtrapolate,
+    forces: ForcesApply,
+    boundary: BoundaryEnforce,
+    rhs: PressureRhs,
+    jacobi: JacobiSolver,
+    apply: PressureApply,
+    g2p: G2pGather,
+    advect: ParticlesAdvect,
+    staging: wgpu::Buffer,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Largest particle speed after the last step (sets the next substep).
+    pub max_speed: f64,
+}
+
+impl<'a> FlipWorld<'a> {
+    /// Seeds the scene's particles and uploads everything.
+    pub fn new(gpu: &'a GpuContext, scene: &Scene, solids: &SolidField) -> Result<FlipWorld<'a>, GpuError> {
+        let seeded = seed_particles(scene, solids);
+        Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)
+    }
+
+    /// Starts from given particles (xyz in the first three lanes).
+    pub fn with_particles(
+        gpu: &'a GpuContext,
+        scene: &Scene,
+        solids: &SolidField,
+        positions: &[[f32; 4]],
+        velocities: &[[f32; 4]],
+    ) -> Result<FlipWorld<'a>, GpuError> {
+        let params = Params::new(scene, &solids.grid, positions.len() as u32);
+        let d = &gpu.device;
+        let state = SimState::new(d, &gpu.limits, &params, positions, velocities, solids)?;
+        let staging = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("step readback"),
+            size: slot::COUNT * 4,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let max_speed = velocities.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() as f64).fold(0.0, f64::max);
+        Ok(FlipWorld {
+            gpu,
+            tolerance: scene.pressure.tolerance,
+            max_iterations: scene.pressure.max_iterations,
+            p2g: P2gScatter::new(d, &state),
+            normalize: P2gNormalize::new(d, &state),
+            classify: CellsClassify::new(d, &state),
+            extrapolate: FacesExtrapolate::new(d, &state),
+            forces: ForcesApply::new(d, &state),
+            boundary: BoundaryEnforce::new(d, &state),
+            rhs: PressureRhs::new(d, &state),
+            jacobi: JacobiSolver::new(d, &state),
+            apply: PressureApply::new(d, &state),
+            g2p: G2pGather::new(d, &state),
+            advect: ParticlesAdvect::new(d, &state),
+            params,
+            state,
+            staging,
+            time: 0.0,
+            max_speed,
+        })
+    }
+
+    pub fn particle_count(&self) -> u32 {
+        self.state.particles
+    }
+
+    /// One FLIP substep of length `dt`.
+    pub fn step(&mut self, dt: f64) -> Result<StepStats, GpuError> {
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
+        self.params.dt = dt as f32;
+        queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
+
+        // 1-3b: transfer, classify, forces, boundary conditions, divergence.
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: transfer") });
+        for b in [&s.mom, &s.wsum, &s.density, &s.count, &s.reduce] {
+            enc.clear_buffer(b, 0, None);
+        }
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("p2g"), timestamp_writes: None });
+            self.p2g.record(&mut pass, s);
+            self.normalize.record(&mut pass, s);
+            self.classify.record(&mut pass, s);
+            self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
+        }
+        let face_bytes = s.faces_n as u64 * 4;
+        enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("forces"), timestamp_writes: None });
+            self.forces.record(&mut pass, s);
+            self.boundary.record(&mut pass, s);
+            self.rhs.record(&mut pass, s);
+        }
+        queue.submit([enc.finish()]);
+
+        // 3c: pressure.
+        let report = self.jacobi.solve(dev, queue, s, self.tolerance, self.max_iterations)?;
+
+        // 3d-5: projection, extrapolation, G2P, advection and collisions.
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: update") });
+        enc.clear_buffer(&s.reduce, slot::MAX_SPEED * 4, Some(4));
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: None });
+            self.apply.record(&mut pass, s);
+            self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
+            self.g2p.record(&mut pass, s);
+            self.advect.record(&mut pass, s);
+        }
+        enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
+        queue.submit([enc.finish()]);
+        let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
+        let k = slot::MAX_SPEED as usize * 4;
+        let max_speed = f32::from_bits(u32::from_le_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]])) as f64;
+        self.time += dt;
+        self.max_speed = max_speed;
+        Ok(StepStats { dt, max_speed, pressure: report })
+    }
+
+    /// Reads the particles back (ids are the seeding order, which never changes).
+    pub fn read_particles(&self) -> Result<PointFrame, GpuError> {
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
+        let bytes = s.particles as u64 * 16;
+        if bytes == 0 {
+            return Ok(PointFrame::default());
+        }
+        let pos: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?);
+        let vel: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?);
+        Ok(PointFrame {
+            positions: pos.iter().map(|p| [p[0], p[1], p[2]]).collect(),
+            velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+            ids: (0..s.particles).collect(),
+        })
+    }
+
+    /// Reads any cell-sized f32/u32 buffer (for tests and diagnostics).
+    pub fn read_cells(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        read_buffer(&self.gpu.device, &self.gpu.queue, buffer, self.state.cells_n as u64 * 4)
+    }
+
+    pub fn read_faces(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        read_buffer(&self.gpu.device, &self.gpu.queue, buffer, self.state.faces_n as u64 * 4)
+    }
+}

@@ -1,0 +1,173 @@
+"""The add-on in Blender's real UI (event loop, windows, timers): run under a virtual display.
+
+    xvfb-run -a blender --factory-startup --enable-event-simulate --python tests/blender/test_ui.py
+
+Checks what background mode cannot: the import operator with a window, the object
+panel drawn by the Properties editor, the non-blocking bake (modal operator driven
+by Blender's own timer events while the UI keeps running) and Esc cancelling it.
+Prints "RESULT: passed=N failed=M" and quits.
+"""
+
+import os
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+TMP = tempfile.mkdtemp(prefix="flip-ui-test-")
+for _k, _sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                 ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "data")):
+    os.environ[_k] = os.path.join(TMP, "user", _sub)
+
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import time  # noqa: E402
+import traceback  # noqa: E402
+
+import addon_utils  # noqa: E402
+import bpy  # noqa: E402
+
+sys.path.insert(0, HERE)
+import make_cache  # noqa: E402
+
+RESULTS = []  # (name, ok, detail)
+STATE = {"draws": 0, "draw_errors": []}
+
+
+def record(name, ok, detail=""):
+    RESULTS.append((name, ok, detail))
+    print("%s %s %s" % ("ok  " if ok else "FAIL", name, detail), flush=True)
+
+
+def window_override():
+    win = bpy.context.window_manager.windows[0]
+    area = next((a for a in win.screen.areas if a.type == "VIEW_3D"), win.screen.areas[0])
+    return dict(window=win, screen=win.screen, area=area)
+
+
+def install():
+    out = subprocess.run([shutil.which("python3") or "python3",
+                          os.path.join(ROOT, "blender_addon", "build_zip.py"), "-o",
+                          os.path.join(TMP, "dist")], capture_output=True, text=True, check=True)
+    zpath = out.stdout.strip().splitlines()[-1]
+    if bpy.app.version >= (4, 2, 0):
+        bpy.ops.extensions.package_install_files(filepath=zpath, repo="user_default",
+                                                 enable_on_install=True)
+        name = "bl_ext.user_default.flip_fluid"
+    else:
+        bpy.ops.preferences.addon_install(filepath=zpath)
+        name = "flip_fluid"
+        addon_utils.enable(name, default_set=True)
+    STATE["module"] = name
+    fake = os.path.join(HERE, "fake_flip.py")
+    os.chmod(fake, 0o755)
+    bpy.context.preferences.addons[name].preferences.flip_binary = fake
+    # count real draws of the object panel (the class attribute is looked up per draw)
+    panel = bpy.types.OBJECT_PT_flip_cache
+    orig = panel.draw
+
+    def draw(self, context):
+        STATE["draws"] += 1
+        try:
+            orig(self, context)
+        except Exception:
+            STATE["draw_errors"].append(traceback.format_exc())
+            raise
+
+    panel.draw = draw
+
+
+def steps():
+    """Generator driven by a Blender timer: yield = let the UI run for a while."""
+    install()
+    record("install", hasattr(bpy.ops.import_scene, "flip_cache"))
+    d = os.path.join(TMP, "cache")
+    make_cache.make_cache(d, frames=3, count=300)
+    with bpy.context.temp_override(**window_override()):
+        r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+    obj = bpy.context.view_layer.objects.active
+    record("import with a window", r == {"FINISHED"} and obj is not None
+           and len(obj.data.vertices) == 300, str(r))
+    # show the object tab of every Properties editor, let the UI draw it
+    for win in bpy.context.window_manager.windows:
+        for area in win.screen.areas:
+            if area.type == "PROPERTIES":
+                area.spaces.active.context = "OBJECT"
+                area.tag_redraw()
+    for _ in range(10):
+        yield 0.2
+        if STATE["draws"]:
+            break
+    record("panel drawn by the Properties editor", STATE["draws"] > 0 and not STATE["draw_errors"],
+           "%d draws %s" % (STATE["draws"], STATE["draw_errors"][:1]))
+    bpy.context.scene.frame_set(3)
+    record("frame_set in the UI", obj.flip_cache.loaded_frame == 3
+           and len(obj.data.vertices) == make_cache.point_count(3, 300))
+
+    # non-blocking bake: the operator returns while the process runs
+    scene_json = os.path.join(TMP, "scene.json")
+    open(scene_json, "w").write('{"name": "ui"}')
+    out = os.path.join(TMP, "bake")
+    os.environ["FAKE_FLIP_DELAY"] = "0.4"
+    n_obj = len(bpy.data.objects)
+    t0 = time.monotonic()
+    with bpy.context.temp_override(**window_override()):
+        r = bpy.ops.flip.bake(scene_path=scene_json, output_dir=out, frames=4)
+    record("bake returns at once (modal)", r == {"RUNNING_MODAL"} and time.monotonic() - t0 < 1.0,
+           "%s in %.2f s" % (r, time.monotonic() - t0))
+    ticks = 0
+    while len(bpy.data.objects) == n_obj and time.monotonic() - t0 < 40:
+        ticks += 1
+        yield 0.1
+    new = [o for o in bpy.data.objects if o.flip_cache.is_cache and "bake" in o.name]
+    record("bake finished and imported while the UI ran", bool(new) and ticks > 5,
+           "%d UI ticks, %.1f s" % (ticks, time.monotonic() - t0))
+
+    # Esc cancels a running bake
+    os.environ["FAKE_FLIP_DELAY"] = "3"
+    pidfile = os.path.join(TMP, "pid")
+    os.environ["FAKE_FLIP_PIDFILE"] = pidfile
+    n_obj = len(bpy.data.objects)
+    with bpy.context.temp_override(**window_override()):
+        r = bpy.ops.flip.bake(scene_path=scene_json, output_dir=os.path.join(TMP, "bake2"),
+                              frames=4)
+    for _ in range(20):
+        yield 0.1
+        if os.path.exists(pidfile):
+            break
+    yield 0.3
+    win = bpy.context.window_manager.windows[0]
+    win.event_simulate(type="ESC", value="PRESS")
+    win.event_simulate(type="ESC", value="RELEASE")
+    for _ in range(20):
+        yield 0.1
+    pid = int(open(pidfile).read())
+    try:
+        os.kill(pid, 0)
+        alive = True
+    except OSError:
+        alive = False
+    record("Esc stops the bake process", r == {"RUNNING_MODAL"} and not alive
+           and len(bpy.data.objects) == n_obj, "pid %d alive=%s" % (pid, alive))
+
+
+def main():
+    gen = steps()
+
+    def tick():
+        try:
+            return next(gen)
+        except StopIteration:
+            pass
+        except Exception:
+            record("ui test", False, traceback.format_exc())
+        failed = sum(1 for r in RESULTS if not r[1])
+        print("RESULT: passed=%d failed=%d" % (len(RESULTS) - failed, failed), flush=True)
+        shutil.rmtree(TMP, ignore_errors=True)
+        bpy.ops.wm.quit_blender()
+        return None
+
+    bpy.app.timers.register(tick, first_interval=0.5)
+
+
+main()
