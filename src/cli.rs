@@ -12,10 +12,16 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Maps of where the water went, how deep, how fast and when.
+    Floodmap(crate::flood::cli::FloodmapArgs),
+    /// Per-frame table of a cache; checks every file against the manifest.
+    Inspect(crate::inspect::cli::InspectArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Floodmap(a) => crate::flood::cli::run(a),
+        Command::Inspect(a) => crate::inspect::cli::run(a),
     }
 }

@@ -5,7 +5,9 @@ pub mod cache;
 pub mod cli;
 pub mod collision;
 pub mod error;
+pub mod flood;
 pub mod grid;
+pub mod inspect;
 pub mod scene;
 
 pub use error::{Error, Result};

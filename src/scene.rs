@@ -23,6 +23,8 @@ pub struct Scene {
     pub pressure: Pressure,
     #[serde(default)]
     pub output: Output,
+    #[serde(default)]
+    pub flood: Flood,
 }
 
 fn default_version() -> u32 {
@@ -173,11 +175,39 @@ pub struct Output {
     pub frames: u32,
     pub points: bool,
     pub mesh: bool,
+    /// Points where a depth and speed time series is recorded (docs/flood.md).
+    pub gauges: Vec<Gauge>,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Output { fps: 30.0, frames: 60, points: true, mesh: false }
+        Output { fps: 30.0, frames: 60, points: true, mesh: false, gauges: Vec::new() }
+    }
+}
+
+/// A virtual stream gauge: the water column at plan position (x, y).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    /// Names the CSV file (`flood/gauges/NAME.csv`), so letters, digits, `-`, `_`, `.` only.
+    pub name: String,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// Flood products (maps of depth, arrival, speed; docs/flood.md).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Flood {
+    /// Whether the bake accumulates and writes the flood products.
+    pub enabled: bool,
+    /// Depth, metres, above which a column counts as wet.
+    pub threshold: f64,
+}
+
+impl Default for Flood {
+    fn default() -> Self {
+        Flood { enabled: false, threshold: 0.01 }
     }
 }
 
@@ -313,6 +343,25 @@ impl Scene {
         if o.frames == 0 {
             return Err(bad("output.frames", "must be at least 1".into()));
         }
+        for (i, g) in o.gauges.iter().enumerate() {
+            let field = format!("output.gauges[{i}]");
+            let name_ok = !g.name.is_empty()
+                && !g.name.starts_with('.')
+                && g.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+            if !name_ok {
+                return Err(bad(&format!("{field}.name"), format!("'{}' must be letters, digits, '-', '_' or '.' (it names a file)", g.name)));
+            }
+            if o.gauges[..i].iter().any(|h| h.name == g.name) {
+                return Err(bad(&format!("{field}.name"), format!("'{}' is used by an earlier gauge", g.name)));
+            }
+            if !(g.x >= d.min[0] && g.x <= d.max[0] && g.y >= d.min[1] && g.y <= d.max[1]) {
+                return Err(bad(&field, format!("({}, {}) is outside the domain's plan", g.x, g.y)));
+            }
+        }
+        let t = self.flood.threshold;
+        if !(t.is_finite() && t > 0.0) {
+            return Err(bad("flood.threshold", format!("must be a positive depth in metres, got {t}")));
+        }
         Ok(())
     }
 
@@ -368,5 +417,20 @@ mod tests {
         assert!(e.contains("domain.max"), "{e}");
         let e = parse(r#"{"domain":{"min":[0,0,0],"max":[2,1,1],"cell_size":"x"},"fluid":[]}"#).unwrap_err().to_string();
         assert!(e.contains("domain.cell_size"), "{e}");
+    }
+
+    #[test]
+    fn gauges_and_flood_are_checked() {
+        let with = |extra: &str| OK.replacen('{', &format!("{{{extra},"), 1);
+        let s = parse(&with(r#""output":{"gauges":[{"name":"bridge","x":1.0,"y":0.5}]},"flood":{"enabled":true}"#)).unwrap();
+        assert_eq!(s.output.gauges[0].name, "bridge");
+        assert!(s.flood.enabled);
+        assert_eq!(s.flood.threshold, 0.01);
+        let e = parse(&with(r#""output":{"gauges":[{"name":"../x","x":1.0,"y":0.5}]}"#)).unwrap_err().to_string();
+        assert!(e.contains("output.gauges[0].name"), "{e}");
+        let e = parse(&with(r#""output":{"gauges":[{"name":"a","x":5.0,"y":0.5}]}"#)).unwrap_err().to_string();
+        assert!(e.contains("output.gauges[0]"), "{e}");
+        let e = parse(&with(r#""flood":{"threshold":0}"#)).unwrap_err().to_string();
+        assert!(e.contains("flood.threshold"), "{e}");
     }
 }

@@ -1,0 +1,111 @@
+//! ESRI ASCII grids (`.asc`), the raster format every GIS reads: a six-line
+//! header then one text row per grid row, north (largest y) first.
+
+use super::raster::NODATA;
+use crate::cache::atomic::write_atomic_with;
+use crate::error::CacheError;
+use crate::grid::Grid;
+use std::io::Write;
+use std::path::Path;
+
+/// A parsed `.asc` file; `values` are row-major, north row first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AscGrid {
+    pub ncols: usize,
+    pub nrows: usize,
+    pub xllcorner: f64,
+    pub yllcorner: f64,
+    pub cellsize: f64,
+    pub nodata: f64,
+    pub values: Vec<f64>,
+}
+
+impl AscGrid {
+    /// Value of column (i, j) in simulation order (j = 0 is the south row).
+    pub fn at(&self, i: usize, j: usize) -> Option<f64> {
+        if i >= self.ncols || j >= self.nrows {
+            return None;
+        }
+        self.values.get((self.nrows - 1 - j) * self.ncols + i).copied()
+    }
+}
+
+/// Writes one value per column (x fastest, south row first, as the grid
+/// stores them) in ESRI order.
+pub fn write_asc(w: &mut impl Write, grid: &Grid, values: &[f32]) -> std::io::Result<()> {
+    let (nx, ny) = (grid.dims[0] as usize, grid.dims[1] as usize);
+    writeln!(w, "ncols {nx}")?;
+    writeln!(w, "nrows {ny}")?;
+    writeln!(w, "xllcorner {}", grid.origin[0])?;
+    writeln!(w, "yllcorner {}", grid.origin[1])?;
+    writeln!(w, "cellsize {}", grid.cell_size)?;
+    writeln!(w, "NODATA_value {}", NODATA)?;
+    let mut line = String::new();
+    for j in (0..ny).rev() {
+        line.clear();
+        for i in 0..nx {
+            let v = values.get(j * nx + i).copied().unwrap_or(NODATA);
+            let v = if v.is_finite() { v } else { NODATA };
+            if i > 0 {
+                line.push(' ');
+            }
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
+pub fn save_asc(path: &Path, grid: &Grid, values: &[f32]) -> Result<(), CacheError> {
+    write_atomic_with(path, |w| write_asc(w, grid, values))
+}
+
+/// Parses an `.asc` file, checking that the header is complete and the body
+/// holds exactly `ncols * nrows` numbers.
+pub fn read_asc(path: &Path) -> Result<AscGrid, CacheError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CacheError::io(path, e))?;
+    parse_asc(&text).map_err(|m| CacheError::format(path, m))
+}
+
+pub fn parse_asc(text: &str) -> Result<AscGrid, String> {
+    let mut tokens = text.split_ascii_whitespace().peekable();
+    let mut header = std::collections::HashMap::new();
+    while let Some(t) = tokens.peek() {
+        if t.parse::<f64>().is_ok() {
+            break;
+        }
+        let key = t.to_ascii_lowercase();
+        tokens.next();
+        let v = tokens.next().ok_or(format!("header key {key} has no value"))?;
+        let v: f64 = v.parse().map_err(|_| format!("header {key}: '{v}' is not a number"))?;
+        header.insert(key, v);
+    }
+    let get = |k: &str| header.get(k).copied().ok_or(format!("header lacks {k}"));
+    let ncols = get("ncols")? as usize;
+    let nrows = get("nrows")? as usize;
+    let (xllcorner, yllcorner, cellsize) = (get("xllcorner")?, get("yllcorner")?, get("cellsize")?);
+    let nodata = get("nodata_value")?;
+    let values: Vec<f64> = tokens.map(|t| t.parse::<f64>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    if values.len() != ncols * nrows {
+        return Err(format!("{} values for {ncols} x {nrows} cells", values.len()));
+    }
+    Ok(AscGrid { ncols, nrows, xllcorner, yllcorner, cellsize, nodata, values })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn north_row_first_and_round_trip() {
+        let g = Grid { origin: [1.0, 2.0, 0.0], cell_size: 0.5, dims: [2, 2, 1] };
+        let mut b = Vec::new();
+        write_asc(&mut b, &g, &[1.0, 2.0, 3.0, NODATA]).unwrap();
+        let text = String::from_utf8(b).unwrap();
+        assert!(text.starts_with("ncols 2\nnrows 2\nxllcorner 1\nyllcorner 2\ncellsize 0.5\nNODATA_value -9999\n3 -9999\n1 2\n"), "{text}");
+        let a = parse_asc(&text).unwrap();
+        assert_eq!((a.at(0, 0), a.at(1, 1), a.at(2, 0)), (Some(1.0), Some(-9999.0), None));
+        assert!(parse_asc(&text.replace("1 2\n", "1\n")).is_err());
+    }
+}

@@ -1,0 +1,200 @@
+//! The flood rasters: per-column extremes and durations accumulated over
+//! samples of depth and speed (docs/flood.md). Samples may come every frame
+//! (`flip floodmap`) or every substep (the bake); `dt` says how long each one
+//! stands for.
+
+use super::columns::column_count;
+use crate::grid::Grid;
+
+/// Value written where a quantity is undefined (never wet).
+pub const NODATA: f32 = -9999.0;
+
+/// One raster of the products.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layer {
+    MaxDepth,
+    ArrivalTime,
+    MaxSpeed,
+    MaxHazard,
+    TimeWet,
+    Ground,
+}
+
+impl Layer {
+    pub const ALL: [Layer; 6] =
+        [Layer::MaxDepth, Layer::ArrivalTime, Layer::MaxSpeed, Layer::MaxHazard, Layer::TimeWet, Layer::Ground];
+
+    /// File stem in `flood/` and key in the manifest.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layer::MaxDepth => "max_depth",
+            Layer::ArrivalTime => "arrival_time",
+            Layer::MaxSpeed => "max_speed",
+            Layer::MaxHazard => "max_hazard",
+            Layer::TimeWet => "time_wet",
+            Layer::Ground => "ground",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            Layer::MaxDepth | Layer::Ground => "m",
+            Layer::ArrivalTime | Layer::TimeWet => "s",
+            Layer::MaxSpeed => "m/s",
+            Layer::MaxHazard => "m2/s",
+        }
+    }
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Layer::MaxDepth => "maximum depth",
+            Layer::ArrivalTime => "arrival time",
+            Layer::MaxSpeed => "maximum speed",
+            Layer::MaxHazard => "maximum depth x speed",
+            Layer::TimeWet => "time wet",
+            Layer::Ground => "ground elevation",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct FloodAccumulator {
+    grid: Grid,
+    ground: Vec<f32>,
+    threshold: f64,
+    max_depth: Vec<f32>,
+    /// First wet time; NaN until the column is wet.
+    arrival: Vec<f64>,
+    /// Over wet samples only; NaN until the column is wet.
+    max_speed: Vec<f32>,
+    max_hazard: Vec<f32>,
+    time_wet: Vec<f64>,
+    samples: u64,
+    span: Option<(f64, f64)>,
+}
+
+impl FloodAccumulator {
+    /// `ground` holds one elevation per column (see `ground_from_solid`); a
+    /// shorter vector is padded with the domain floor. A column is wet while
+    /// its depth exceeds `threshold` metres.
+    pub fn new(grid: Grid, ground: Vec<f32>, threshold: f64) -> FloodAccumulator {
+        let n = column_count(&grid);
+        let mut ground = ground;
+        ground.resize(n, grid.origin[2] as f32);
+        FloodAccumulator {
+            grid,
+            ground,
+            threshold,
+            max_depth: vec![0.0; n],
+            arrival: vec![f64::NAN; n],
+            max_speed: vec![f32::NAN; n],
+            max_hazard: vec![0.0; n],
+            time_wet: vec![0.0; n],
+            samples: 0,
+            span: None,
+        }
+    }
+
+    /// Adds the state at time `t` that stands for the interval `dt` after it.
+    /// `depth` and `speed` hold one value per column, x fastest; extra values
+    /// are ignored and missing ones count as dry. Non-finite values count as
+    /// dry so that one bad sample cannot poison a map.
+    pub fn add_sample(&mut self, t: f64, dt: f64, depth: &[f32], speed: &[f32]) {
+        for c in 0..self.max_depth.len() {
+            let d = depth.get(c).copied().filter(|x| x.is_finite()).unwrap_or(0.0).max(0.0);
+            let s = speed.get(c).copied().filter(|x| x.is_finite()).unwrap_or(0.0).max(0.0);
+            self.max_depth[c] = self.max_depth[c].max(d);
+            self.max_hazard[c] = self.max_hazard[c].max(d * s);
+            if d as f64 > self.threshold {
+                if self.arrival[c].is_nan() {
+                    self.arrival[c] = t;
+                }
+                self.max_speed[c] = if self.max_speed[c].is_nan() { s } else { self.max_speed[c].max(s) };
+                self.time_wet[c] += dt;
+            }
+        }
+        self.samples += 1;
+        self.span = Some(match self.span {
+            None => (t, t + dt),
+            Some((a, b)) => (a.min(t), b.max(t + dt)),
+        });
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    pub fn threshold(&self) -> f64 {
+        self.threshold
+    }
+
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// First sample time and end of the last sample's interval.
+    pub fn span(&self) -> Option<(f64, f64)> {
+        self.span
+    }
+
+    pub fn ground(&self) -> &[f32] {
+        &self.ground
+    }
+
+    pub fn max_depth(&self) -> &[f32] {
+        &self.max_depth
+    }
+
+    /// First time each column was wet, `None` if never.
+    pub fn arrival(&self, col: usize) -> Option<f64> {
+        self.arrival.get(col).copied().filter(|t| !t.is_nan())
+    }
+
+    pub fn is_flooded(&self, col: usize) -> bool {
+        self.max_depth.get(col).is_some_and(|&d| d as f64 > self.threshold)
+    }
+
+    /// A layer as written to disk: [`NODATA`] where it is undefined (arrival
+    /// time and maximum speed of a column that was never wet).
+    pub fn layer(&self, layer: Layer) -> Vec<f32> {
+        let nodata_if_nan = |v: f32| if v.is_nan() { NODATA } else { v };
+        match layer {
+            Layer::MaxDepth => self.max_depth.clone(),
+            Layer::ArrivalTime => self.arrival.iter().map(|&t| nodata_if_nan(t as f32)).collect(),
+            Layer::MaxSpeed => self.max_speed.iter().map(|&v| nodata_if_nan(v)).collect(),
+            Layer::MaxHazard => self.max_hazard.clone(),
+            Layer::TimeWet => self.time_wet.iter().map(|&t| t as f32).collect(),
+            Layer::Ground => self.ground.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accumulates_extremes_arrival_and_wet_time() {
+        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [3, 1, 2] };
+        let mut a = FloodAccumulator::new(g, vec![0.0; 3], 0.01);
+        a.add_sample(0.0, 0.5, &[0.5, 0.005, 0.0], &[2.0, 9.0, 0.0]);
+        a.add_sample(0.5, 0.5, &[0.2, 0.3, 0.0], &[4.0, 1.0, 0.0]);
+        assert_eq!(a.layer(Layer::MaxDepth), vec![0.5, 0.3, 0.0]);
+        assert_eq!(a.layer(Layer::ArrivalTime), vec![0.0, 0.5, NODATA]);
+        // Column 1's fast dry sample is not its speed; hazard takes every sample.
+        assert_eq!(a.layer(Layer::MaxSpeed), vec![4.0, 1.0, NODATA]);
+        assert_eq!(a.layer(Layer::MaxHazard), vec![1.0, 0.3, 0.0]);
+        assert_eq!(a.layer(Layer::TimeWet), vec![1.0, 0.5, 0.0]);
+        assert_eq!(a.span(), Some((0.0, 1.0)));
+        assert!(a.is_flooded(1) && !a.is_flooded(2));
+    }
+
+    #[test]
+    fn bad_values_count_as_dry() {
+        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [2, 1, 1] };
+        let mut a = FloodAccumulator::new(g, Vec::new(), 0.01);
+        a.add_sample(0.0, 1.0, &[f32::NAN], &[]);
+        assert_eq!(a.layer(Layer::MaxDepth), vec![0.0, 0.0]);
+        assert_eq!(a.ground().len(), 2);
+    }
+}

@@ -1,0 +1,90 @@
+//! What one frame's particles measure: extent, volume, speeds, energy.
+
+use crate::cache::PointFrame;
+use crate::grid::Grid;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// Density of water, kg/m^3.
+pub const WATER_DENSITY: f64 = 1000.0;
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Measured {
+    pub particles: u64,
+    /// Bounds of the finite positions; `None` for an empty frame.
+    pub bbox_min: Option<[f64; 3]>,
+    pub bbox_max: Option<[f64; 3]>,
+    /// sum over cells of min(1, n / ppc) * h^3: the same filling rule as the
+    /// flood depth, so it is independent of the engine's own `fluid_volume`.
+    pub volume_m3: f64,
+    pub max_speed: f64,
+    pub mean_speed: f64,
+    /// 0.5 * m * |v|^2 summed, with m = 1000 kg/m^3 * h^3 / ppc per particle.
+    pub kinetic_energy_j: f64,
+    /// Largest particle x: how far a dam-break front has run.
+    pub front_x: Option<f64>,
+}
+
+/// Measures `f` on `grid`; particles with non-finite values are left out
+/// (validation reports them).
+pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
+    let h = grid.cell_size;
+    let ppc = ppc.max(1) as f64;
+    let mass = WATER_DENSITY * h * h * h / ppc;
+    let mut cells: HashMap<usize, u32> = HashMap::new();
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    let (mut vmax, mut vsum, mut v2sum, mut good) = (0f64, 0f64, 0f64, 0u64);
+    for (p, v) in f.positions.iter().zip(&f.velocities) {
+        if !p.iter().chain(v.iter()).all(|x| x.is_finite()) {
+            continue;
+        }
+        let p = [p[0] as f64, p[1] as f64, p[2] as f64];
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+        let [i, j, k] = grid.cell_of(p);
+        *cells.entry(grid.index(i, j, k)).or_insert(0) += 1;
+        let v2: f64 = v.iter().map(|&x| (x as f64) * (x as f64)).sum();
+        let s = v2.sqrt();
+        vmax = vmax.max(s);
+        vsum += s;
+        v2sum += v2;
+        good += 1;
+    }
+    let fill: f64 = cells.values().map(|&n| (n as f64 / ppc).min(1.0)).sum();
+    let some = good > 0;
+    Measured {
+        particles: f.len() as u64,
+        bbox_min: some.then_some(lo),
+        bbox_max: some.then_some(hi),
+        volume_m3: fill * h * h * h,
+        max_speed: vmax,
+        mean_speed: if some { vsum / good as f64 } else { 0.0 },
+        kinetic_energy_j: 0.5 * mass * v2sum,
+        front_x: some.then_some(hi[0]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn energy_volume_and_front() {
+        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 10, 10] };
+        let f = PointFrame {
+            positions: vec![[0.05, 0.05, 0.05], [0.06, 0.05, 0.05], [0.55, 0.05, 0.05], [f32::NAN, 0.0, 0.0]],
+            velocities: vec![[0.0; 3], [3.0, 4.0, 0.0], [0.0, 0.0, 1.0], [0.0; 3]],
+            ids: vec![0, 1, 2, 3],
+        };
+        let m = measure(&f, &g, 2);
+        let mass = 1000.0 * 0.001 / 2.0;
+        assert!((m.kinetic_energy_j - 0.5 * mass * 26.0).abs() < 1e-9);
+        assert!((m.volume_m3 - 1.5e-3).abs() < 1e-12, "{}", m.volume_m3);
+        assert_eq!(m.max_speed, 5.0);
+        assert!((m.mean_speed - 2.0).abs() < 1e-12);
+        assert!((m.front_x.unwrap() - 0.55).abs() < 1e-6);
+        assert_eq!(m.particles, 4);
+    }
+}

@@ -1,0 +1,198 @@
+//! Checks a cache against its own contract (docs/cache-format.md): each
+//! problem names the frame it is in, so a broken bake can be traced.
+
+use super::stats::Measured;
+use crate::cache::{FrameEntry, Manifest, PointFrame};
+use crate::grid::Grid;
+use serde::Serialize;
+use std::path::Path;
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Problem {
+    /// The frame the problem is in; `None` for the cache as a whole.
+    pub frame: Option<u32>,
+    pub message: String,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.frame {
+            Some(n) => write!(f, "frame {n}: {}", self.message),
+            None => write!(f, "cache: {}", self.message),
+        }
+    }
+}
+
+fn cache_problem(message: String) -> Problem {
+    Problem { frame: None, message }
+}
+
+/// Frame numbering, times and the `complete` flag.
+pub fn check_manifest(m: &Manifest) -> Vec<Problem> {
+    let mut out = Vec::new();
+    for w in m.frames.windows(2) {
+        if w[1].frame <= w[0].frame {
+            out.push(cache_problem(format!("frames are not ascending: {} follows {}", w[1].frame, w[0].frame)));
+        }
+    }
+    for f in &m.frames {
+        let p = |message: String| Problem { frame: Some(f.frame), message };
+        if f.frame < 1 || f.frame > m.frame_end {
+            out.push(p(format!("frame number outside 1..={}", m.frame_end)));
+        }
+        let expected = (f.frame as f64 - 1.0) / m.fps;
+        if !(f.time - expected).abs().le(&(1e-6 * expected.abs().max(1.0))) {
+            out.push(p(format!("time {} s is not (frame - 1) / fps = {expected} s", f.time)));
+        }
+    }
+    if m.complete && (m.frames.len() as u32) < m.frame_end {
+        out.push(cache_problem(format!(
+            "marked complete but lists {} of {} frames",
+            m.frames.len(),
+            m.frame_end
+        )));
+    }
+    out
+}
+
+/// Reads the frame's particle file: the frame's problems, and the particles
+/// when the file could be read at all.
+pub fn read_frame(dir: &Path, e: &FrameEntry) -> (Option<PointFrame>, Vec<Problem>) {
+    let p = |message: String| Problem { frame: Some(e.frame), message };
+    let path = dir.join(&e.points);
+    if !path.is_file() {
+        return (None, vec![p(format!("listed file {} is missing", e.points))]);
+    }
+    match crate::cache::ply::read_points(&path) {
+        Ok(f) => (Some(f), Vec::new()),
+        Err(err) => (None, vec![p(format!("unreadable: {err}"))]),
+    }
+}
+
+/// Checks readable particles against the manifest entry and the domain.
+pub fn check_points(f: &PointFrame, e: &FrameEntry, grid: &Grid) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let mut p = |message: String| out.push(Problem { frame: Some(e.frame), message });
+    if f.len() as u64 != e.count {
+        p(format!("file holds {} particles but the manifest says {}", f.len(), e.count));
+    }
+    let bad: Vec<usize> = (0..f.len())
+        .filter(|&i| !f.positions[i].iter().chain(f.velocities[i].iter()).all(|x| x.is_finite()))
+        .collect();
+    if let Some(&i) = bad.first() {
+        p(format!("{} particles have NaN or infinite values (first: id {})", bad.len(), f.ids[i]));
+    }
+    // Positions are f32: allow their rounding at the walls.
+    let (lo, hi) = (grid.origin, grid.max());
+    let tol: [f64; 3] = [0, 1, 2].map(|a| 1e-4 * grid.cell_size + 1e-6 * lo[a].abs().max(hi[a].abs()));
+    let outside: Vec<usize> = (0..f.len())
+        .filter(|&i| {
+            let q = f.positions[i];
+            (0..3).any(|a| (q[a] as f64) < lo[a] - tol[a] || (q[a] as f64) > hi[a] + tol[a])
+        })
+        .collect();
+    if let Some(&i) = outside.first() {
+        let q = f.positions[i];
+        p(format!(
+            "{} particles outside the domain (first: id {} at ({}, {}, {}))",
+            outside.len(),
+            f.ids[i],
+            q[0],
+            q[1],
+            q[2]
+        ));
+    }
+    if let Some(i) = f.ids.iter().enumerate().position(|(i, &id)| id as usize != i) {
+        p(format!("particle ids must run 0..count in order; position {i} holds id {}", f.ids[i]));
+    }
+    out
+}
+
+/// Manifest figures that disagree with what the particles measure.
+pub fn check_summary(m: &Measured, e: &FrameEntry) -> Vec<Problem> {
+    let mut out = Vec::new();
+    if let (Some(lo), Some(hi)) = (m.bbox_min, m.bbox_max) {
+        let off = (0..3).any(|a| (lo[a] - e.bbox.min[a]).abs() > 1e-4 || (hi[a] - e.bbox.max[a]).abs() > 1e-4);
+        if off {
+            out.push(Problem {
+                frame: Some(e.frame),
+                message: format!("manifest bbox {:?}..{:?} differs from the particles' {lo:?}..{hi:?}", e.bbox.min, e.bbox.max),
+            });
+        }
+    }
+    out
+}
+
+/// Optional files the manifest names (meshes, flood products) must exist.
+pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
+    let mut out = Vec::new();
+    for f in &m.frames {
+        if let Some(rel) = &f.mesh {
+            if !dir.join(rel).is_file() {
+                out.push(Problem { frame: Some(f.frame), message: format!("listed mesh {rel} is missing") });
+            }
+        }
+    }
+    if let Some(flood) = m.extra.get(crate::flood::products::MANIFEST_KEY) {
+        let mut rels = Vec::new();
+        collect_strings(flood, &mut rels);
+        for rel in rels {
+            if !dir.join(&rel).is_file() {
+                out.push(cache_problem(format!("listed flood product {rel} is missing")));
+            }
+        }
+    }
+    out
+}
+
+fn collect_strings(v: &serde_json::Value, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::String(s) => out.push(s.clone()),
+        serde_json::Value::Object(m) => m.values().for_each(|x| collect_strings(x, out)),
+        serde_json::Value::Array(a) => a.iter().for_each(|x| collect_strings(x, out)),
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cache::manifest::Bounds;
+
+    fn entry(frame: u32, count: u64) -> FrameEntry {
+        FrameEntry {
+            frame,
+            time: (frame - 1) as f64 / 10.0,
+            points: format!("points/{}", crate::cache::frame_file_name(frame)),
+            count,
+            bbox: Bounds::default(),
+            max_speed: 0.0,
+            substeps: 0,
+            pressure_iterations: 0,
+            pressure_residual: 0.0,
+            fluid_volume: 0.0,
+            mesh: None,
+            triangles: None,
+            extra: Default::default(),
+        }
+    }
+
+    #[test]
+    fn point_problems_are_named() {
+        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [4, 4, 4] };
+        let f = PointFrame {
+            positions: vec![[0.1, 0.1, 0.1], [0.1, f32::INFINITY, 0.1], [0.1, 0.1, 0.5]],
+            velocities: vec![[0.0; 3]; 3],
+            ids: vec![0, 1, 5],
+        };
+        let msgs: Vec<String> = check_points(&f, &entry(3, 4), &g).iter().map(|p| p.to_string()).collect();
+        assert_eq!(msgs.len(), 4, "{msgs:?}");
+        assert!(msgs.iter().all(|m| m.starts_with("frame 3: ")), "{msgs:?}");
+        assert!(msgs[0].contains("3 particles but the manifest says 4"));
+        assert!(msgs[1].contains("NaN or infinite") && msgs[1].contains("id 1"));
+        assert!(msgs[2].contains("outside the domain") && msgs[2].contains("id 1"), "{}", msgs[2]);
+        assert!(msgs[3].contains("position 2 holds id 5"));
+        let ok = PointFrame { positions: vec![[0.4, 0.0, 0.2]], velocities: vec![[1.0; 3]], ids: vec![0] };
+        assert!(check_points(&ok, &entry(1, 1), &g).is_empty());
+    }
+}

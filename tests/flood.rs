@@ -1,0 +1,246 @@
+//! Flood products on small caches written here (no engine needed): a tank at
+//! rest, a synthetic dam-break front, gauges, the .asc and PNG files, and the
+//! `flip floodmap` command.
+
+use flip::cache::manifest::Bounds;
+use flip::cache::{CacheWriter, FrameEntry, PointFrame};
+use flip::flood::asc::read_asc;
+use flip::flood::{columns_from_points, FloodAccumulator, GaugeRecorder, Layer, NODATA};
+use flip::grid::Grid;
+use flip::scene::Scene;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const H: f64 = 0.125;
+const FPS: f64 = 10.0;
+
+/// 16 x 8 x 8 cells of 0.125 m, 8 particles per cell, two gauges.
+fn scene(frames: u32) -> Scene {
+    let text = format!(
+        r#"{{"domain":{{"min":[0,0,0],"max":[2,1,1],"cell_size":{H}}},
+            "fluid":[{{"box":{{"min":[0,0,0],"max":[0.5,1,0.5]}}}}],
+            "output":{{"fps":{FPS},"frames":{frames},
+                       "gauges":[{{"name":"in_water","x":0.3,"y":0.5}},{{"name":"dry","x":1.8,"y":0.5}}]}}}}"#
+    );
+    let s = Scene::parse(&text, Path::new("test.json")).unwrap();
+    s.validate(Path::new("test.json")).unwrap();
+    s
+}
+
+/// 8 particles per cell on the regular sub-lattice of every cell inside
+/// [0, x_max] x [0, 1] x [0, z_max], all moving at `v`.
+fn block(x_max: f64, z_max: f64, v: [f32; 3]) -> PointFrame {
+    let mut f = PointFrame::default();
+    let s = H / 2.0;
+    let n = |len: f64| (len / s).round() as u32;
+    for k in 0..n(z_max) {
+        for j in 0..n(1.0) {
+            for i in 0..n(x_max) {
+                let p = [(i as f64 + 0.5) * s, (j as f64 + 0.5) * s, (k as f64 + 0.5) * s];
+                f.ids.push(f.positions.len() as u32);
+                f.positions.push(p.map(|x| x as f32));
+                f.velocities.push(v);
+            }
+        }
+    }
+    f
+}
+
+fn entry(frame: u32, f: &PointFrame) -> FrameEntry {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &f.positions {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] as f64);
+            hi[a] = hi[a].max(p[a] as f64);
+        }
+    }
+    FrameEntry {
+        frame,
+        time: (frame - 1) as f64 / FPS,
+        points: String::new(),
+        count: f.len() as u64,
+        bbox: Bounds { min: lo, max: hi },
+        max_speed: 0.0,
+        substeps: 0,
+        pressure_iterations: 0,
+        pressure_residual: 0.0,
+        fluid_volume: 0.0,
+        mesh: None,
+        triangles: None,
+        extra: Default::default(),
+    }
+}
+
+fn write_cache(dir: &Path, frames: &[PointFrame]) {
+    let mut w = CacheWriter::create(dir, &scene(frames.len() as u32), false).unwrap();
+    for (n, f) in frames.iter().enumerate() {
+        w.write_frame(entry(n as u32 + 1, f), f).unwrap();
+    }
+}
+
+fn grid() -> Grid {
+    Grid::of_scene(&scene(1))
+}
+
+fn floodmap(dir: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flip")).arg("floodmap").arg(dir).args(extra).output().unwrap()
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn cache_dir(t: &tempfile::TempDir) -> PathBuf {
+    t.path().join("cache")
+}
+
+#[test]
+fn tank_at_rest_maps_its_own_depth() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    let tank = block(0.5, 0.5, [0.0; 3]);
+    write_cache(&dir, &[tank.clone(), tank.clone(), tank]);
+    let out = floodmap(&dir, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let depth = read_asc(&dir.join("flood/max_depth.asc")).unwrap();
+    let arrival = read_asc(&dir.join("flood/arrival_time.asc")).unwrap();
+    let wet = read_asc(&dir.join("flood/time_wet.asc")).unwrap();
+    let g = grid();
+    for j in 0..g.dims[1] as usize {
+        for i in 0..g.dims[0] as usize {
+            let under = (i as f64 + 0.5) * H < 0.5;
+            let d = depth.at(i, j).unwrap();
+            let a = arrival.at(i, j).unwrap();
+            if under {
+                assert!((d - 0.5).abs() < 1e-6, "depth at ({i}, {j}) = {d}");
+                assert_eq!(a, 0.0, "arrival at ({i}, {j})");
+                assert!((wet.at(i, j).unwrap() - 3.0 / FPS).abs() < 1e-6);
+            } else {
+                assert_eq!(d, 0.0, "depth at ({i}, {j})");
+                assert_eq!(a, NODATA as f64, "arrival at ({i}, {j})");
+            }
+        }
+    }
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+    // 4 x 8 wet columns of 0.125 m.
+    assert!((summary["flooded_area_m2"].as_f64().unwrap() - 32.0 * H * H).abs() < 1e-9, "{summary}");
+    assert!((summary["max_depth_m"].as_f64().unwrap() - 0.5).abs() < 1e-6);
+    assert_eq!(summary["last_arrival_s"].as_f64(), Some(0.0));
+    assert_eq!(summary["threshold_m"].as_f64(), Some(0.01));
+}
+
+#[test]
+fn dam_break_front_arrives_later_further_away() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    // The front advances two cells per frame, 0.25 m deep.
+    let frames: Vec<PointFrame> = (0..6).map(|n| block(0.5 + 0.25 * n as f64, 0.25, [1.0, 0.0, 0.0])).collect();
+    write_cache(&dir, &frames);
+    let out = floodmap(&dir, &["--threshold", "0.05"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let arrival = read_asc(&dir.join("flood/arrival_time.asc")).unwrap();
+    let speed = read_asc(&dir.join("flood/max_speed.asc")).unwrap();
+    let mut last = -1.0;
+    for i in 0..16usize {
+        let a = arrival.at(i, 3).unwrap();
+        let right = (i + 1) as f64 * H;
+        if right > 0.5 + 0.25 * 5.0 {
+            assert_eq!(a, NODATA as f64, "column {i} is never reached");
+            continue;
+        }
+        let frame = if right <= 0.5 { 0.0 } else { ((right - 0.5) / 0.25).ceil() };
+        assert!((a - frame / FPS).abs() < 1e-6, "column {i}: arrival {a}, expected {}", frame / FPS);
+        assert!(a >= last, "arrival must not decrease with distance");
+        last = a;
+        assert!((speed.at(i, 3).unwrap() - 1.0).abs() < 1e-6);
+    }
+    assert!(last > 0.4, "the front reached far columns late ({last})");
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+    assert!((summary["last_arrival_s"].as_f64().unwrap() - 0.5).abs() < 1e-9, "{summary}");
+    assert_eq!(summary["threshold_m"].as_f64(), Some(0.05));
+}
+
+#[test]
+fn gauge_in_the_water_reads_the_initial_depth() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    let tank = block(0.5, 0.5, [0.0; 3]);
+    write_cache(&dir, &[tank.clone(), block(0.5, 0.25, [0.0; 3])]);
+    let out = floodmap(&dir, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("flood/gauges/in_water.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(csv.lines().next(), Some("t_s,depth_m,speed_m_s"));
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows[0][1] - 0.5).abs() <= H, "initial depth {}", rows[0][1]);
+    assert!((rows[1][1] - 0.25).abs() <= H, "later depth {}", rows[1][1]);
+    let dry = std::fs::read_to_string(dir.join("flood/gauges/dry.csv")).unwrap();
+    assert!(dry.lines().skip(1).all(|l| l.split(',').nth(1) == Some("0")), "{dry}");
+}
+
+#[test]
+fn asc_files_match_the_rasters_and_pngs_decode() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    let g = grid();
+    let frames: Vec<PointFrame> = (0..3).map(|n| block(0.5 + 0.25 * n as f64, 0.375, [0.5, 0.25, 0.0])).collect();
+    write_cache(&dir, &frames);
+    // The library path the bake will take, fed the same way floodmap is.
+    let mut acc = FloodAccumulator::new(g, vec![0.0; 128], 0.01);
+    let mut gauges = GaugeRecorder::new(&scene(3).output.gauges, &g);
+    for (n, f) in frames.iter().enumerate() {
+        let (d, s) = columns_from_points(f, &g, 8);
+        acc.add_sample(n as f64 / FPS, 1.0 / FPS, &d, &s);
+        gauges.add_sample(n as f64 / FPS, &d, &s);
+    }
+    let summary = flip::flood::write_products(&dir, &acc, &gauges).unwrap();
+    assert_eq!(summary.flooded_columns, 8 * 8);
+    for l in Layer::ALL {
+        let a = read_asc(&dir.join(format!("flood/{}.asc", l.name()))).unwrap();
+        assert_eq!((a.ncols, a.nrows), (16, 8));
+        assert_eq!((a.xllcorner, a.yllcorner, a.cellsize, a.nodata), (0.0, 0.0, H, -9999.0));
+        let want = acc.layer(l);
+        for j in 0..8 {
+            for i in 0..16 {
+                assert_eq!(a.at(i, j).unwrap() as f32, want[i + 16 * j], "{} at ({i}, {j})", l.name());
+            }
+        }
+        let file = std::fs::File::open(dir.join(format!("flood/{}.png", l.name()))).unwrap();
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert!(info.width >= 16 * 16 && info.height >= 8 * 16, "{} is {}x{}", l.name(), info.width, info.height);
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        let coloured = buf.chunks(3).filter(|p| p[0] != p[1] || p[1] != p[2]).count();
+        assert!(coloured > 1000, "{} has only {coloured} coloured pixels", l.name());
+    }
+    // Speed of the mean velocity (0.5, 0.25, 0), depth 0.375 m.
+    let v = (0.5f32 * 0.5 + 0.25 * 0.25).sqrt();
+    assert!((summary.max_speed_m_s - v as f64).abs() < 1e-6);
+    assert!((summary.max_hazard_m2_s - 0.375 * v as f64).abs() < 1e-6);
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("cache.json")).unwrap()).unwrap();
+    assert_eq!(m["flood"]["max_depth"], "flood/max_depth.asc");
+    assert_eq!(m["flood"]["gauges"]["in_water"], "flood/gauges/in_water.csv");
+    assert_eq!(m["frames"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn floodmap_keeps_unknown_manifest_fields() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    write_cache(&dir, &[block(0.5, 0.5, [0.0; 3])]);
+    let path = dir.join("cache.json");
+    let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    m["added_by_a_newer_tool"] = serde_json::json!({ "keep": [1, 2] });
+    std::fs::write(&path, serde_json::to_vec(&m).unwrap()).unwrap();
+    assert!(floodmap(&dir, &[]).status.success());
+    let after: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(after["added_by_a_newer_tool"], m["added_by_a_newer_tool"]);
+    assert_eq!(after["scene"], m["scene"]);
+    assert!(after["flood"]["summary"].is_string());
+    let bad = floodmap(&dir, &["--threshold=-1"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--threshold"));
+}
