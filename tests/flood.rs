@@ -244,3 +244,29 @@ fn floodmap_keeps_unknown_manifest_fields() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--threshold"));
 }
+
+#[test]
+fn ground_comes_from_the_scene_obstacles() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    let text = format!(
+        r#"{{"domain":{{"min":[0,0,-0.5],"max":[2,1,0.5],"cell_size":{H}}},
+            "fluid":[{{"box":{{"min":[0,0,-0.5],"max":[0.5,1,0]}}}}],
+            "obstacles":[{{"box":{{"min":[1,0,-0.5],"max":[1.5,0.5,-0.25]}}}}],
+            "output":{{"fps":{FPS},"frames":1}}}}"#
+    );
+    let s = Scene::parse(&text, Path::new("g.json")).unwrap();
+    let mut w = CacheWriter::create(&dir, &s, false).unwrap();
+    let f = PointFrame { positions: vec![[0.1, 0.1, -0.4]], velocities: vec![[0.0; 3]], ids: vec![0] };
+    w.write_frame(entry(1, &f), &f).unwrap();
+    let out = floodmap(&dir, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ground = read_asc(&dir.join("flood/ground.asc")).unwrap();
+    for j in 0..8 {
+        for i in 0..16 {
+            let on_box = (8..12).contains(&i) && j < 4;
+            let want = if on_box { -0.25 } else { -0.5 };
+            assert_eq!(ground.at(i, j), Some(want), "ground at ({i}, {j})");
+        }
+    }
+}

@@ -19,7 +19,7 @@ pub fn column_count(grid: &Grid) -> usize {
 /// of splash does not read as a cell of water.
 /// speed = |sum of velocities| / count over the column's particles (0 when
 /// none): the magnitude of the mean velocity, as a flood model's depth-averaged
-/// velocity.
+/// velocity. Particles with a non-finite position or velocity are left out.
 pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f32>, Vec<f32>) {
     let (nx, ny, nz) = (grid.dims[0] as usize, grid.dims[1] as usize, grid.dims[2] as usize);
     let cols = nx * ny;
@@ -27,6 +27,9 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
     let mut vsum = vec![[0f64; 3]; cols];
     let mut vcount = vec![0u32; cols];
     for (p, v) in frame.positions.iter().zip(&frame.velocities) {
+        if !p.iter().chain(v.iter()).all(|x| x.is_finite()) {
+            continue;
+        }
         let [i, j, k] = grid.cell_of([p[0] as f64, p[1] as f64, p[2] as f64]);
         let col = i as usize + nx * j as usize;
         count[col + cols * k as usize] += 1;
@@ -75,9 +78,9 @@ mod tests {
         // Column 0: a full bottom cell (2 of ppc 2) and a half cell above;
         // velocities +1 and -1 in x cancel, leaving the z components.
         let frame = PointFrame {
-            positions: vec![[0.1, 0.1, 0.1], [0.2, 0.2, 0.2], [0.1, 0.1, 0.7], [0.7, 0.1, 0.1]],
-            velocities: vec![[1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 1.0], [3.0, 4.0, 0.0]],
-            ids: vec![0, 1, 2, 3],
+            positions: vec![[0.1, 0.1, 0.1], [0.2, 0.2, 0.2], [0.1, 0.1, 0.7], [0.7, 0.1, 0.1], [f32::NAN, 0.1, 0.1]],
+            velocities: vec![[1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 1.0], [3.0, 4.0, 0.0], [0.0; 3]],
+            ids: vec![0, 1, 2, 3, 4],
         };
         let (d, s) = columns_from_points(&frame, &g, 2);
         assert_eq!(d, vec![0.75, 0.25]);

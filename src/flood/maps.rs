@@ -78,14 +78,14 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
         }
     }
     c.stroke_rect(LEFT as i32 - 1, TOP as i32 - 1, map_w + 2, map_h + 2, BLACK);
-    draw_north(&mut c, (LEFT + map_w) as i32 - 12, TOP as i32 + 14);
+    draw_north(&mut c, (LEFT + map_w) as i32 - 12, TOP as i32 + 24);
     draw_colour_bar(&mut c, (LEFT + map_w.max(120) + 14) as i32, TOP as i32, body_h, lo, hi, layer.unit());
     draw_scale_bar(&mut c, LEFT as i32, (TOP + map_h + 18) as i32, map_w, g.cell_size / px as f64);
     c
 }
 
 fn draw_north(c: &mut Canvas, x: i32, y: i32) {
-    c.line((x, y + 10), (x, y - 6), WHITE, 3);
+    c.fill_rect(x - 6, y - 20, 13, 32, WHITE);
     c.line((x, y + 10), (x, y - 6), BLACK, 1);
     c.line((x - 4, y - 2), (x, y - 6), BLACK, 1);
     c.line((x + 4, y - 2), (x, y - 6), BLACK, 1);
