@@ -197,3 +197,49 @@ fn plot_is_a_png() {
         assert!(buf.chunks(3).any(|p| p == c), "colour {c:?} missing");
     }
 }
+
+#[test]
+fn interrupted_bake_is_valid_and_ignores_unlisted_files() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("cache");
+    let mut w = CacheWriter::create(&dir, &scene(5), false).unwrap();
+    for n in 1..=2u32 {
+        let f = block(0.5, [0.0; 3]);
+        w.write_frame(entry(n, &f), &f).unwrap();
+    }
+    // A frame being written when the process died: on disk, not listed.
+    std::fs::write(frame_path(&dir, 3), b"ply\nformat binary_little_endian 1.0\nelement vertex 99\n").unwrap();
+    let out = inspect(&dir, &[]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", stderr(&out));
+    assert!(text.contains("2 frames (incomplete, frame_end 5)") && text.contains("+0.00 %"), "{text}");
+}
+
+#[test]
+fn double_precision_records_break_the_format() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = good_cache(&t);
+    // A valid PLY the reader accepts, but with double positions: not the cache format.
+    let p = frame_path(&dir, 2);
+    let f = flip::cache::ply::read_points(&p).unwrap();
+    let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex ".to_vec();
+    b.extend_from_slice(format!("{}\n", f.len()).as_bytes());
+    for n in ["x", "y", "z"] {
+        b.extend_from_slice(format!("property double {n}\n").as_bytes());
+    }
+    b.extend_from_slice(b"property float vx\nproperty float vy\nproperty float vz\nproperty uint id\nend_header\n");
+    for i in 0..f.len() {
+        for v in f.positions[i] {
+            b.extend_from_slice(&(v as f64).to_le_bytes());
+        }
+        for v in f.velocities[i] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&f.ids[i].to_le_bytes());
+    }
+    std::fs::write(&p, &b).unwrap();
+    let out = inspect(&dir, &[]);
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(e.contains("frame 2:") && e.contains("records must be 28 bytes"), "{e}");
+}

@@ -64,9 +64,33 @@ pub fn read_frame(dir: &Path, e: &FrameEntry) -> (Option<PointFrame>, Vec<Proble
         return (None, vec![p(format!("listed file {} is missing", e.points))]);
     }
     match crate::cache::ply::read_points(&path) {
-        Ok(f) => (Some(f), Vec::new()),
+        Ok(f) => {
+            let problems = record_size(&path, f.len()).err().map(p).into_iter().collect();
+            (Some(f), problems)
+        }
         Err(err) => (None, vec![p(format!("unreadable: {err}"))]),
     }
+}
+
+/// Bytes per particle the cache format fixes: six f32 and one u32.
+pub const RECORD_BYTES: u64 = 28;
+
+/// The reader accepts any binary PLY with the right properties; the cache
+/// format is stricter: 28-byte records right after the header.
+fn record_size(path: &Path, count: usize) -> Result<(), String> {
+    use std::io::Read;
+    let mut head = Vec::with_capacity(4096);
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot reopen: {e}"))?;
+    file.take(64 * 1024).read_to_end(&mut head).map_err(|e| format!("cannot reopen: {e}"))?;
+    let end = head.windows(11).position(|w| w == b"end_header\n").map(|i| i + 11).ok_or("no end_header line")?;
+    let len = std::fs::metadata(path).map_err(|e| format!("cannot stat: {e}"))?.len();
+    let body = len.saturating_sub(end as u64);
+    if count > 0 && body != RECORD_BYTES * count as u64 {
+        return Err(format!(
+            "{body} bytes for {count} particles: records must be {RECORD_BYTES} bytes (float x y z vx vy vz, uint id)"
+        ));
+    }
+    Ok(())
 }
 
 /// Checks readable particles against the manifest entry and the domain.
