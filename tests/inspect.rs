@@ -40,9 +40,9 @@ fn block(x_max: f64, v: [f32; 3]) -> PointFrame {
 fn entry(frame: u32, f: &PointFrame) -> FrameEntry {
     let mut b = Bounds { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
     for p in &f.positions {
-        for a in 0..3 {
-            b.min[a] = b.min[a].min(p[a] as f64);
-            b.max[a] = b.max[a].max(p[a] as f64);
+        for (a, &x) in p.iter().enumerate() {
+            b.min[a] = b.min[a].min(x as f64);
+            b.max[a] = b.max[a].max(x as f64);
         }
     }
     FrameEntry {

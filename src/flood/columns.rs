@@ -23,7 +23,9 @@ pub fn column_count(grid: &Grid) -> usize {
 pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f32>, Vec<f32>) {
     let (nx, ny, nz) = (grid.dims[0] as usize, grid.dims[1] as usize, grid.dims[2] as usize);
     let cols = nx * ny;
-    let mut count = vec![0u32; cols * nz];
+    // Counts saturate at 255: ppc is at most 64, so min(1, n / ppc) is exact,
+    // and a byte per cell keeps a 512^3 grid at 128 MiB.
+    let mut count = vec![0u8; cols * nz];
     let mut vsum = vec![[0f64; 3]; cols];
     let mut vcount = vec![0u32; cols];
     for (p, v) in frame.positions.iter().zip(&frame.velocities) {
@@ -32,7 +34,8 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
         }
         let [i, j, k] = grid.cell_of([p[0] as f64, p[1] as f64, p[2] as f64]);
         let col = i as usize + nx * j as usize;
-        count[col + cols * k as usize] += 1;
+        let c = &mut count[col + cols * k as usize];
+        *c = c.saturating_add(1);
         for a in 0..3 {
             vsum[col][a] += v[a] as f64;
         }

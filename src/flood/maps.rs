@@ -110,7 +110,7 @@ fn draw_colour_bar(c: &mut Canvas, x: i32, y: i32, h: u32, lo: f64, hi: f64, uni
 /// A bar of a round length near a quarter of the map width.
 fn draw_scale_bar(c: &mut Canvas, x: i32, y: i32, map_w: u32, metres_per_px: f64) {
     let want = 0.25 * map_w as f64 * metres_per_px;
-    if !(want > 0.0) {
+    if want.is_nan() || want <= 0.0 {
         return;
     }
     let mag = 10f64.powf(want.log10().floor());
