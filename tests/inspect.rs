@@ -243,3 +243,33 @@ fn double_precision_records_break_the_format() {
     let e = stderr(&out);
     assert!(e.contains("frame 2:") && e.contains("records must be 28 bytes"), "{e}");
 }
+
+#[test]
+fn listed_meshes_are_checked() {
+    use flip::cache::MeshFrame;
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("cache");
+    let mut w = CacheWriter::create(&dir, &scene(2), false).unwrap();
+    let mesh = MeshFrame {
+        positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 3],
+        velocities: vec![[0.0; 3]; 3],
+        triangles: vec![[0, 1, 2]],
+    };
+    std::fs::create_dir_all(dir.join("mesh")).unwrap();
+    for n in 1..=2u32 {
+        let f = block(0.5, [0.0; 3]);
+        w.write_frame(entry(n, &f), &f).unwrap();
+        let rel = format!("mesh/{}", frame_file_name(n));
+        let mut b = Vec::new();
+        flip::cache::ply::write_mesh(&mut b, &mesh).unwrap();
+        std::fs::write(dir.join(&rel), &b).unwrap();
+        // Frame 2 claims more triangles than its file holds.
+        w.set_mesh(n, rel, if n == 1 { 1 } else { 5 }).unwrap();
+    }
+    let out = inspect(&dir, &[]);
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(e.contains("frame 2: mesh holds 1 triangles but the manifest says 5"), "{e}");
+    assert!(!e.contains("frame 1:"), "{e}");
+}

@@ -44,6 +44,7 @@ fn row(dir: &Path, e: &FrameEntry, grid: &Grid, ppc: u32) -> (FrameRow, Vec<Prob
         }
         m
     });
+    problems.extend(validate::check_mesh(dir, e));
     let row = FrameRow {
         frame: e.frame,
         time: e.time,

@@ -76,8 +76,8 @@ pub fn table(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:>6} {:>9} {:>10} {:>47} {:>11} {:>8} {:>8} {:>11} {:>6} {:>9}",
-        "frame", "time_s", "particles", "bbox (min .. max, m)", "volume_m3", "max_v", "mean_v", "kinetic_J", "p_iter", "residual"
+        "{:>6} {:>9} {:>10} {:>47} {:>11} {:>11} {:>8} {:>8} {:>11} {:>6} {:>9}",
+        "frame", "time_s", "particles", "bbox (min .. max, m)", "volume_m3", "engine_m3", "max_v", "mean_v", "kinetic_J", "p_iter", "residual"
     );
     for f in &r.frames {
         match &f.measured {
@@ -85,12 +85,13 @@ pub fn table(r: &Report) -> String {
                 let bbox = format!("{} .. {}", v3(m.bbox_min), v3(m.bbox_max));
                 let _ = writeln!(
                     s,
-                    "{:>6} {:>9.4} {:>10} {:>47} {:>11.5} {:>8.3} {:>8.3} {:>11.4e} {:>6} {:>9.2e}",
+                    "{:>6} {:>9.4} {:>10} {:>47} {:>11.5} {:>11.5} {:>8.3} {:>8.3} {:>11.4e} {:>6} {:>9.2e}",
                     f.frame,
                     f.time,
                     m.particles,
                     bbox,
                     m.volume_m3,
+                    f.fluid_volume_m3,
                     m.max_speed,
                     m.mean_speed,
                     m.kinetic_energy_j,

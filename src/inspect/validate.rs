@@ -147,16 +147,30 @@ pub fn check_summary(m: &Measured, e: &FrameEntry) -> Vec<Problem> {
     out
 }
 
-/// Optional files the manifest names (meshes, flood products) must exist.
-pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
-    let mut out = Vec::new();
-    for f in &m.frames {
-        if let Some(rel) = &f.mesh {
-            if !dir.join(rel).is_file() {
-                out.push(Problem { frame: Some(f.frame), message: format!("listed mesh {rel} is missing") });
+/// The frame's surface mesh, when the manifest lists one: it must exist,
+/// parse, hold the listed number of triangles and finite vertices.
+pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
+    let Some(rel) = &e.mesh else { return Vec::new() };
+    let p = |message: String| vec![Problem { frame: Some(e.frame), message }];
+    let path = dir.join(rel);
+    if !path.is_file() {
+        return p(format!("listed mesh {rel} is missing"));
+    }
+    match crate::cache::ply::read_mesh(&path) {
+        Err(err) => p(format!("mesh unreadable: {err}")),
+        Ok(mesh) => {
+            if let Some(t) = e.triangles.filter(|&t| t != mesh.triangles.len() as u64) {
+                return p(format!("mesh holds {} triangles but the manifest says {t}", mesh.triangles.len()));
             }
+            let finite = mesh.positions.iter().chain(&mesh.normals).chain(&mesh.velocities).flatten().all(|x| x.is_finite());
+            if finite { Vec::new() } else { p(format!("mesh {rel} has NaN or infinite values")) }
         }
     }
+}
+
+/// Flood products the manifest names must exist.
+pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
+    let mut out = Vec::new();
     if let Some(flood) = m.extra.get(crate::flood::products::MANIFEST_KEY) {
         let mut rels = Vec::new();
         collect_strings(flood, &mut rels);
