@@ -270,3 +270,18 @@ fn ground_comes_from_the_scene_obstacles() {
         }
     }
 }
+
+#[test]
+fn floodmap_refuses_an_impossible_manifest_scene() {
+    let t = tmp();
+    let dir = cache_dir(&t);
+    write_cache(&dir, &[block(0.5, 0.5, [0.0; 3])]);
+    let path = dir.join("cache.json");
+    let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    m["scene"]["domain"]["cell_size"] = serde_json::json!(1e-9);
+    std::fs::write(&path, serde_json::to_vec(&m).unwrap()).unwrap();
+    let out = floodmap(&dir, &[]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("domain.cell_size"), "{e}");
+}

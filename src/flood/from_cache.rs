@@ -46,6 +46,8 @@ pub fn floodmap(dir: &Path, threshold: Option<f64>, explicit_scene_dir: Option<&
     let manifest_path = dir.join("cache.json");
     let scene: Scene = serde_json::from_value(cache.manifest.scene.clone())
         .map_err(|e| CacheError::format(&manifest_path, format!("scene: {e}")))?;
+    // A hand-edited manifest must not size the grids below.
+    scene.validate(&manifest_path)?;
     let grid = manifest_grid(&cache);
     let field = crate::collision::build(&scene, &scene_dir(&cache, explicit_scene_dir))?;
     if field.grid.dims != grid.dims {
