@@ -89,6 +89,28 @@ else
   SUMMARY+=("Blender 3.4: not available (counted as 1 failed)")
 fi
 
+# the real UI (event loop, modal bake, Esc) under a virtual X display
+ensure_xvfb() {
+  if command -v xvfb-run >/dev/null 2>&1; then return 0; fi
+  if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+    note "installing xvfb (virtual display for the UI test)"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth </dev/null >/dev/null 2>&1 || {
+      apt-get update -qq </dev/null >/dev/null 2>&1
+      DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth </dev/null >/dev/null 2>&1; }
+  fi
+  command -v xvfb-run >/dev/null 2>&1
+}
+if command -v blender >/dev/null 2>&1; then
+  if ensure_xvfb; then
+    run "add-on in the Blender UI (xvfb)" 180 \
+      xvfb-run -a -s "-screen 0 1280x800x24" \
+      blender --factory-startup --enable-event-simulate --python tests/blender/test_ui.py
+  else
+    echo "xvfb-run is not available: UI test not run"; SKIPPED=$((SKIPPED + 1))
+    SUMMARY+=("Blender UI: not run (no xvfb-run)")
+  fi
+fi
+
 if ensure_venv; then
   run "io unit tests ($VENV python, numpy)" 120 "$VENV/bin/python" tests/blender/test_io.py
   run "add-on in bpy $("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))' 2>/dev/null) module" 300 \

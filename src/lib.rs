@@ -6,9 +6,11 @@ pub mod cache;
 pub mod cli;
 pub mod collision;
 pub mod error;
+pub mod flood;
+pub mod gpu;
 pub mod grid;
+pub mod inspect;
 pub mod scene;
+pub mod sim;
 
 pub use error::{Error, Result};
-pub mod gpu;
-pub mod sim;

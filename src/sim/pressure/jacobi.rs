@@ -46,8 +46,11 @@ impl JacobiSolver {
         max_iterations: u32,
     ) -> Result<SolveReport, GpuError> {
         let mut iterations = 0;
+        let mut first = true;
         loop {
-            let batch = if iterations == 0 { 0 } else { CHECK_EVERY.min(max_iterations - iterations).div_ceil(2) * 2 };
+            // The first pass only measures the warm start's residual.
+            let batch = if first { 0 } else { CHECK_EVERY.min(max_iterations - iterations).div_ceil(2) * 2 };
+            first = false;
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("jacobi") });
             enc.clear_buffer(&s.reduce, slot::MAX_RESIDUAL * 4, Some(4));
             {

@@ -1,29 +1,13 @@
-//! The `flip` command line: raw arguments to checked settings, then the
-//! library. Each subcommand's arguments live beside the code they drive.
+//! `flip bake`: progress bar, per-frame figures, Ctrl-C between frames.
 
 use crate::bake::{self, BakeOptions};
 use crate::gpu::GpuContext;
 use anyhow::Context;
-use clap::{Args, Parser, Subcommand};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-
-#[derive(Parser, Debug)]
-#[command(name = "flip", version, about = "GPU FLIP fluid engine: bake JSON scenes into a Blender-ready cache")]
-pub struct Cli {
-    #[command(subcommand)]
-    pub command: Command,
-}
-
-#[derive(Subcommand, Debug)]
-pub enum Command {
-    /// Simulate a scene and write its cache (cache.json + points/frame_NNNNNN.ply).
-    Bake(BakeArgs),
-    /// Print the GPU adapter the engine would use, and its limits.
-    Gpu,
-}
 
 #[derive(Args, Debug)]
 pub struct BakeArgs {
@@ -46,28 +30,7 @@ pub struct BakeArgs {
     pub stats: bool,
 }
 
-pub fn run() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Bake(a) => run_bake(a),
-        Command::Gpu => run_gpu(),
-    }
-}
-
-fn run_gpu() -> anyhow::Result<()> {
-    let gpu = GpuContext::new()?;
-    println!("adapter: {}", gpu.describe());
-    println!("timestamp queries: {}", if gpu.timestamps { "yes" } else { "no" });
-    println!(
-        "limits: max_buffer_size {} MiB, max_storage_buffer_binding_size {} MiB, storage buffers per stage {}",
-        gpu.limits.max_buffer_size >> 20,
-        gpu.limits.max_storage_buffer_binding_size >> 20,
-        gpu.limits.max_storage_buffers_per_shader_stage
-    );
-    Ok(())
-}
-
-fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
+pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
     let prep = bake::prepare(&a.scene)?;
     let gpu = GpuContext::new()?;
     let frames = a.frames.unwrap_or(prep.scene.output.frames);
