@@ -991,6 +991,17 @@ def test_real_engine_cache():
         eq(obj.flip_cache.loaded_frame, fr["frame"], "engine cache frame")
         eq(len(obj.data.vertices), fr["count"], "engine cache count, frame %d" % fr["frame"])
         compare_to_ply(obj, os.path.join(d, fr["points"]))
+    if STATE["cache"].has_import_ply_node():
+        obj.flip_cache.load_mode = "NODES"
+        fr = m["frames"][-1]
+        scene.frame_set(fr["frame"])
+        geo = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).evaluated_geometry()
+        eq(len(geo.pointcloud.points), fr["count"], "engine cache in node mode")
+        rows = read_ply_points(os.path.join(d, fr["points"]))
+        pos = array.array("f", bytes(12 * fr["count"]))
+        geo.pointcloud.attributes["position"].data.foreach_get("vector", pos)
+        for i in (0, fr["count"] // 2, fr["count"] - 1):
+            eq(tuple(pos[3 * i:3 * i + 3]), rows[i][:3], "node-mode engine position %d" % i)
 
 
 @case
