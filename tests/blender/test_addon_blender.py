@@ -511,6 +511,16 @@ def test_headless_render_command():
         check(os.path.isfile(os.path.join(TMP, "headless", "frame_%04d.png" % f)),
               "headless frame %d missing; log: %s" % (f, log[-1500:]))
     check("loaded frame 3 of" in log, "frame 3 not loaded during the headless render: " + log[-1500:])
+    # installed and enabled in the saved preferences: a plain `blender -b file.blend -a`
+    bpy.ops.wm.save_userpref()
+    env2 = dict(os.environ, FLIP_DEBUG="1")  # the throw-away user folders of this test
+    out2 = os.path.join(TMP, "headless_prefs", "frame_####")
+    p = subprocess.run([exe, "-b", path, "-o", out2, "-s", "3", "-e", "4", "-a"],
+                       capture_output=True, text=True, env=env2, timeout=120)
+    log = p.stdout + p.stderr
+    check(p.returncode == 0 and "loaded frame 4 of" in log,
+          "plain -a render with the add-on in the preferences: " + log[-1500:])
+    check(os.path.isfile(os.path.join(TMP, "headless_prefs", "frame_0004.png")), "prefs frame 4")
     # one frame with -f
     cmd = [exe, "-b", path, "--python", os.path.join(ROOT, "blender_addon", "headless.py"),
            "-o", out, "-f", "4"]
