@@ -169,6 +169,22 @@ def test_install_from_zip():
 
 
 @case
+def test_extension_manifest_validates():
+    """Blender's own strict extension validator (what `blender -c extension validate` runs)."""
+    try:
+        import bl_pkg
+    except ImportError:
+        raise Skip("no extension system in this Blender (legacy add-on only)")
+    tool = os.path.join(os.path.dirname(bl_pkg.__file__), "cli", "blender_ext.py")
+    check(os.path.isfile(tool), "no %s" % tool)
+    zpath = [os.path.join(TMP, "dist", f) for f in os.listdir(os.path.join(TMP, "dist"))
+             if f.endswith(".zip")][0]
+    py = sys.executable if "python" in os.path.basename(sys.executable) else shutil.which("python3")
+    p = subprocess.run([py, tool, "validate", zpath], capture_output=True, text=True, timeout=60)
+    check(p.returncode == 0, "extension validate failed: %s %s" % (p.stdout, p.stderr))
+
+
+@case
 def test_import_points():
     d = os.path.join(TMP, "cache_a")
     make_cache.make_cache(d, frames=4, count=500, mesh=True)
