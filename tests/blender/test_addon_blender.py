@@ -1172,4 +1172,7 @@ if __name__ == "__main__":
     finally:
         sys.stdout.flush()
         sys.stderr.flush()
+        # os._exit skips Blender's own clean-up of its session temp folder
+        if bpy.app.tempdir and os.path.basename(os.path.normpath(bpy.app.tempdir)).startswith("blender_"):
+            shutil.rmtree(bpy.app.tempdir, ignore_errors=True)
         os._exit(code)
