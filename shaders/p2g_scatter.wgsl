@@ -39,8 +39,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let base = vec3<i32>(floor(g));
     let fr = g - floor(g);
     for (var k = 0u; k < 8u; k = k + 1u) {
-        let c = base + corner(k);
-        if (!cell_inside(c)) { continue; }
+        // Clamped, not dropped: weight that would fall behind a wall is kept
+        // in the wall cell (a mirror image), so liquid packed against walls
+        // and the floor shows its true density.
+        let c = clamp(base + corner(k), vec3<i32>(0), vec3<i32>(P.dims.xyz) - vec3<i32>(1));
         atomicAdd(&density[cell_index(c)], fixed(corner_weight(k, fr)));
     }
     atomicAdd(&count[cell_index(cell_of(x))], 1u);

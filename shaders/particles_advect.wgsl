@@ -12,6 +12,7 @@
 @group(0) @binding(4) var<storage, read> faces_old: array<f32>;
 @group(0) @binding(5) var<storage, read> sdf: array<f32>;
 @group(0) @binding(6) var<storage, read_write> reduce: array<atomic<u32>>;
+@group(0) @binding(7) var<storage, read> solid: array<u32>;
 
 fn sample_faces(axis: u32, x: vec3<f32>, w_new: f32) -> f32 {
     let d = vec3<f32>(face_dims(axis));
@@ -56,19 +57,52 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     var xn = x + P.dt * k2;
 
     let m = P.collision_margin;
-    let phi = sample_sdf(xn);
-    if (phi < m) {
+    // A few projections: one is exact on a face, edges and corners of the
+    // interpolated distance field need a second look.
+    for (var it = 0; it < 3; it = it + 1) {
+        let phi = sample_sdf(xn);
+        if (phi >= m) { break; }
         let e = 0.25 * P.h;
         let grad = vec3<f32>(
             sample_sdf(xn + vec3<f32>(e, 0.0, 0.0)) - sample_sdf(xn - vec3<f32>(e, 0.0, 0.0)),
             sample_sdf(xn + vec3<f32>(0.0, e, 0.0)) - sample_sdf(xn - vec3<f32>(0.0, e, 0.0)),
             sample_sdf(xn + vec3<f32>(0.0, 0.0, e)) - sample_sdf(xn - vec3<f32>(0.0, 0.0, e)));
         let len = length(grad);
-        if (len > 1.0e-12) {
-            let n = grad / len;
-            xn = xn + (m - phi) * n;
-            let vn = dot(v, n);
-            if (vn < 0.0) { v = v - vn * n; }
+        if (len <= 1.0e-12) { break; }
+        let n = grad / len;
+        xn = xn + (m - phi) * n;
+        let vn = dot(v, n);
+        if (vn < 0.0) { v = v - vn * n; }
+    }
+
+    // The interpolated distance field rounds off convex corners; a particle
+    // it leaves inside a solid cell steps out through the nearest free face.
+    let c = cell_of(xn);
+    if (solid[cell_index(c)] != 0u) {
+        var best = 1.0e30;
+        var best_x = xn;
+        var best_axis = 0u;
+        var best_sign = 0.0;
+        for (var a = 0u; a < 3u; a = a + 1u) {
+            for (var s = -1; s <= 1; s = s + 2) {
+                let q = c + unit(a) * s;
+                if (!cell_inside(q) || solid[cell_index(q)] != 0u) { continue; }
+                var face = P.origin[a] + f32(c[a]) * P.h - m;
+                if (s > 0) { face = P.origin[a] + f32(c[a] + 1) * P.h + m; }
+                let d = abs(face - xn[a]);
+                if (d < best) {
+                    best = d;
+                    best_x = xn;
+                    best_x[a] = face;
+                    best_axis = a;
+                    best_sign = f32(s);
+                }
+            }
+        }
+        if (best < 1.0e30) {
+            xn = best_x;
+            // Remove the velocity component pointing back into the solid.
+            if (v[best_axis] * best_sign < 0.0) { v[best_axis] = 0.0; }
         }
     }
 

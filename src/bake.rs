@@ -41,16 +41,31 @@ pub struct BakeSummary {
     pub grid: [u32; 3],
 }
 
-/// Volume of liquid: sum over cells of min(1, particles / particles_per_cell)
-/// times the cell volume (so over-compressed cells show as lost volume and
-/// stray droplets do not inflate it).
+/// Volume of liquid: h^3 * sum over cells of min(1, rho / rho0), where rho
+/// is the particles' trilinear density at cell centres (weights clamped at
+/// the walls, as the GPU's density correction does) and rho0 the seeding
+/// density. Over-packed cells show as lost volume; the smoothing makes the
+/// figure insensitive to particles merely shuffling across cell faces, which
+/// a raw count per cell is not (it reads +-8% on an incompressible flow).
 pub fn fluid_volume(points: &PointFrame, grid: &Grid, ppc: u32) -> f64 {
-    let mut counts = vec![0u32; grid.cell_count()];
+    let mut rho = vec![0f64; grid.cell_count()];
+    let d = grid.dims.map(|n| n as i64);
     for p in &points.positions {
-        let c = grid.cell_of([p[0] as f64, p[1] as f64, p[2] as f64]);
-        counts[grid.index(c[0], c[1], c[2])] += 1;
+        let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
+        let b = g.map(|x| x.floor());
+        for k in 0..8u32 {
+            let mut w = 1.0;
+            let mut c = [0u32; 3];
+            for a in 0..3 {
+                let o = ((k >> a) & 1) as f64;
+                let f = g[a] - b[a];
+                w *= if o == 1.0 { f } else { 1.0 - f };
+                c[a] = (b[a] as i64 + o as i64).clamp(0, d[a] - 1) as u32;
+            }
+            rho[grid.index(c[0], c[1], c[2])] += w;
+        }
     }
-    let full: f64 = counts.iter().map(|&n| (n as f64 / ppc as f64).min(1.0)).sum();
+    let full: f64 = rho.iter().map(|&r| (r / ppc as f64).min(1.0)).sum();
     full * grid.cell_size.powi(3)
 }
 

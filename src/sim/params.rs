@@ -48,7 +48,7 @@ impl Params {
             density_correction: scene.physics.density_correction as f32,
             rest_density: scene.physics.particles_per_cell as f32,
             fixed_scale: FIXED_SCALE,
-            collision_margin: 0.01 * h,
+            collision_margin: 0.05 * h,
         }
     }
 

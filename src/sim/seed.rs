@@ -1,9 +1,15 @@
 //! Initial particles: `particles_per_cell` per cell of each fluid block, on
-//! a stratified lattice with a small deterministic jitter (regular lattices
-//! make FLIP ring; random seeding would make bakes irreproducible).
+//! a regular lattice (see `JITTER`); any jitter is a deterministic hash so
+//! bakes stay reproducible.
 
 use crate::collision::SolidField;
 use crate::scene::Scene;
+
+/// Jitter amplitude as a fraction of the sub-cell spacing. Zero: a regular
+/// lattice is exactly at rest density, so the density correction leaves a
+/// tank at rest (with jitter it reads the lattice noise as compression and
+/// stirs the water).
+const JITTER: f64 = 0.0;
 
 pub struct Seeded {
     pub positions: Vec<[f32; 4]>,
@@ -26,7 +32,7 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
     let per_axis = (scene.physics.particles_per_cell as f64).cbrt().round() as i64;
     let h = grid.cell_size;
     let s = h / per_axis as f64;
-    let amp = 0.3 * s;
+    let amp = JITTER * s;
     let mut out = Seeded { positions: Vec::new(), velocities: Vec::new() };
     let sub = [0, 1, 2].map(|a| grid.dims[a] as i64 * per_axis);
     for (bi, block) in scene.fluid.iter().enumerate() {
