@@ -125,7 +125,10 @@ pub struct Physics {
     pub particles_per_cell: u32,
     /// Largest distance, in cells, a particle may travel in one substep.
     pub cfl: f64,
-    /// Strength of the seed's density correction (0 disables it).
+    /// Gain of the seed's density correction (0 disables it): target divergence
+    /// = gain * max(0, rho/rho0 - 1) / dt. The seed's gain of 1 is too weak with
+    /// a trilinear density, which spreads a packed cell's excess over its
+    /// neighbours: dam-break volume drift measured 3.7% (1), 2.1% (4), 1.5% (8).
     pub density_correction: f64,
     /// Upper bound on substeps per frame; more is reported as a blow-up.
     pub max_substeps: u32,
@@ -138,7 +141,7 @@ impl Default for Physics {
             flip_ratio: 0.97,
             particles_per_cell: 8,
             cfl: 2.0,
-            density_correction: 1.0,
+            density_correction: 8.0,
             max_substeps: 64,
         }
     }
