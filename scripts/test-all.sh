@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Every test of the project: the Rust suite (unit, integration and GPU tests
+# on the real wgpu path: lavapipe when there is no GPU), then the Blender
+# add-on in real Blender 3.4 and 4.5 on a cache baked by the engine.
+# Installs what is missing (Vulkan driver, Blender, the bpy venv) when root.
+# Ends with one line "N passed, N failed"; non-zero exit on any failure.
+set -u
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+export CARGO_TERM_COLOR=never
+LOG="$(mktemp -d)"
+trap 'rm -rf "$LOG"' EXIT
+status=0
+passed=0
+failed=0
+
+bash scripts/ensure-vulkan.sh || status=1
+
+echo "== cargo test"
+cargo test --no-fail-fast 2>&1 | tee "$LOG/cargo.log" | grep -v 'XDG_RUNTIME_DIR'
+[ "${PIPESTATUS[0]}" = "0" ] || status=1
+p=$(grep -Eo '^test result: [a-zA-Z]+\. [0-9]+ passed; [0-9]+ failed' "$LOG/cargo.log" | awk '{s+=$4} END {print s+0}')
+f=$(grep -Eo '^test result: [a-zA-Z]+\. [0-9]+ passed; [0-9]+ failed' "$LOG/cargo.log" | awk '{s+=$6} END {print s+0}')
+passed=$((passed + p)); failed=$((failed + f))
+if [ "$p" = "0" ]; then echo "cargo ran no test"; status=1; fi
+
+if [ -f fuzz/Cargo.toml ]; then
+  echo "== fuzz targets build"
+  if cargo build --quiet --manifest-path fuzz/Cargo.toml 2>&1 | tail -20; [ "${PIPESTATUS[0]}" = "0" ]; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1)); status=1
+  fi
+fi
+
+echo "== engine cache for the Blender tests"
+CACHE="$LOG/blender-cache"
+if target/debug/flip bake samples/dam_break/scene.json -o "$CACHE" --frames 4 --quiet 2>&1 | grep -v XDG_RUNTIME_DIR; then
+  export FLIP_TEST_CACHE="$CACHE" FLIP_TEST_BIN="$ROOT/target/debug/flip"
+else
+  echo "bake for the Blender tests failed"; failed=$((failed + 1)); status=1
+fi
+
+echo "== Blender add-on"
+bash scripts/test-blender.sh 2>&1 | tee "$LOG/blender.log"
+[ "${PIPESTATUS[0]}" = "0" ] || status=1
+line=$(grep -E '^[0-9]+ passed, [0-9]+ failed' "$LOG/blender.log" | tail -1)
+if [ -n "$line" ]; then
+  passed=$((passed + $(echo "$line" | awk '{print $1}')))
+  failed=$((failed + $(echo "$line" | awk '{print $3}')))
+else
+  failed=$((failed + 1)); status=1
+fi
+
+echo
+echo "$passed passed, $failed failed"
+[ "$failed" = "0" ] || status=1
+exit $status

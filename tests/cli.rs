@@ -1,0 +1,89 @@
+//! The `flip` binary as a user meets it: bad scenes are refused with the
+//! field named and no panic; output folders are protected; a missing GPU
+//! driver is explained.
+
+use std::path::Path;
+use std::process::Command;
+
+fn flip() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flip"))
+}
+
+const GOOD: &str = r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.25], "cell_size": 0.0625 },
+  "fluid": [ { "box": { "min": [0,0,0], "max": [0.125,0.25,0.125] } } ],
+  "output": { "frames": 2 } }"#;
+
+fn bake_scene(text: &str, dir: &Path) -> std::process::Output {
+    let scene = dir.join("scene.json");
+    std::fs::write(&scene, text).unwrap();
+    flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(dir.join("out")).output().unwrap()
+}
+
+#[test]
+fn bad_scenes_name_the_field_and_never_panic() {
+    let cases: &[(&str, String, &str)] = &[
+        ("malformed JSON", GOOD.replace("\"fluid\":", "\"fluid\" "), "line"),
+        ("unknown field", GOOD.replace("\"cell_size\"", "\"cellsize\""), "cellsize"),
+        ("negative cell size", GOOD.replace("0.0625", "-0.0625"), "domain.cell_size"),
+        ("zero cell size", GOOD.replace("0.0625", "0"), "domain.cell_size"),
+        ("fluid outside the domain", GOOD.replace("[0.125,0.25,0.125]", "[0.125,0.25,0.75]"), "fluid[0].box"),
+        ("min > max", GOOD.replace("\"max\": [0.5,0.25,0.25]", "\"max\": [-0.5,0.25,0.25]"), "domain.max"),
+        ("wrong type", GOOD.replace("\"frames\": 2", "\"frames\": \"two\""), "output.frames"),
+        ("missing domain", GOOD.replace("\"domain\"", "\"domian\""), "domian"),
+        ("flip ratio out of range", GOOD.replace("\"output\"", "\"physics\": {\"flip_ratio\": 2}, \"output\""), "physics.flip_ratio"),
+    ];
+    for (what, text, needle) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let out = bake_scene(text, dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{what}: exit 0");
+        assert!(err.contains(needle), "{what}: message does not name {needle}: {err}");
+        assert!(err.contains("scene.json"), "{what}: message does not name the file: {err}");
+        assert!(!err.contains("panicked"), "{what}: panic: {err}");
+        assert!(!dir.path().join("out").exists(), "{what}: wrote output");
+    }
+}
+
+#[test]
+fn missing_scene_file_is_named() {
+    let out = flip().args(["bake", "/nonexistent/scene.json", "-o", "/tmp/never"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("/nonexistent/scene.json"), "{err}");
+}
+
+#[test]
+fn a_non_empty_folder_that_is_not_a_cache_is_refused_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join("thesis.txt"), "precious").unwrap();
+    let out = bake_scene(GOOD, dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(out_dir.join("thesis.txt")).unwrap(), "precious");
+    // A cache folder is rebaked in place without --force.
+    let scene = dir.path().join("scene.json");
+    let cache = dir.path().join("cache");
+    for _ in 0..2 {
+        let out = flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(&cache).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    assert!(cache.join("points/frame_000002.ply").exists());
+}
+
+#[test]
+fn no_adapter_error_says_how_to_get_one() {
+    let out = flip()
+        .arg("gpu")
+        .env("WGPU_BACKEND", "vulkan")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "found an adapter without a driver?");
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
