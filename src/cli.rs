@@ -12,10 +12,13 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Voxelise a scene's obstacles and write the solid cells as a PLY point cloud.
+    Voxelize(crate::collision::cli::VoxelizeArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Voxelize(a) => crate::collision::cli::run(a),
     }
 }

@@ -3,11 +3,16 @@
 //! Domain walls are not part of it: the GPU passes treat the outside of the
 //! grid as solid.
 
+pub mod bins;
 pub mod boxes;
+pub mod cli;
+pub mod sdf;
+pub mod stl;
+pub mod voxelize;
 
 use crate::error::Result;
 use crate::grid::Grid;
-use crate::scene::Scene;
+use crate::scene::{Obstacle, Scene};
 use std::path::Path;
 
 /// Distance reported far from every obstacle (metres); large but finite so
@@ -22,12 +27,16 @@ pub struct SolidField {
     /// Signed distance to the nearest obstacle surface at each cell centre,
     /// metres, negative inside.
     pub sdf: Vec<f32>,
+    /// Things the user should hear about that did not stop the build
+    /// (skipped degenerate triangles, an obstacle outside the domain); the
+    /// CLI prints them.
+    pub warnings: Vec<String>,
 }
 
 impl SolidField {
     pub fn empty(grid: Grid) -> SolidField {
         let n = grid.cell_count();
-        SolidField { grid, solid: vec![0; n], sdf: vec![FAR; n] }
+        SolidField { grid, solid: vec![0; n], sdf: vec![FAR; n], warnings: Vec::new() }
     }
 
     pub fn solid_count(&self) -> usize {
@@ -47,14 +56,42 @@ impl SolidField {
 
 /// Builds the solid field of every obstacle of the scene. `scene_dir` is the
 /// folder STL paths are relative to.
-pub fn build(scene: &Scene, _scene_dir: &Path) -> Result<SolidField> {
+pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
     let grid = Grid::of_scene(scene);
     let mut field = SolidField::empty(grid);
-    for o in &scene.obstacles {
+    for (i, o) in scene.obstacles.iter().enumerate() {
         if let Some(b) = &o.aabb {
             let (solid, sdf) = boxes::voxelize_box(&grid, b);
             field.union(&solid, &sdf);
         }
+        if let Some(rel) = &o.stl {
+            let path = scene_dir.join(rel);
+            let mesh = load_obstacle(o, &path)?;
+            let name = format!("obstacles[{i}] ({})", path.display());
+            if mesh.degenerate > 0 {
+                field.warnings.push(format!("{name}: skipped {} degenerate (zero-area) triangles", mesh.degenerate));
+            }
+            let (lo, hi) = mesh.bounds();
+            let (dlo, dhi) = (grid.origin, grid.max());
+            if (0..3).any(|a| hi[a] < dlo[a] || lo[a] > dhi[a]) {
+                field.warnings.push(format!(
+                    "{name}: lies entirely outside the domain (mesh bounds {lo:?}..{hi:?} after scale/rotate/translate, domain {dlo:?}..{dhi:?}); it has no effect"
+                ));
+                continue;
+            }
+            let v = voxelize::voxelize(&grid, &mesh.triangles, o.fill);
+            if !v.solid.contains(&1) {
+                field.warnings.push(format!("{name}: makes no cell solid (thinner than a cell, or fill mode {:?} finds no inside)", o.fill));
+            }
+            field.union(&v.solid, &v.sdf);
+        }
     }
     Ok(field)
+}
+
+/// Loads an obstacle's STL and places it as the scene says.
+pub fn load_obstacle(o: &Obstacle, path: &Path) -> Result<stl::Mesh> {
+    let mut mesh = stl::Mesh::load(path)?;
+    mesh.transform(o.scale, o.rotate_deg, o.translate);
+    Ok(mesh)
 }
