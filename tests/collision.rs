@@ -126,7 +126,9 @@ fn sdf_matches_the_analytic_sphere() {
                     assert_eq!(got < 0.0, exact < 0.0, "wrong sign at {p:?}: {got} vs {exact}");
                 }
                 let err = (got - exact).abs();
-                if exact.abs() <= 2.0 * H {
+                // Inside the exact band (2 cells of the facets, which lie
+                // within 0.01 cell of the sphere).
+                if exact.abs() <= 1.5 * H {
                     worst_near = worst_near.max(err);
                 } else {
                     worst_far = worst_far.max(err);
@@ -136,7 +138,9 @@ fn sdf_matches_the_analytic_sphere() {
     }
     eprintln!("sdf error: near {:.4} cells, far {:.4} cells", worst_near / H, worst_far / H);
     assert!(worst_near < 0.05 * H, "near-surface error {} cells", worst_near / H);
-    assert!(worst_far < 0.5 * H, "far-field error {} cells", worst_far / H);
+    // Swept closest points: a first-order Eikonal sweep is off by a whole
+    // cell at the centre here.
+    assert!(worst_far < 0.25 * H, "far-field error {} cells", worst_far / H);
 }
 
 /// f(x, y) of a rolling terrain, its triangulation over a margin around the

@@ -77,9 +77,11 @@ fn column_crossings(triangles: &[Triangle], ids: &[u32], w: usize, pu: f64, pv: 
     let mut merged = 0;
     let mut i = 0;
     while i < out.len() {
-        let start = out[i].0;
+        let (start, first) = (out[i].0, i);
         let (mut plus, mut minus) = (false, false);
-        while i < out.len() && out[i].0 - start <= eps {
+        // The first entry always goes in, so the loop advances whatever the
+        // values.
+        while i < out.len() && (i == first || out[i].0 - start <= eps) {
             if out[i].1 > 0 {
                 plus = true;
             } else {
