@@ -5,6 +5,7 @@
 
 pub mod bins;
 pub mod boxes;
+pub mod bvh;
 pub mod cli;
 pub mod sdf;
 pub mod stl;

@@ -12,7 +12,8 @@ use super::stl::{cross, dot, sub, Triangle};
 use super::FAR;
 use crate::grid::Grid;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use super::bvh::Bvh;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Half-width, in cells, of the band of exact distances.
 pub const EXACT_BAND_CELLS: f64 = 2.0;
@@ -37,18 +38,16 @@ pub fn signed(dist: &[f32], solid: &[u8], cell_size: f64) -> Vec<f32> {
     dist.par_iter().zip(solid).map(|(&d, &s)| if s != 0 { -d.max(tiny) } else { d }).collect()
 }
 
-/// Exact distances within the band (by scattering each triangle onto the
-/// cells near it, in parallel, keeping the nearest), the closest surface
-/// points, and which cells got one.
+/// Exact distances within the band, the closest surface points, and which
+/// cells got one. Candidates are marked by a cheap scatter (cells in each
+/// triangle's grown bounds that lie near its plane); each candidate then asks
+/// the BVH for its nearest triangle.
 fn exact_band(grid: &Grid, triangles: &[Triangle]) -> (Vec<f32>, Vec<[f32; 3]>, Vec<bool>) {
     let h = grid.cell_size;
     let band = EXACT_BAND_CELLS * h;
-    // Distance bits (high half; non-negative floats order like their bits)
-    // and triangle index (low half), so one atomic min keeps both.
-    const NONE: u64 = u64::MAX;
-    let best: Vec<AtomicU64> = (0..grid.cell_count()).map(|_| AtomicU64::new(NONE)).collect();
     let d = grid.dims.map(|n| n as usize);
-    triangles.par_iter().enumerate().for_each(|(ti, t)| {
+    let marks: Vec<AtomicBool> = (0..grid.cell_count()).map(|_| AtomicBool::new(false)).collect();
+    triangles.par_iter().for_each(|t| {
         let ranges = [0, 1, 2].map(|a| {
             let lo = t[0][a].min(t[1][a]).min(t[2][a]) - band;
             let hi = t[0][a].max(t[1][a]).max(t[2][a]) + band;
@@ -65,38 +64,35 @@ fn exact_band(grid: &Grid, triangles: &[Triangle]) -> (Vec<f32>, Vec<[f32; 3]>, 
             for j in ranges[1].0..=ranges[1].1 {
                 for i in ranges[0].0..=ranges[0].1 {
                     let p = grid.center(i as u32, j as u32, k as u32);
-                    if dot(n, sub(p, t[0])).abs() > band {
-                        continue;
-                    }
-                    let e = sub(p, closest_point(p, t));
-                    let d2 = dot(e, e);
-                    if d2 <= band * band {
-                        let key = (u64::from((d2.sqrt() as f32).to_bits()) << 32) | ti as u64;
-                        best[i + d[0] * (j + d[1] * k)].fetch_min(key, Ordering::Relaxed);
+                    let m = &marks[i + d[0] * (j + d[1] * k)];
+                    if !m.load(Ordering::Relaxed) && dot(n, sub(p, t[0])).abs() <= band {
+                        m.store(true, Ordering::Relaxed);
                     }
                 }
             }
         }
     });
-    let mut dist = vec![f32::INFINITY; best.len()];
-    let mut closest = vec![[0.0f32; 3]; best.len()];
-    let mut frozen = vec![false; best.len()];
-    let plane = d[0] * d[1];
-    dist.par_chunks_mut(plane)
-        .zip(closest.par_chunks_mut(plane))
-        .zip(frozen.par_chunks_mut(plane))
+    let bvh = Bvh::build(triangles);
+    let mut dist = vec![f32::INFINITY; marks.len()];
+    let mut closest = vec![[0.0f32; 3]; marks.len()];
+    let mut frozen = vec![false; marks.len()];
+    dist.par_chunks_mut(d[0])
+        .zip(closest.par_chunks_mut(d[0]))
+        .zip(frozen.par_chunks_mut(d[0]))
         .enumerate()
-        .for_each(|(k, ((dist, closest), frozen))| {
-            for c in 0..plane {
-                let key = best[c + k * plane].load(Ordering::Relaxed);
-                if key == NONE {
+        .for_each(|(row, ((dist, closest), frozen))| {
+            let (j, k) = (row % d[1], row / d[1]);
+            let mut hint = None;
+            for i in 0..d[0] {
+                if !marks[i + d[0] * row].load(Ordering::Relaxed) {
                     continue;
                 }
-                let p = grid.center((c % d[0]) as u32, (c / d[0]) as u32, k as u32);
-                let q = closest_point(p, &triangles[(key & 0xffff_ffff) as usize]);
-                dist[c] = f32::from_bits((key >> 32) as u32);
-                closest[c] = q.map(|x| x as f32);
-                frozen[c] = true;
+                if let Some(hit) = bvh.nearest_from(grid.center(i as u32, j as u32, k as u32), band, hint) {
+                    hint = Some(hit.triangle);
+                    dist[i] = hit.distance as f32;
+                    closest[i] = hit.point.map(|x| x as f32);
+                    frozen[i] = true;
+                }
             }
         });
     (dist, closest, frozen)
@@ -108,15 +104,16 @@ fn exact_band(grid: &Grid, triangles: &[Triangle]) -> (Vec<f32>, Vec<[f32; 3]>, 
 /// exact, so two it is.
 const SWEEP_ROUNDS: usize = 2;
 
-/// Offers `from`'s closest point to cell `to` (centre `p`) unless `to` is
-/// exact already.
+/// Offers `from`'s closest point to cell `to` (centre `p`). Distances are
+/// squared while sweeping: a square root in the loop-carried chain of the x
+/// pass made it latency-bound.
 #[inline]
-fn offer(p: [f32; 3], from: (f32, [f32; 3]), to_dist: &mut f32, to_closest: &mut [f32; 3]) {
+fn offer(p: [f32; 3], from: (f32, [f32; 3]), to_dist2: &mut f32, to_closest: &mut [f32; 3]) {
     if from.0.is_finite() {
         let e = [p[0] - from.1[0], p[1] - from.1[1], p[2] - from.1[2]];
-        let d = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-        if d < *to_dist {
-            *to_dist = d;
+        let d2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        if d2 < *to_dist2 {
+            *to_dist2 = d2;
             *to_closest = from.1;
         }
     }
@@ -130,7 +127,12 @@ fn offer(p: [f32; 3], from: (f32, [f32; 3]), to_dist: &mut f32, to_closest: &mut
 fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool]) {
     let [nx, ny, nz] = grid.dims.map(|n| n as usize);
     let plane = nx * ny;
-    let centre = |i: usize, j: usize, k: usize| grid.center(i as u32, j as u32, k as u32).map(|x| x as f32);
+    let axis = |a: usize| -> Vec<f32> {
+        (0..grid.dims[a]).map(|i| (grid.origin[a] + (i as f64 + 0.5) * grid.cell_size) as f32).collect()
+    };
+    let (xs, ys, zs) = (axis(0), axis(1), axis(2));
+    let centre = |i: usize, j: usize, k: usize| [xs[i], ys[j], zs[k]];
+    dist.par_iter_mut().for_each(|d| *d *= *d);
     for _ in 0..SWEEP_ROUNDS {
         dist.par_chunks_mut(nx).zip(closest.par_chunks_mut(nx)).zip(frozen.par_chunks(nx)).enumerate().for_each(
             |(row, ((d, c), f))| {
@@ -191,6 +193,8 @@ fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool
             });
         }
     }
+    // Exact band values come back within an ulp of what they were.
+    dist.par_iter_mut().for_each(|d| *d = d.sqrt());
 }
 
 /// Plane `k` of both arrays mutably and plane `from` (a neighbour) shared.
