@@ -167,12 +167,12 @@ fn build_subtree(boxes: &mut [Aabb], offset: usize) -> Vec<Node> {
 }
 
 fn box_distance2(p: [f64; 3], n: &Node) -> f64 {
-    let mut d2 = 0.0;
-    for a in 0..3 {
-        let e = (n.lo[a] - p[a]).max(0.0).max(p[a] - n.hi[a]);
-        d2 += e * e;
-    }
-    d2
+    (0..3)
+        .map(|a| {
+            let e = (n.lo[a] - p[a]).max(0.0).max(p[a] - n.hi[a]);
+            e * e
+        })
+        .sum()
 }
 
 #[cfg(test)]

@@ -94,5 +94,12 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
 pub fn load_obstacle(o: &Obstacle, path: &Path) -> Result<stl::Mesh> {
     let mut mesh = stl::Mesh::load(path)?;
     mesh.transform(o.scale, o.rotate_deg, o.translate);
+    if mesh.triangles.iter().flatten().flatten().any(|c| !c.is_finite()) {
+        return Err(crate::error::StlError::Invalid {
+            path: path.to_owned(),
+            message: format!("coordinates overflow after scale {} / rotate / translate", o.scale),
+        }
+        .into());
+    }
     Ok(mesh)
 }

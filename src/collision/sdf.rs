@@ -232,7 +232,7 @@ pub fn closest_point(p: [f64; 3], t: &Triangle) -> [f64; 3] {
     let ap = sub(p, a);
     let d1 = dot(ab, ap);
     let d2 = dot(ac, ap);
-    let q = if d1 <= 0.0 && d2 <= 0.0 {
+    if d1 <= 0.0 && d2 <= 0.0 {
         a
     } else {
         let bp = sub(p, b);
@@ -271,8 +271,7 @@ pub fn closest_point(p: [f64; 3], t: &Triangle) -> [f64; 3] {
                 }
             }
         }
-    };
-    q
+    }
 }
 
 #[cfg(test)]

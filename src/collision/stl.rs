@@ -143,8 +143,10 @@ fn is_degenerate(t: &Triangle) -> bool {
     let n = cross(e1, e2);
     let area2 = dot(n, n);
     // Relative to the edge lengths, so tiny but well-shaped triangles stay.
+    // Written so that a NaN area also counts as degenerate.
     let scale = dot(e1, e1).max(dot(e2, e2));
-    !(area2 > 1e-24 * scale * scale)
+    let keep = area2 > 1e-24 * scale * scale;
+    !keep
 }
 
 /// Rotation matrix applying x first, then y, then z: R = Rz * Ry * Rx.
