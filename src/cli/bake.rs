@@ -32,6 +32,9 @@ pub struct BakeArgs {
 
 pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
     let prep = bake::prepare(&a.scene)?;
+    for w in &prep.solids.warnings {
+        eprintln!("warning: {w}");
+    }
     let gpu = GpuContext::new()?;
     let frames = a.frames.unwrap_or(prep.scene.output.frames);
     let stop = Arc::new(AtomicBool::new(false));

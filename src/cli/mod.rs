@@ -19,6 +19,8 @@ pub enum Command {
     Bake(bake::BakeArgs),
     /// Print the GPU adapter the engine would use, and its limits.
     Gpu,
+    /// Voxelise a scene's obstacles and write the solid cells as a PLY point cloud.
+    Voxelize(crate::collision::cli::VoxelizeArgs),
     /// Maps of where the water went, how deep, how fast and when.
     Floodmap(crate::flood::cli::FloodmapArgs),
     /// Per-frame table of a cache; checks every file against the manifest.
@@ -30,6 +32,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Bake(a) => bake::run_bake(a),
         Command::Gpu => gpu::run_gpu(),
+        Command::Voxelize(a) => crate::collision::cli::run(a),
         Command::Floodmap(a) => crate::flood::cli::run(a),
         Command::Inspect(a) => crate::inspect::cli::run(a),
     }
