@@ -12,10 +12,13 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Re-mesh the liquid surface of an existing cache, without re-simulating.
+    Mesh(crate::mesh::cli::MeshArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Mesh(a) => crate::mesh::cli::run(a),
     }
 }

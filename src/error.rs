@@ -90,6 +90,9 @@ pub enum Error {
     Gpu(#[from] GpuError),
     #[error("interrupted")]
     Interrupted,
+    /// Meshing settings out of range; `field` is relative to the `mesh` section.
+    #[error("mesh.{field}: {message}")]
+    MeshSettings { field: String, message: String },
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -6,6 +6,7 @@ pub mod cli;
 pub mod collision;
 pub mod error;
 pub mod grid;
+pub mod mesh;
 pub mod scene;
 
 pub use error::{Error, Result};

@@ -23,6 +23,10 @@ pub struct Scene {
     pub pressure: Pressure,
     #[serde(default)]
     pub output: Output,
+    /// How the liquid surface is meshed (used when `output.mesh` is on, and
+    /// as `flip mesh`'s defaults).
+    #[serde(default)]
+    pub mesh: crate::mesh::MeshSettings,
 }
 
 fn default_version() -> u32 {
@@ -312,6 +316,9 @@ impl Scene {
         }
         if o.frames == 0 {
             return Err(bad("output.frames", "must be at least 1".into()));
+        }
+        if let Err((field, message)) = self.mesh.check() {
+            return Err(bad(&format!("mesh.{field}"), message));
         }
         Ok(())
     }

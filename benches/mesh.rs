@@ -1,0 +1,134 @@
+//! Meshing speed on a dam-break-sized frame (about 1.05 M particles), against
+//! the splashsurf CLI when one is installed (`SPLASHSURF=/path/to/splashsurf`,
+//! or `splashsurf` on PATH). Prints figures; asserts nothing.
+//!
+//!   cargo bench --bench mesh
+//!
+//! Both sides are timed end to end (read the PLY, mesh, write the PLY), at the
+//! same kernel radius (4 particle radii), iso level (0.5 of rest density) and
+//! marching-cubes cell (cube size = cell_size / resolution).
+
+use flip::cache::{ply, PointFrame};
+use flip::grid::Grid;
+use flip::mesh::{mesh_points_with_stats, MeshContext, MeshSettings};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// A resting dam-break column: 64 x 64 x 32 cells at 8 particles per cell in
+/// the corner of a 128 x 64 x 64 tank, the particles jittered by up to a
+/// tenth of their spacing as a simulation would leave them.
+fn dam_block() -> (PointFrame, Grid, f64) {
+    let h = 1.0 / 32.0;
+    let grid = Grid { origin: [0.0; 3], cell_size: h, dims: [128, 64, 64] };
+    let r = 0.25 * h;
+    let dx = 2.0 * r;
+    let n = [128usize, 128, 64];
+    let mut f = PointFrame::default();
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut jitter = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.2 * dx
+    };
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let p = [i, j, k].map(|c| (c as f64 + 0.5) * dx);
+                f.positions.push([(p[0] + jitter()) as f32, (p[1] + jitter()) as f32, (p[2] + jitter()) as f32]);
+                f.velocities.push([0.0; 3]);
+                f.ids.push(f.ids.len() as u32);
+            }
+        }
+    }
+    (f, grid, r)
+}
+
+fn splashsurf() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("SPLASHSURF") {
+        return Some(PathBuf::from(p));
+    }
+    let ok = Command::new("splashsurf").arg("--version").output().map(|o| o.status.success()).unwrap_or(false);
+    ok.then(|| PathBuf::from("splashsurf"))
+}
+
+/// Triangle count from a PLY header.
+fn faces_in(path: &Path) -> Option<u64> {
+    let bytes = std::fs::read(path).ok()?;
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).into_owned();
+    head.lines().find_map(|l| l.strip_prefix("element face ").and_then(|n| n.trim().parse().ok()))
+}
+
+fn main() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("mesh-bench");
+    std::fs::create_dir_all(&dir).expect("bench folder");
+    let (frame, grid, r) = dam_block();
+    let input = dir.join("dam_block.ply");
+    let mut bytes = Vec::new();
+    ply::write_points(&mut bytes, &frame, "mesh bench").expect("serialise");
+    std::fs::write(&input, &bytes).expect("write input");
+    println!("input: {} particles, grid {:?}, cell {} m, particle radius {} m, {} threads", frame.len(), grid.dims, grid.cell_size, r, rayon::current_num_threads());
+    let splash = splashsurf();
+    if splash.is_none() {
+        println!("splashsurf: not found (set SPLASHSURF or put it on PATH); only our figures are printed");
+    }
+    for resolution in [2.0, 4.0] {
+        let settings = MeshSettings { resolution, ..MeshSettings::default() };
+        let cube = grid.cell_size / resolution;
+        let out = dir.join(format!("ours_res{resolution}.ply"));
+        let t = Instant::now();
+        let points = ply::read_points(&input).expect("read");
+        let t_read = t.elapsed().as_secs_f64();
+        let ctx = MeshContext { grid, solid: None, particle_radius: r };
+        let tm = Instant::now();
+        let (mesh, st) = mesh_points_with_stats(&points, &settings, &ctx);
+        let t_mesh = tm.elapsed().as_secs_f64();
+        let tw = Instant::now();
+        let mut buf = Vec::new();
+        ply::write_mesh(&mut buf, &mesh).expect("serialise mesh");
+        std::fs::write(&out, &buf).expect("write mesh");
+        let t_write = tw.elapsed().as_secs_f64();
+        let ours = t.elapsed().as_secs_f64();
+        println!(
+            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} mirrored particles, {} blocks",
+            cube / r,
+            st.field_s,
+            st.march_s,
+            st.smooth_s,
+            st.velocity_s,
+            mesh.triangles.len(),
+            mesh.positions.len(),
+            st.mirrored,
+            st.blocks
+        );
+        if let Some(bin) = &splash {
+            let sout = dir.join(format!("splashsurf_res{resolution}.ply"));
+            let t = Instant::now();
+            let status = Command::new(bin)
+                .arg("reconstruct")
+                .arg(&input)
+                .arg("-o")
+                .arg(&sout)
+                .arg(format!("--particle-radius={r}"))
+                .arg("--smoothing-length=2.0")
+                .arg(format!("--cube-size={}", cube / r))
+                .arg(format!("--surface-threshold={}", settings.iso))
+                .arg("--normals=on")
+                .arg("-q")
+                .status();
+            let secs = t.elapsed().as_secs_f64();
+            match status {
+                Ok(s) if s.success() => {
+                    let tris = faces_in(&sout).unwrap_or(0);
+                    println!(
+                        "splashsurf same settings: {secs:.2} s, {tris} triangles; time ratio ours/splashsurf {:.2}, triangle ratio {:.2}",
+                        ours / secs,
+                        mesh.triangles.len() as f64 / tris.max(1) as f64
+                    );
+                }
+                other => println!("splashsurf failed: {other:?}"),
+            }
+        }
+    }
+}
