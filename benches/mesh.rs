@@ -53,6 +53,18 @@ fn splashsurf() -> Option<PathBuf> {
     ok.then(|| PathBuf::from("splashsurf"))
 }
 
+/// CPU seconds used so far by this process and by its waited-for children
+/// (Linux `/proc/self/stat`, 100 ticks a second); zeros elsewhere. Reported
+/// beside wall time because the machine may be shared.
+fn cpu_seconds() -> (f64, f64) {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<f64> = after.split_whitespace().map(|x| x.parse().unwrap_or(0.0)).collect();
+    let get = |i: usize| f.get(i).copied().unwrap_or(0.0) / 100.0;
+    // Fields 14-17 of stat are utime, stime, cutime, cstime; `after` starts at field 3.
+    (get(11) + get(12), get(13) + get(14))
+}
+
 /// Triangle count from a PLY header.
 fn faces_in(path: &Path) -> Option<u64> {
     let bytes = std::fs::read(path).ok()?;
@@ -77,6 +89,7 @@ fn main() {
         let settings = MeshSettings { resolution, ..MeshSettings::default() };
         let cube = grid.cell_size / resolution;
         let out = dir.join(format!("ours_res{resolution}.ply"));
+        let cpu0 = cpu_seconds().0;
         let t = Instant::now();
         let points = ply::read_points(&input).expect("read");
         let t_read = t.elapsed().as_secs_f64();
@@ -90,8 +103,9 @@ fn main() {
         std::fs::write(&out, &buf).expect("write mesh");
         let t_write = tw.elapsed().as_secs_f64();
         let ours = t.elapsed().as_secs_f64();
+        let ours_cpu = cpu_seconds().0 - cpu0;
         println!(
-            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} mirrored particles, {} blocks",
+            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} mirrored particles, {} blocks",
             cube / r,
             st.field_s,
             st.march_s,
@@ -104,6 +118,7 @@ fn main() {
         );
         if let Some(bin) = &splash {
             let sout = dir.join(format!("splashsurf_res{resolution}.ply"));
+            let child0 = cpu_seconds().1;
             let t = Instant::now();
             let status = Command::new(bin)
                 .arg("reconstruct")
@@ -118,12 +133,14 @@ fn main() {
                 .arg("-q")
                 .status();
             let secs = t.elapsed().as_secs_f64();
+            let cpu = cpu_seconds().1 - child0;
             match status {
                 Ok(s) if s.success() => {
                     let tris = faces_in(&sout).unwrap_or(0);
                     println!(
-                        "splashsurf same settings: {secs:.2} s, {tris} triangles; time ratio ours/splashsurf {:.2}, triangle ratio {:.2}",
+                        "splashsurf same settings: {secs:.2} s, {cpu:.2} CPU s, {tris} triangles; ours/splashsurf: wall {:.2}, CPU {:.2}, triangles {:.2}",
                         ours / secs,
+                        ours_cpu / cpu.max(1e-9),
                         mesh.triangles.len() as f64 / tris.max(1) as f64
                     );
                 }

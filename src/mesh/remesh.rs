@@ -70,15 +70,20 @@ pub fn cache_grid(manifest: &Manifest) -> Grid {
     Grid { origin: manifest.domain.min, cell_size: manifest.cell_size, dims: manifest.grid }
 }
 
-/// Rebuilds the obstacles from the cache's scene (STL paths relative to the
-/// cache folder); `Err` says why they are left out.
+/// Rebuilds the obstacles from the cache's scene; `Err` says why they are
+/// left out. STL paths are taken relative to the manifest's `scene_dir` when
+/// the bake recorded one, else to the cache folder.
 fn cache_obstacles(manifest: &Manifest, dir: &Path) -> std::result::Result<Option<SolidField>, String> {
     let has_obstacles = manifest.scene.get("obstacles").and_then(|o| o.as_array()).is_some_and(|o| !o.is_empty());
     if !has_obstacles {
         return Ok(None);
     }
     let scene: Scene = serde_json::from_value(manifest.scene.clone()).map_err(|e| format!("the scene in cache.json cannot be read ({e})"))?;
-    let field = crate::collision::build(&scene, dir).map_err(|e| e.to_string())?;
+    let base = match manifest.extra.get("scene_dir").and_then(|v| v.as_str()) {
+        Some(d) => dir.join(d),
+        None => dir.to_owned(),
+    };
+    let field = crate::collision::build(&scene, &base).map_err(|e| e.to_string())?;
     if field.grid != cache_grid(manifest) {
         return Err("the scene's grid differs from the cache's".into());
     }
