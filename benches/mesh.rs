@@ -8,7 +8,7 @@
 //! same kernel radius (4 particle radii), iso level (0.5 of rest density) and
 //! marching-cubes cell (cube size = cell_size / resolution).
 
-use flip::cache::{ply, PointFrame};
+use flip::cache::{ply, MeshFrame, PointFrame};
 use flip::grid::Grid;
 use flip::mesh::{mesh_points_with_stats, MeshContext, MeshSettings};
 use std::path::{Path, PathBuf};
@@ -65,6 +65,17 @@ fn cpu_seconds() -> (f64, f64) {
     (get(11) + get(12), get(13) + get(14))
 }
 
+/// Volume enclosed by a closed, outward-wound mesh (divergence theorem).
+fn volume(m: &MeshFrame) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize].map(f64::from));
+            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0
+        })
+        .sum()
+}
+
 /// Triangle count from a PLY header.
 fn faces_in(path: &Path) -> Option<u64> {
     let bytes = std::fs::read(path).ok()?;
@@ -76,6 +87,7 @@ fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("mesh-bench");
     std::fs::create_dir_all(&dir).expect("bench folder");
     let (frame, grid, r) = dam_block();
+    let liquid = 64.0 * 64.0 * 32.0 * grid.cell_size.powi(3);
     let input = dir.join("dam_block.ply");
     let mut bytes = Vec::new();
     ply::write_points(&mut bytes, &frame, "mesh bench").expect("serialise");
@@ -105,7 +117,7 @@ fn main() {
         let ours = t.elapsed().as_secs_f64();
         let ours_cpu = cpu_seconds().0 - cpu0;
         println!(
-            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} mirrored particles, {} blocks",
+            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, volume {:.4} of the liquid's, {} mirrored particles, {} blocks",
             cube / r,
             st.field_s,
             st.march_s,
@@ -113,6 +125,7 @@ fn main() {
             st.velocity_s,
             mesh.triangles.len(),
             mesh.positions.len(),
+            volume(&mesh) / liquid,
             st.mirrored,
             st.blocks
         );
@@ -137,8 +150,9 @@ fn main() {
             match status {
                 Ok(s) if s.success() => {
                     let tris = faces_in(&sout).unwrap_or(0);
+                    let vol = ply::read_mesh(&sout).map(|m| volume(&m) / liquid).unwrap_or(f64::NAN);
                     println!(
-                        "splashsurf same settings: {secs:.2} s, {cpu:.2} CPU s, {tris} triangles; ours/splashsurf: wall {:.2}, CPU {:.2}, triangles {:.2}",
+                        "splashsurf same settings: {secs:.2} s, {cpu:.2} CPU s, {tris} triangles, volume {vol:.4} of the liquid's; ours/splashsurf: wall {:.2}, CPU {:.2}, triangles {:.2}",
                         ours / secs,
                         ours_cpu / cpu.max(1e-9),
                         mesh.triangles.len() as f64 / tris.max(1) as f64
