@@ -179,6 +179,45 @@ fn obstacles_are_cut_out_of_the_surface() {
     }
 }
 
+/// Spray: random particles, sparse enough to leave droplets, thin threads
+/// and many ambiguous cube faces, against the walls and an obstacle. Whatever
+/// the topology, the mesh must stay closed, manifold and consistently wound.
+#[test]
+fn random_spray_still_gives_a_closed_manifold_mesh() {
+    let (h, r): (f64, f64) = (0.05, 0.0125);
+    // 20 cells along x: two lattice blocks, so the seam between them is crossed.
+    let grid = unit_tank([20, 10, 8], h);
+    let post = Aabb { min: [0.2, 0.2, 0.0], max: [0.3, 0.3, 0.4] };
+    let (solid, sdf) = boxes::voxelize_box(&grid, &post);
+    let field = SolidField { grid, solid, sdf };
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for density in [0.2, 0.4, 0.7, 1.0] {
+        let mut f = PointFrame::default();
+        let n = (density * 1.0 * 0.5 * 0.4 / (2.0 * r).powi(3)) as usize;
+        while f.len() < n {
+            let p = [next() * 1.0, next() * 0.5, next() * 0.4];
+            if boxes::box_sdf(p, post.min, post.max) > 0.0 {
+                f.positions.push(p.map(|x| x as f32));
+                f.velocities.push([next() as f32, 0.0, 0.0]);
+                f.ids.push(f.ids.len() as u32);
+            }
+        }
+        for smoothing in [0, 2] {
+            let ctx = MeshContext { grid, solid: Some(&field), particle_radius: r };
+            let m = mesh_points(&f, &MeshSettings { smoothing, ..MeshSettings::default() }, &ctx);
+            let k = check(&m);
+            assert!(k.volume > 0.0, "density {density}: volume {}", k.volume);
+            assert!(k.min_area > 0.0);
+        }
+    }
+}
+
 #[test]
 fn empty_frame_gives_an_empty_mesh() {
     let ctx = MeshContext { grid: unit_tank([4, 4, 4], 0.1), solid: None, particle_radius: 0.025 };

@@ -39,7 +39,7 @@ pub fn edge_of(a: u8, b: u8) -> u8 {
 }
 
 /// Lower corner of edge `e`.
-pub fn edge_corner(e: u8) -> u8 {
+pub const fn edge_corner(e: u8) -> u8 {
     let (axis, o) = (e / 4, e % 4);
     match axis {
         0 => o << 1,
@@ -48,14 +48,85 @@ pub fn edge_corner(e: u8) -> u8 {
     }
 }
 
-/// Triangles of one cube, as triples of edges, oriented so that their right-
-/// hand normal points out of the liquid (towards positive values). Inside is
-/// `value < 0`.
-pub fn polygonise(v: &[f32; 8], mut emit: impl FnMut([u8; 3])) {
+/// Bit `f` set when edge `e` lies on face `f`.
+const EDGE_FACES: [u8; 12] = {
+    let mut t = [0u8; 12];
+    let mut e = 0;
+    while e < 12 {
+        let a = edge_corner(e as u8);
+        let b = a | 1 << (e / 4);
+        let mut f = 0;
+        while f < 6 {
+            let (mut has_a, mut has_b, mut k) = (false, false, 0);
+            while k < 4 {
+                has_a |= FACES[f][k] == a;
+                has_b |= FACES[f][k] == b;
+                k += 1;
+            }
+            if has_a && has_b {
+                t[e] |= 1 << f;
+            }
+            f += 1;
+        }
+        e += 1;
+    }
+    t
+};
+
+/// The surface's loops in one cube: `edges[..lens[0]]` is the first loop,
+/// the next `lens[1]` edges the second, and so on. Each loop runs counter-
+/// clockwise around the normal that points out of the liquid.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Rings {
+    pub edges: [u8; 12],
+    pub lens: [u8; 4],
+    pub count: usize,
+}
+
+impl Rings {
+    pub fn iter(&self) -> impl Iterator<Item = &[u8]> {
+        let mut at = 0;
+        self.lens[..self.count].iter().map(move |&l| {
+            let r = &self.edges[at..at + l as usize];
+            at += l as usize;
+            r
+        })
+    }
+}
+
+/// A loop's own centre vertex, in [`triangulate`]'s output.
+pub const CENTRE: u8 = 12;
+
+/// Triangles of one loop, over its edges (and [`CENTRE`]), wound like the
+/// loop. A fan from one of the loop's own vertices is used when none of its
+/// diagonals joins two edges of one cube face: such a diagonal could also be
+/// drawn by the neighbouring cube, and the edge would then belong to four
+/// triangles. When every fan has one (loops crossing an ambiguous face
+/// twice), the loop is fanned around a centre vertex instead.
+pub fn triangulate(ring: &[u8], mut emit: impl FnMut([u8; 3])) {
+    let n = ring.len();
+    let start = (0..n).find(|&s| (2..n - 1).all(|i| EDGE_FACES[ring[s] as usize] & EDGE_FACES[ring[(s + i) % n] as usize] == 0));
+    match start {
+        Some(s) => {
+            for i in 1..n - 1 {
+                emit([ring[s], ring[(s + i) % n], ring[(s + i + 1) % n]]);
+            }
+        }
+        None => {
+            for i in 0..n {
+                emit([ring[i], ring[(i + 1) % n], CENTRE]);
+            }
+        }
+    }
+}
+
+/// The surface's loops in one cube. Inside is `value < 0`.
+pub fn rings(v: &[f32; 8]) -> Rings {
+    let mut out = Rings::default();
     let inside = |c: u8| v[c as usize] < 0.0;
     let mask = (0..8).filter(|&c| inside(c)).count();
     if mask == 0 || mask == 8 {
-        return;
+        return out;
     }
     // next[e]: the surface's boundary runs from edge e to edge next[e].
     let mut next = [u8::MAX; 12];
@@ -101,26 +172,24 @@ pub fn polygonise(v: &[f32; 8], mut emit: impl FnMut([u8; 3])) {
         }
     }
     let mut seen = [false; 12];
-    let mut ring = [0u8; 12];
+    let mut at = 0;
     for start in 0..12 {
-        if next[start] == u8::MAX || seen[start] {
+        if next[start] == u8::MAX || seen[start] || out.count == 4 {
             continue;
         }
         let mut len = 0;
         let mut e = start;
-        while !seen[e] && len < 12 {
+        while e < 12 && !seen[e] {
             seen[e] = true;
-            ring[len] = e as u8;
+            out.edges[at + len] = e as u8;
             len += 1;
             e = next[e] as usize;
-            if e == u8::MAX as usize {
-                break;
-            }
         }
-        for i in 1..len.saturating_sub(1) {
-            emit([ring[0], ring[i], ring[i + 1]]);
-        }
+        out.lens[out.count] = len as u8;
+        out.count += 1;
+        at += len;
     }
+    out
 }
 
 /// A block's share of the surface: vertices named by lattice edge
@@ -158,28 +227,42 @@ pub fn march_block(lat: &Lattice, f: &BlockField, clip: &Clip) -> BlockMesh {
                 }
                 let base = [f.n0[0] + x, f.n0[1] + y, f.n0[2] + z];
                 let mut key = [u64::MAX; 12];
-                polygonise(&vals, |tri| {
-                    let mut t = [0u64; 3];
-                    for (k, &e) in tri.iter().enumerate() {
-                        if key[e as usize] == u64::MAX {
-                            let c = edge_corner(e) as u32;
-                            let axis = (e / 4) as usize;
-                            let node = [base[0] + (c & 1), base[1] + (c >> 1 & 1), base[2] + (c >> 2 & 1)];
-                            let (va, vb) = (f64::from(vals[c as usize]), f64::from(vals[(c | 1 << axis) as usize]));
-                            let mut p = lat.node_pos(node);
-                            let tt = match clip.wall_on_edge(p[axis], lat.spacing, axis) {
-                                Some(w) => (w - p[axis]) / lat.spacing,
-                                None => va / (va - vb),
-                            }
-                            .clamp(T_MIN, 1.0 - T_MIN);
-                            p[axis] += tt * lat.spacing;
-                            key[e as usize] = lat.node_index(node) * 3 + axis as u64;
-                            out.verts.push((key[e as usize], p.map(|x| x as f32)));
+                let mut pos = [[0f64; 3]; 12];
+                let rs = rings(&vals);
+                for (ring_no, ring) in rs.iter().enumerate() {
+                    for &e in ring {
+                        let c = edge_corner(e) as u32;
+                        let axis = (e / 4) as usize;
+                        let node = [base[0] + (c & 1), base[1] + (c >> 1 & 1), base[2] + (c >> 2 & 1)];
+                        let (va, vb) = (f64::from(vals[c as usize]), f64::from(vals[(c | 1 << axis) as usize]));
+                        let mut p = lat.node_pos(node);
+                        let tt = match clip.wall_on_edge(p[axis], lat.spacing, axis) {
+                            Some(w) => (w - p[axis]) / lat.spacing,
+                            None => va / (va - vb),
                         }
-                        t[k] = key[e as usize];
+                        .clamp(T_MIN, 1.0 - T_MIN);
+                        p[axis] += tt * lat.spacing;
+                        key[e as usize] = lat.node_index(node) * 3 + axis as u64;
+                        pos[e as usize] = p;
+                        out.verts.push((key[e as usize], p.map(|x| x as f32)));
                     }
-                    out.tris.push(t);
-                });
+                    // Named after the cube and the loop: no other cube has it.
+                    let centre = 1 << 63 | lat.node_index(base) << 2 | ring_no as u64;
+                    let mut made_centre = false;
+                    triangulate(ring, |tri| {
+                        if tri.contains(&CENTRE) && !made_centre {
+                            made_centre = true;
+                            let mut c = [0f64; 3];
+                            for &e in ring {
+                                for a in 0..3 {
+                                    c[a] += pos[e as usize][a] / ring.len() as f64;
+                                }
+                            }
+                            out.verts.push((centre, c.map(|x| x as f32)));
+                        }
+                        out.tris.push(tri.map(|e| if e == CENTRE { centre } else { key[e as usize] }));
+                    });
+                }
             }
         }
     }
@@ -223,19 +306,29 @@ mod tests {
                 let v: [f32; 8] = std::array::from_fn(|c| if case >> c & 1 == 1 { -bias.powi(c as i32 % 3) } else { 1.0 });
                 let mut edges: HashMap<(u8, u8), i32> = HashMap::new();
                 let mut n = 0;
-                polygonise(&v, |t| {
+                let rs = rings(&v);
+                let mut tris = Vec::new();
+                for ring in rs.iter() {
+                    assert!(ring.len() >= 3, "case {case}: loop {ring:?}");
+                    triangulate(ring, |t| tris.push(t));
+                }
+                for t in tris {
                     n += 1;
                     for k in 0..3 {
                         let (a, b) = (t[k], t[(k + 1) % 3]);
                         assert_ne!(a, b);
                         *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
                     }
-                });
+                }
                 assert!(n > 0, "case {case}");
                 // Interior (fan) edges cancel; what is left are the boundary
                 // segments, each joining two edges on one common face.
                 for (&(a, b), &c) in &edges {
                     if c == 0 {
+                        // An inner edge joining two edges of one face could be
+                        // drawn by the neighbouring cube too.
+                        let shared = a != CENTRE && b != CENTRE && EDGE_FACES[a as usize] & EDGE_FACES[b as usize] != 0;
+                        assert!(!shared, "case {case}: inner edge {a}-{b} lies on a face");
                         continue;
                     }
                     assert_eq!(c.abs(), 1, "case {case}: edge {a}-{b} used {c}");
