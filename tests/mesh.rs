@@ -114,12 +114,15 @@ fn resting_liquid_in_a_tank_is_capped_at_the_walls_and_flat_on_top() {
     let (lx, depth) = (0.6, 0.25);
     let f = lattice([0.0; 3], [lx, 0.5, depth], r, [0.0; 3], |_| true);
     let ctx = MeshContext { grid: unit_tank([20, 10, 10], h), solid: None, particle_radius: r };
-    for smoothing in [0, 2] {
-        let m = mesh_points(&f, &MeshSettings { smoothing, ..MeshSettings::default() }, &ctx);
+    // Raw marching cubes is flat to rounding; smoothing rounds the edges where
+    // the top meets the walls by a few hundredths of a cell; a resolution
+    // that does not divide the domain puts walls off the lattice's midpoints.
+    for (resolution, smoothing, flat) in [(2.0, 0, 0.01), (2.0, 2, 0.08), (2.25, 0, 0.08)] {
+        let m = mesh_points(&f, &MeshSettings { resolution, smoothing, ..MeshSettings::default() }, &ctx);
         let k = check(&m);
         assert_eq!(k.euler, 2);
         let liquid = lx * 0.5 * depth;
-        eprintln!("tank smoothing {smoothing}: volume/liquid {:.4}, min area {:.2e} h^2", k.volume / liquid, k.min_area / (h * h));
+        eprintln!("tank resolution {resolution} smoothing {smoothing}: volume/liquid {:.4}, min area {:.2e} h^2", k.volume / liquid, k.min_area / (h * h));
         assert!((k.volume / liquid - 1.0).abs() < 0.05, "smoothing {smoothing}: volume {} vs {liquid}", k.volume);
         assert!(k.min_area > 1e-10 * h * h, "smallest triangle {}", k.min_area);
         // The top (upward normals), away from the open side wall at x = lx.
@@ -139,10 +142,7 @@ fn resting_liquid_in_a_tank_is_capped_at_the_walls_and_flat_on_top() {
             }
         }
         let (lo, hi) = top.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
-        eprintln!("tank smoothing {smoothing}: top z in [{lo}, {hi}] ({:.4} h)", (hi - lo) as f64 / h);
-        // Raw marching cubes is flat to rounding; smoothing rounds the edges
-        // where the top meets the walls by a few hundredths of a cell.
-        let flat = if smoothing == 0 { 0.01 } else { 0.08 };
+        eprintln!("tank resolution {resolution} smoothing {smoothing}: top z in [{lo}, {hi}] ({:.4} h)", (hi - lo) as f64 / h);
         assert!(((hi - lo) as f64) < flat * h, "top not flat: z in [{lo}, {hi}]");
         assert!(((lo + hi) / 2.0 - depth as f32).abs() < (0.1 * h) as f32, "top at {lo}..{hi}, liquid depth {depth}");
         // The caps lie on the floor and the walls, not inside the liquid.

@@ -30,27 +30,36 @@ use rayon::prelude::*;
 pub const BLOCK: u32 = 32;
 
 /// Sample nodes at `origin + n * spacing`, `n` in `0..count` per axis. Node 0
-/// lies half a sample below the domain minimum and the last node at least
-/// half a sample beyond the maximum.
+/// lies half a sample below the domain minimum and the last node half a
+/// sample beyond the maximum: the spacing is adjusted per axis (by less than
+/// half a sample over the domain) so that every wall falls exactly midway
+/// between two nodes, never on one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lattice {
     pub origin: [f64; 3],
-    pub spacing: f64,
+    pub spacing: [f64; 3],
     pub count: [u32; 3],
 }
 
 impl Lattice {
     pub fn over(grid: &Grid, resolution: f64) -> Lattice {
-        let hm = grid.cell_size / resolution;
-        let count = [0, 1, 2].map(|a| {
-            let extent = grid.dims[a] as f64 * grid.cell_size;
-            (extent / hm - 1e-9).ceil().max(1.0) as u32 + 2
-        });
-        Lattice { origin: grid.origin.map(|o| o - 0.5 * hm), spacing: hm, count }
+        let target = grid.cell_size / resolution;
+        let cells = [0, 1, 2].map(|a| (grid.dims[a] as f64 * grid.cell_size / target).round().max(1.0));
+        let spacing = [0, 1, 2].map(|a| grid.dims[a] as f64 * grid.cell_size / cells[a]);
+        Lattice {
+            origin: [0, 1, 2].map(|a| grid.origin[a] - 0.5 * spacing[a]),
+            spacing,
+            count: cells.map(|c| c as u32 + 2),
+        }
+    }
+
+    /// The smallest of the three spacings.
+    pub fn min_spacing(&self) -> f64 {
+        self.spacing.iter().copied().fold(f64::INFINITY, f64::min)
     }
 
     pub fn node_pos(&self, n: [u32; 3]) -> [f64; 3] {
-        [0, 1, 2].map(|a| self.origin[a] + n[a] as f64 * self.spacing)
+        [0, 1, 2].map(|a| self.origin[a] + n[a] as f64 * self.spacing[a])
     }
 
     pub fn node_index(&self, n: [u32; 3]) -> u64 {
@@ -222,7 +231,7 @@ pub fn solid_sdf_at(s: &SolidField, p: [f64; 3]) -> f64 {
 /// Particle indices grouped by the blocks their kernel reaches: `(block, list)`.
 pub fn bin_into_blocks(lat: &Lattice, src: &Sources, support: f64) -> Vec<([u32; 3], Vec<u32>)> {
     let nb = lat.blocks();
-    let rn = support / lat.spacing;
+    let rn = lat.spacing.map(|h| support / h);
     let mut pairs: Vec<u64> = src
         .pos
         .par_iter()
@@ -230,9 +239,9 @@ pub fn bin_into_blocks(lat: &Lattice, src: &Sources, support: f64) -> Vec<([u32;
         .fold(Vec::new, |mut out, (i, p)| {
             let mut br = [(0u32, 0u32); 3];
             for a in 0..3 {
-                let u = (p[a] as f64 - lat.origin[a]) / lat.spacing;
-                let n0 = (u - rn).ceil().max(0.0);
-                let n1 = (u + rn).floor().min((lat.count[a] - 1) as f64);
+                let u = (p[a] as f64 - lat.origin[a]) / lat.spacing[a];
+                let n0 = (u - rn[a]).ceil().max(0.0);
+                let n1 = (u + rn[a]).floor().min((lat.count[a] - 1) as f64);
                 if n1 < n0 {
                     return out;
                 }
@@ -293,21 +302,21 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
     let (n0, size) = lat.block_nodes(block);
     let [sx, sy, sz] = size.map(|s| s as usize);
     let mut rho = vec![0f32; sx * sy * sz];
-    let rn = k.support / lat.spacing;
-    let inv_rn2 = (1.0 / (rn * rn)) as f32;
+    let rn = lat.spacing.map(|h| k.support / h);
+    let inv_rn2 = rn.map(|r| (1.0 / (r * r)) as f32);
     let scale = k.scale as f32;
-    let span = 2 * rn.ceil() as usize + 2;
+    let span = 2 * rn.iter().copied().fold(0.0, f64::max).ceil() as usize + 2;
     let mut q2 = vec![vec![0f32; span]; 3];
     for &i in list {
         let p = src.pos[i as usize];
         let mut lo = [0usize; 3];
         let mut hi = [0usize; 3];
         let mut empty = false;
-        let ux = (p[0] as f64 - lat.origin[0]) / lat.spacing - n0[0] as f64;
+        let ux = (p[0] as f64 - lat.origin[0]) / lat.spacing[0] - n0[0] as f64;
         for a in 0..3 {
-            let u = (p[a] as f64 - lat.origin[a]) / lat.spacing - n0[a] as f64;
-            let l = (u - rn).ceil().max(0.0);
-            let h = (u + rn).floor().min((size[a] - 1) as f64).min(l + (span - 1) as f64);
+            let u = (p[a] as f64 - lat.origin[a]) / lat.spacing[a] - n0[a] as f64;
+            let l = (u - rn[a]).ceil().max(0.0);
+            let h = (u + rn[a]).floor().min((size[a] - 1) as f64).min(l + (span - 1) as f64);
             if h < l {
                 empty = true;
                 break;
@@ -316,7 +325,7 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
             hi[a] = h as usize;
             for n in lo[a]..=hi[a] {
                 let d = (n as f64 - u) as f32;
-                q2[a][n - lo[a]] = d * d * inv_rn2;
+                q2[a][n - lo[a]] = d * d * inv_rn2[a];
             }
         }
         if empty {
@@ -336,7 +345,7 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
                 // The row's nodes inside the kernel are contiguous: visit only
                 // them, plus one each side (weight 0) so that rounding never
                 // leaves out a node another block includes.
-                let half = f64::from(1.0 - qyz).sqrt() * rn;
+                let half = f64::from(1.0 - qyz).sqrt() * rn[0];
                 let x0 = ((ux - half).ceil() - 1.0).max(lo[0] as f64) as usize;
                 let x1 = ((ux + half).floor() + 1.0).min(hi[0] as f64).max(0.0) as usize;
                 for x in x0..=x1 {

@@ -236,12 +236,13 @@ pub fn march_block(lat: &Lattice, f: &BlockField, clip: &Clip) -> BlockMesh {
                         let node = [base[0] + (c & 1), base[1] + (c >> 1 & 1), base[2] + (c >> 2 & 1)];
                         let (va, vb) = (f64::from(vals[c as usize]), f64::from(vals[(c | 1 << axis) as usize]));
                         let mut p = lat.node_pos(node);
-                        let tt = match clip.wall_on_edge(p[axis], lat.spacing, axis) {
-                            Some(w) => (w - p[axis]) / lat.spacing,
-                            None => va / (va - vb),
-                        }
-                        .clamp(T_MIN, 1.0 - T_MIN);
-                        p[axis] += tt * lat.spacing;
+                        let len = lat.spacing[axis];
+                        let (lo, hi) = (p[axis] + T_MIN * len, p[axis] + (1.0 - T_MIN) * len);
+                        p[axis] = match clip.wall_on_edge(p[axis], len, axis) {
+                            // Exactly on the wall, so smoothing knows it is there.
+                            Some(w) => w.clamp(lo, hi),
+                            None => (p[axis] + va / (va - vb) * len).clamp(lo, hi),
+                        };
                         key[e as usize] = lat.node_index(node) * 3 + axis as u64;
                         pos[e as usize] = p;
                         out.verts.push((key[e as usize], p.map(|x| x as f32)));

@@ -89,7 +89,7 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
     stats.march_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let lock = locks(&positions, &clip, lat.spacing);
+    let lock = locks(&positions, &clip, lat.min_spacing());
     smooth::taubin(&mut positions, &triangles, &lock, s.smoothing);
     let before = triangles.len();
     let triangles: Vec<[u32; 3]> = triangles
