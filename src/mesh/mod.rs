@@ -60,7 +60,7 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
     let s = sanitized(settings);
     let grid = ctx.grid;
     let mut stats = MeshStats { particles: points.len(), ..MeshStats::default() };
-    if points.is_empty() || grid.cell_count() == 0 || !(grid.cell_size > 0.0) {
+    if points.is_empty() || grid.cell_count() == 0 || grid.cell_size.is_nan() || grid.cell_size <= 0.0 {
         return (MeshFrame::default(), stats);
     }
     let r = if ctx.particle_radius.is_finite() && ctx.particle_radius > 0.0 { ctx.particle_radius } else { 0.25 * grid.cell_size };
@@ -147,8 +147,8 @@ fn locks(pos: &[[f32; 3]], clip: &Clip, spacing: f64) -> Vec<smooth::Lock> {
         .map(|p| {
             let p = p.map(f64::from);
             let mut l = 0u8;
-            for a in 0..3 {
-                if (p[a] - clip.domain_min[a]).abs() < tol || (p[a] - clip.domain_max[a]).abs() < tol {
+            for (a, &x) in p.iter().enumerate() {
+                if (x - clip.domain_min[a]).abs() < tol || (x - clip.domain_max[a]).abs() < tol {
                     l |= 1 << a;
                 }
             }

@@ -79,8 +79,8 @@ pub fn interpolate(src: &Sources, verts: &[[f32; 3]], support: f64) -> Vec<[f32;
                             if d2 < r2 {
                                 let w = (1.0 - d2 / r2).powi(3);
                                 wsum += w;
-                                for a in 0..3 {
-                                    acc[a] += w * f64::from(src.vel[i as usize][a]);
+                                for (acc, &v) in acc.iter_mut().zip(&src.vel[i as usize]) {
+                                    *acc += w * f64::from(v);
                                 }
                             }
                         }
