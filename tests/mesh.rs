@@ -218,6 +218,24 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
     }
 }
 
+/// Particles that a broken simulation flung far away, or left as NaN, change
+/// nothing (and cost nothing).
+#[test]
+fn stray_particles_are_ignored() {
+    let r = 0.025;
+    let ctx = MeshContext { grid: unit_tank([8, 8, 8], 0.1), solid: None, particle_radius: r };
+    let f = lattice([0.2; 3], [0.6; 3], r, [0.0; 3], |_| true);
+    let clean = mesh_points(&f, &MeshSettings::default(), &ctx);
+    let mut g = f.clone();
+    for p in [[1e30, 0.0, 0.0], [f32::NAN, 0.5, 0.5], [0.5, f32::INFINITY, 0.5], [-50.0, 0.4, 0.4]] {
+        g.positions.push(p);
+        g.velocities.push([1.0; 3]);
+        g.ids.push(g.ids.len() as u32);
+    }
+    assert_eq!(mesh_points(&g, &MeshSettings::default(), &ctx), clean);
+    check(&clean);
+}
+
 #[test]
 fn empty_frame_gives_an_empty_mesh() {
     let ctx = MeshContext { grid: unit_tank([4, 4, 4], 0.1), solid: None, particle_radius: 0.025 };

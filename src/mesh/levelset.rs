@@ -87,15 +87,19 @@ pub struct Sources {
 }
 
 impl Sources {
-    /// `support` is the kernel radius (metres). Particles with a non-finite
-    /// position are left out.
+    /// `support` is the kernel radius (metres). Particles that cannot touch
+    /// the domain (non-finite, or more than `support` outside it) are left out.
     pub fn with_mirrors(points: &PointFrame, grid: &Grid, support: f64) -> Sources {
         let (lo, hi) = (grid.origin, grid.max());
         let mut pos = Vec::with_capacity(points.len());
         let mut vel = Vec::with_capacity(points.len());
         let zero = [0.0f32; 3];
         for (i, p) in points.positions.iter().enumerate() {
-            if p.iter().all(|x| x.is_finite()) {
+            let near = (0..3).all(|a| {
+                let x = f64::from(p[a]);
+                x.is_finite() && x > lo[a] - support && x < hi[a] + support
+            });
+            if near {
                 pos.push(*p);
                 let v = points.velocities.get(i).copied().unwrap_or(zero);
                 vel.push(if v.iter().all(|x| x.is_finite()) { v } else { zero });
@@ -399,9 +403,9 @@ mod tests {
     fn mirrors_appear_only_near_walls() {
         let g = grid();
         let f = PointFrame {
-            positions: vec![[0.5, 0.3, 0.2], [0.01, 0.3, 0.01], [f32::NAN, 0.0, 0.0]],
-            velocities: vec![[1.0, 2.0, 3.0]; 3],
-            ids: vec![0, 1, 2],
+            positions: vec![[0.5, 0.3, 0.2], [0.01, 0.3, 0.01], [f32::NAN, 0.0, 0.0], [1e30, 0.3, 0.2]],
+            velocities: vec![[1.0, 2.0, 3.0]; 4],
+            ids: vec![0, 1, 2, 3],
         };
         let s = Sources::with_mirrors(&f, &g, 0.05);
         // The corner particle has an image across x, across z, and across both.
