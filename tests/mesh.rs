@@ -327,10 +327,17 @@ fn flip_mesh_rewrites_a_cache_with_the_meshes_of_mesh_points() {
         check(&stored);
     }
 
-    // A range with no frame, and a folder that is no cache, fail with exit 1.
-    for args in [vec!["mesh", dir.to_str().unwrap(), "--frames", "5-9"], vec!["mesh", tmp.path().to_str().unwrap()]] {
+    // A range with no frame, a setting out of range and a folder that is no
+    // cache fail with exit 1 and say why.
+    let d = dir.to_str().unwrap();
+    for (args, why) in [
+        (vec!["mesh", d, "--frames", "5-9"], "no frame"),
+        (vec!["mesh", d, "--resolution", "0"], "mesh.resolution"),
+        (vec!["mesh", tmp.path().to_str().unwrap()], "cache.json"),
+    ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_flip")).args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(1), "{args:?}");
-        assert!(!out.stderr.is_empty());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(why), "{args:?}: {err}");
     }
 }

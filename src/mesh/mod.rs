@@ -12,7 +12,7 @@ pub mod settings;
 pub mod smooth;
 pub mod velocity;
 
-pub use remesh::{remesh_cache, FrameRange, RemeshReport};
+pub use remesh::{remesh_cache, write_mesh_file, FrameRange, RemeshReport};
 pub use settings::MeshSettings;
 
 use crate::cache::{MeshFrame, PointFrame};

@@ -5,7 +5,7 @@
 
 use super::{mesh_points, MeshContext, MeshSettings};
 use crate::cache::atomic::{write_atomic, write_atomic_with};
-use crate::cache::{frame_file_name, ply, Cache, Manifest};
+use crate::cache::{frame_file_name, ply, Cache, Manifest, MeshFrame};
 use crate::collision::SolidField;
 use crate::error::{CacheError, Error, Result};
 use crate::grid::Grid;
@@ -90,6 +90,18 @@ fn cache_obstacles(manifest: &Manifest, dir: &Path) -> std::result::Result<Optio
     Ok(Some(field))
 }
 
+/// Writes frame `frame`'s mesh as `mesh/frame_NNNNNN.ply` in the cache
+/// folder `dir` (atomically, creating `mesh/`), and returns the path to list
+/// in the manifest and the triangle count. The bake and `flip mesh` both
+/// write through this, so their files are named and laid out alike.
+pub fn write_mesh_file(dir: &Path, frame: u32, mesh: &MeshFrame) -> Result<(String, u64), CacheError> {
+    let mesh_dir = dir.join("mesh");
+    std::fs::create_dir_all(&mesh_dir).map_err(|e| CacheError::io(&mesh_dir, e))?;
+    let rel = format!("mesh/{}", frame_file_name(frame));
+    write_atomic_with(&dir.join(&rel), |w| ply::write_mesh(w, mesh))?;
+    Ok((rel, mesh.triangles.len() as u64))
+}
+
 pub fn remesh_cache(dir: &Path, settings: &MeshSettings, frames: FrameRange) -> Result<RemeshReport> {
     remesh_cache_with(dir, settings, frames, |_, _| {})
 }
@@ -119,14 +131,10 @@ pub fn remesh_cache_with(dir: &Path, settings: &MeshSettings, frames: FrameRange
         }
     };
     let ctx = MeshContext { grid: cache_grid(&manifest), solid: solid.as_ref(), particle_radius: manifest.particle_radius };
-    let mesh_dir = dir.join("mesh");
-    std::fs::create_dir_all(&mesh_dir).map_err(|e| CacheError::io(&mesh_dir, e))?;
     for frame in todo {
         let points = cache.points(frame)?;
         let mesh = mesh_points(&points, settings, &ctx);
-        let rel = format!("mesh/{}", frame_file_name(frame));
-        write_atomic_with(&dir.join(&rel), |w| ply::write_mesh(w, &mesh))?;
-        let triangles = mesh.triangles.len() as u64;
+        let (rel, triangles) = write_mesh_file(dir, frame, &mesh)?;
         if let Some(e) = manifest.frames.iter_mut().find(|f| f.frame == frame) {
             e.mesh = Some(rel);
             e.triangles = Some(triangles);
