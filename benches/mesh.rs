@@ -76,6 +76,16 @@ fn volume(m: &MeshFrame) -> f64 {
         .sum()
 }
 
+/// Edges that break "closed, edge-manifold, consistently wound": a directed
+/// edge used twice, or one whose reverse is missing.
+fn bad_edges(m: &MeshFrame) -> usize {
+    let mut d: Vec<u64> = m.triangles.iter().flat_map(|t| (0..3).map(move |k| (t[k] as u64) << 32 | t[(k + 1) % 3] as u64)).collect();
+    d.sort_unstable();
+    let dup = d.windows(2).filter(|w| w[0] == w[1]).count();
+    let lonely = d.iter().filter(|&&e| d.binary_search(&(e << 32 | e >> 32)).is_err()).count();
+    dup + lonely
+}
+
 /// Triangle count from a PLY header.
 fn faces_in(path: &Path) -> Option<u64> {
     let bytes = std::fs::read(path).ok()?;
@@ -83,27 +93,72 @@ fn faces_in(path: &Path) -> Option<u64> {
     head.lines().find_map(|l| l.strip_prefix("element face ").and_then(|n| n.trim().parse().ok()))
 }
 
+/// Mid-collapse: the same column sheared into a wedge running down the tank,
+/// with about 5% of the particles thrown ahead as droplets (small jittered
+/// clusters: a lone particle is below the iso level and shows nothing).
+fn collapse(block: &PointFrame) -> PointFrame {
+    let mut f = PointFrame::default();
+    let mut seed = 0x1234_5678_9abc_def1u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let keep = block.len() * 95 / 100;
+    for (i, p) in block.positions.iter().take(keep).enumerate() {
+        let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
+        // Shear: height 1 -> a wedge 3 m long, 0.05 m deep at its tip.
+        let s = (1.0 - z).clamp(0.0, 1.0);
+        let nx = x * (1.0 + 0.5 * s) + s * s * 1.2;
+        f.positions.push([nx.min(3.99) as f32, y as f32, (z * 0.6) as f32]);
+        f.velocities.push([s as f32 * 2.0, 0.0, -0.5]);
+        f.ids.push(i as u32);
+    }
+    let dx = 2.0 * 0.25 / 32.0;
+    while f.len() < block.len() {
+        let c = [2.0 + 1.9 * rnd(), 0.05 + 1.9 * rnd(), 0.3 + 1.2 * rnd()];
+        for k in 0..27 {
+            let o = [k % 3, k / 3 % 3, k / 9].map(|n| (n as f64 - 1.0) * dx);
+            let j = [rnd(), rnd(), rnd()].map(|u| (u - 0.5) * 0.2 * dx);
+            f.ids.push(f.len() as u32);
+            f.positions.push([0, 1, 2].map(|a| (c[a] + o[a] + j[a]) as f32));
+            f.velocities.push([3.0, 0.0, 1.0]);
+        }
+    }
+    f
+}
+
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("mesh-bench");
     std::fs::create_dir_all(&dir).expect("bench folder");
-    let (frame, grid, r) = dam_block();
+    let (block, grid, r) = dam_block();
     let liquid = 64.0 * 64.0 * 32.0 * grid.cell_size.powi(3);
-    let input = dir.join("dam_block.ply");
-    let mut bytes = Vec::new();
-    ply::write_points(&mut bytes, &frame, "mesh bench").expect("serialise");
-    std::fs::write(&input, &bytes).expect("write input");
-    println!("input: {} particles, grid {:?}, cell {} m, particle radius {} m, {} threads", frame.len(), grid.dims, grid.cell_size, r, rayon::current_num_threads());
     let splash = splashsurf();
+    println!("grid {:?}, cell {} m, particle radius {} m, {} threads", grid.dims, grid.cell_size, r, rayon::current_num_threads());
     if splash.is_none() {
         println!("splashsurf: not found (set SPLASHSURF or put it on PATH); only our figures are printed");
     }
-    for resolution in [2.0, 4.0] {
+    let spray = collapse(&block);
+    for (name, frame, resolutions) in [("dam_block", &block, &[2.0, 4.0][..]), ("collapse", &spray, &[2.0][..])] {
+        let input = dir.join(format!("{name}.ply"));
+        let mut bytes = Vec::new();
+        ply::write_points(&mut bytes, frame, "mesh bench").expect("serialise");
+        std::fs::write(&input, &bytes).expect("write input");
+        println!("== {name}: {} particles (liquid volume {liquid} m^3)", frame.len());
+        run_case(name, &input, grid, r, liquid, resolutions, splash.as_deref(), &dir);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_case(name: &str, input: &Path, grid: Grid, r: f64, liquid: f64, resolutions: &[f64], splash: Option<&Path>, dir: &Path) {
+    for &resolution in resolutions {
         let settings = MeshSettings { resolution, ..MeshSettings::default() };
         let cube = grid.cell_size / resolution;
-        let out = dir.join(format!("ours_res{resolution}.ply"));
+        let out = dir.join(format!("{name}_ours_res{resolution}.ply"));
         let cpu0 = cpu_seconds().0;
         let t = Instant::now();
-        let points = ply::read_points(&input).expect("read");
+        let points = ply::read_points(input).expect("read");
         let t_read = t.elapsed().as_secs_f64();
         let ctx = MeshContext { grid, solid: None, particle_radius: r };
         let tm = Instant::now();
@@ -117,7 +172,7 @@ fn main() {
         let ours = t.elapsed().as_secs_f64();
         let ours_cpu = cpu_seconds().0 - cpu0;
         println!(
-            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, volume {:.4} of the liquid's, {} mirrored particles, {} blocks",
+            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} bad edges, volume {:.4} of the liquid's, {} mirrored particles, {} blocks",
             cube / r,
             st.field_s,
             st.march_s,
@@ -125,17 +180,18 @@ fn main() {
             st.velocity_s,
             mesh.triangles.len(),
             mesh.positions.len(),
+            bad_edges(&mesh),
             volume(&mesh) / liquid,
             st.mirrored,
             st.blocks
         );
-        if let Some(bin) = &splash {
-            let sout = dir.join(format!("splashsurf_res{resolution}.ply"));
+        if let Some(bin) = splash {
+            let sout = dir.join(format!("{name}_splashsurf_res{resolution}.ply"));
             let child0 = cpu_seconds().1;
             let t = Instant::now();
             let status = Command::new(bin)
                 .arg("reconstruct")
-                .arg(&input)
+                .arg(input)
                 .arg("-o")
                 .arg(&sout)
                 .arg(format!("--particle-radius={r}"))
