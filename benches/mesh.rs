@@ -172,9 +172,11 @@ fn run_case(name: &str, input: &Path, grid: Grid, r: f64, liquid: f64, resolutio
         let ours = t.elapsed().as_secs_f64();
         let ours_cpu = cpu_seconds().0 - cpu0;
         println!(
-            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2}, assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} bad edges, volume {:.4} of the liquid's, {} mirrored particles, {} blocks",
+            "ours  resolution {resolution} (cube {cube:.5} m = {:.1} r): {ours:.2} s end to end, {ours_cpu:.2} CPU s (read {t_read:.2}, mesh {t_mesh:.2} [field+march {:.2} (thread s: field {:.2}, march {:.2}), assemble {:.2}, smooth+normals {:.2}, velocity {:.2}], write {t_write:.2}); {} triangles, {} vertices, {} bad edges, volume {:.4} of the liquid's, {} mirrored particles, {} blocks",
             cube / r,
             st.field_s,
+            st.field_thread_s,
+            st.march_thread_s,
             st.march_s,
             st.smooth_s,
             st.velocity_s,

@@ -316,7 +316,6 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
         let mut lo = [0usize; 3];
         let mut hi = [0usize; 3];
         let mut empty = false;
-        let ux = (p[0] as f64 - lat.origin[0]) / lat.spacing[0] - n0[0] as f64;
         for a in 0..3 {
             let u = (p[a] as f64 - lat.origin[a]) / lat.spacing[a] - n0[a] as f64;
             let l = (u - rn[a]).ceil().max(0.0);
@@ -346,15 +345,12 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
                     continue;
                 }
                 let row = sx * (y + sy * z);
-                // The row's nodes inside the kernel are contiguous: visit only
-                // them, plus one each side (weight 0) so that rounding never
-                // leaves out a node another block includes.
-                let half = f64::from(1.0 - qyz).sqrt() * rn[0];
-                let x0 = ((ux - half).ceil() - 1.0).max(lo[0] as f64) as usize;
-                let x1 = ((ux + half).floor() + 1.0).min(hi[0] as f64).max(0.0) as usize;
-                for x in x0..=x1 {
-                    let w = (1.0 - qyz - q2[0][x - lo[0]]).max(0.0);
-                    rho[row + x] += scale * w * w * w;
+                // Branch-free over the whole row (nodes outside the kernel
+                // get weight 0, which adds nothing): short rows vectorise.
+                let dst = &mut rho[row + lo[0]..=row + hi[0]];
+                for (r, &qx) in dst.iter_mut().zip(&q2[0]) {
+                    let w = (1.0 - qyz - qx).max(0.0);
+                    *r += scale * w * w * w;
                 }
             }
         }

@@ -20,6 +20,7 @@ use crate::collision::SolidField;
 use crate::grid::Grid;
 use levelset::{Clip, Kernel, Lattice, Sources};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// What the mesher needs to know about the simulation besides the particles.
@@ -42,7 +43,12 @@ pub struct MeshStats {
     /// Lattice blocks that held any particle.
     pub blocks: usize,
     pub lattice: [u32; 3],
+    /// Wall time of the block pass (density field and marching cubes).
     pub field_s: f64,
+    /// Thread time of that pass spent on the field, and on marching cubes.
+    pub field_thread_s: f64,
+    pub march_thread_s: f64,
+    /// Wall time merging the blocks' vertices.
     pub march_s: f64,
     pub smooth_s: f64,
     pub velocity_s: f64,
@@ -75,14 +81,22 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
     let clip = Clip { domain_min: grid.origin, domain_max: grid.max(), solid: ctx.solid.filter(|f| f.solid_count() > 0 || f.sdf.iter().any(|&d| d < 0.0)) };
     let groups = levelset::bin_into_blocks(&lat, &src, support);
     stats.blocks = groups.len();
+    let (field_ns, march_ns) = (AtomicU64::new(0), AtomicU64::new(0));
     let parts: Vec<marching_cubes::BlockMesh> = groups
         .par_iter()
         .map(|(b, list)| {
+            let t = Instant::now();
             let f = levelset::block_field(&lat, *b, list, &src, &kernel, s.iso, &clip);
-            marching_cubes::march_block(&lat, &f, &clip)
+            let t2 = Instant::now();
+            let m = marching_cubes::march_block(&lat, &f, &clip);
+            field_ns.fetch_add((t2 - t).as_nanos() as u64, Ordering::Relaxed);
+            march_ns.fetch_add(t2.elapsed().as_nanos() as u64, Ordering::Relaxed);
+            m
         })
         .collect();
     stats.field_s = t.elapsed().as_secs_f64();
+    stats.field_thread_s = field_ns.into_inner() as f64 * 1e-9;
+    stats.march_thread_s = march_ns.into_inner() as f64 * 1e-9;
 
     let t = Instant::now();
     let (mut positions, triangles) = assemble(parts);
