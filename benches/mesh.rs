@@ -82,7 +82,7 @@ fn bad_edges(m: &MeshFrame) -> usize {
     let mut d: Vec<u64> = m.triangles.iter().flat_map(|t| (0..3).map(move |k| (t[k] as u64) << 32 | t[(k + 1) % 3] as u64)).collect();
     d.sort_unstable();
     let dup = d.windows(2).filter(|w| w[0] == w[1]).count();
-    let lonely = d.iter().filter(|&&e| d.binary_search(&(e << 32 | e >> 32)).is_err()).count();
+    let lonely = d.iter().filter(|&&e| d.binary_search(&e.rotate_left(32)).is_err()).count();
     dup + lonely
 }
 
