@@ -177,7 +177,7 @@ fn run_case(name: &str, input: &Path, grid: Grid, r: f64, liquid: f64, resolutio
             st.field_s,
             st.field_thread_s,
             st.march_thread_s,
-            st.march_s,
+            st.merge_s,
             st.smooth_s,
             st.velocity_s,
             mesh.triangles.len(),

@@ -134,13 +134,6 @@ fn resting_liquid_in_a_tank_is_capped_at_the_walls_and_flat_on_top() {
             .map(|(p, _)| p[2])
             .collect();
         assert!(top.len() > 100);
-        if std::env::var_os("MESH_DEBUG").is_some() {
-            for (p, n) in m.positions.iter().zip(&m.normals) {
-                if n[2] > 0.9 && p[2] > 0.0 && p[2] < 0.2495 && p[0] < (lx - 2.0 * h) as f32 {
-                    eprintln!("low top vertex {p:?} {n:?}");
-                }
-            }
-        }
         let (lo, hi) = top.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
         eprintln!("tank resolution {resolution} smoothing {smoothing}: top z in [{lo}, {hi}] ({:.4} h)", (hi - lo) as f64 / h);
         assert!(((hi - lo) as f64) < flat * h, "top not flat: z in [{lo}, {hi}]");
@@ -148,6 +141,14 @@ fn resting_liquid_in_a_tank_is_capped_at_the_walls_and_flat_on_top() {
         // The caps lie on the floor and the walls, not inside the liquid.
         assert!(m.positions.iter().any(|p| p[2] == 0.0) && m.positions.iter().any(|p| p[1] == 0.5));
         assert!(m.positions.iter().all(|p| p[2] >= 0.0 && p[1] <= 0.5 && p[0] >= 0.0));
+        // Smoothing slides cap vertices along the walls, never off them.
+        let hm = h / resolution;
+        for p in &m.positions {
+            let near = |x: f32, wall: f64| (x as f64 - wall).abs() < 0.1 * hm;
+            for (x, wall) in [(p[2], 0.0), (p[1], 0.0), (p[1], 0.5), (p[0], 0.0)] {
+                assert!(!near(x, wall) || x as f64 == wall, "vertex {p:?} is near a wall but not on it");
+            }
+        }
     }
 }
 

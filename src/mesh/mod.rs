@@ -49,7 +49,7 @@ pub struct MeshStats {
     pub field_thread_s: f64,
     pub march_thread_s: f64,
     /// Wall time merging the blocks' vertices.
-    pub march_s: f64,
+    pub merge_s: f64,
     pub smooth_s: f64,
     pub velocity_s: f64,
     /// Zero-area triangles dropped (none are expected).
@@ -100,7 +100,7 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
 
     let t = Instant::now();
     let (mut positions, triangles) = assemble(parts);
-    stats.march_s = t.elapsed().as_secs_f64();
+    stats.merge_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
     let lock = locks(&positions, &clip, lat.min_spacing());
