@@ -237,6 +237,22 @@ fn stray_particles_are_ignored() {
     check(&clean);
 }
 
+/// The bake and `flip mesh` must write the same file whatever the thread
+/// count: the result may not depend on how rayon splits the work.
+#[test]
+fn meshes_do_not_depend_on_the_thread_count() {
+    let r = 0.0125;
+    let f = lattice([0.0; 3], [1.0, 0.5, 0.5], r, [0.5, 0.0, 0.0], |p| p[0] + p[2] < 0.6 || (p[0] - 0.8).powi(2) + (p[2] - 0.3).powi(2) < 0.01);
+    let ctx = MeshContext { grid: unit_tank([20, 10, 10], 0.05), solid: None, particle_radius: r };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| mesh_points(&f, &MeshSettings::default(), &ctx))
+    };
+    let one = run(1);
+    check(&one);
+    assert_eq!(one, run(3));
+}
+
 #[test]
 fn empty_frame_gives_an_empty_mesh() {
     let ctx = MeshContext { grid: unit_tank([4, 4, 4], 0.1), solid: None, particle_radius: 0.025 };
