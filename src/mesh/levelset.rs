@@ -10,11 +10,17 @@
 //! meshes keep their volume; the average-position surface sits inside it.
 //!
 //! Walls: particles within a kernel radius of a domain wall are mirrored
-//! across it, so the field does not fade at the wall, and the field is then
-//! cut by the wall (`max(phi, box distance)`). Water resting on the floor thus
-//! ends in a flat cap exactly on the floor and the mesh stays closed. The
-//! lattice's outermost nodes lie half a sample outside the domain, always
-//! outside the liquid, so every surface closes.
+//! across it, so the field does not fade at the wall. The lattice's outermost
+//! nodes lie half a sample outside the domain and take the wall's distance
+//! (positive: outside the liquid), so every surface closes; the vertex on a
+//! lattice edge through a wall is put on the wall. Water resting on the floor
+//! thus ends in a flat cap exactly on the floor, and the mesh's volume is the
+//! liquid's.
+//!
+//! Obstacles cut the field (`max(phi, -sdf)`) but are not mirrored: a mirror
+//! image inside a thin plate would push density through it and grow a film
+//! of phantom liquid on its dry side. The price is a slight rounding of the
+//! surface along the line where it meets an obstacle.
 //!
 //! The lattice is processed in blocks (parallel, memory-bounded, and empty
 //! blocks cost nothing); a node shared by two blocks gets the same value in
