@@ -10,6 +10,7 @@ pub mod flood;
 pub mod gpu;
 pub mod grid;
 pub mod inspect;
+pub mod mesh;
 pub mod scene;
 pub mod sim;
 

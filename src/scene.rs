@@ -25,6 +25,10 @@ pub struct Scene {
     pub output: Output,
     #[serde(default)]
     pub flood: Flood,
+    /// How the liquid surface is meshed (used when `output.mesh` is on, and
+    /// as `flip mesh`'s defaults).
+    #[serde(default)]
+    pub mesh: crate::mesh::MeshSettings,
 }
 
 fn default_version() -> u32 {
@@ -364,6 +368,9 @@ impl Scene {
         let t = self.flood.threshold;
         if !(t.is_finite() && t > 0.0) {
             return Err(bad("flood.threshold", format!("must be a positive depth in metres, got {t}")));
+        }
+        if let Err((field, message)) = self.mesh.check() {
+            return Err(bad(&format!("mesh.{field}"), message));
         }
         Ok(())
     }

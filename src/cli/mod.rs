@@ -21,6 +21,8 @@ pub enum Command {
     Gpu,
     /// Voxelise a scene's obstacles and write the solid cells as a PLY point cloud.
     Voxelize(crate::collision::cli::VoxelizeArgs),
+    /// Re-mesh the liquid surface of an existing cache, without re-simulating.
+    Mesh(crate::mesh::cli::MeshArgs),
     /// Maps of where the water went, how deep, how fast and when.
     Floodmap(crate::flood::cli::FloodmapArgs),
     /// Per-frame table of a cache; checks every file against the manifest.
@@ -33,6 +35,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Bake(a) => bake::run_bake(a),
         Command::Gpu => gpu::run_gpu(),
         Command::Voxelize(a) => crate::collision::cli::run(a),
+        Command::Mesh(a) => crate::mesh::cli::run(a),
         Command::Floodmap(a) => crate::flood::cli::run(a),
         Command::Inspect(a) => crate::inspect::cli::run(a),
     }
