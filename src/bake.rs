@@ -9,6 +9,8 @@ use crate::error::{Error, GpuError, Result};
 use crate::gpu::GpuContext;
 use crate::grid::Grid;
 use crate::scene::Scene;
+use crate::flood::{self, FloodAccumulator, GaugeRecorder};
+use crate::mesh::{self, MeshContext};
 use crate::sim::{timestep, FlipWorld};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -157,6 +159,18 @@ pub fn bake(
         ..Default::default()
     };
 
+    let scene_dir = std::fs::canonicalize(&prep.scene_dir).unwrap_or_else(|_| prep.scene_dir.clone());
+    writer.set_extra(flood::from_cache::SCENE_DIR_KEY, serde_json::Value::String(scene_dir.to_string_lossy().into_owned()))?;
+    let mut flood_acc = None;
+    if scene.flood.enabled {
+        world.enable_flood_columns();
+        flood_acc = Some((
+            FloodAccumulator::new(grid, flood::ground_from_solid(&prep.solids), scene.flood.threshold),
+            GaugeRecorder::new(&scene.output.gauges, &grid),
+        ));
+    }
+    let mesh_ctx = MeshContext { grid, solid: Some(&prep.solids), particle_radius: scene.particle_radius() };
+
     let frame_dt = 1.0 / scene.output.fps;
     let g = scene.physics.gravity;
     let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
@@ -187,6 +201,10 @@ pub fn bake(
                     return Err(GpuError::BlowUp { frame, time: world.time, cause: "NaN or infinite particle velocity".into() }.into());
                 }
                 last = Some(st);
+                if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
+                    acc.add_sample(c.time, c.dt, &c.depth, &c.speed);
+                    gauges.add_sample(c.time, &c.depth, &c.speed);
+                }
             }
             // Hit the frame time exactly, whatever rounding the substeps left.
             world.time = (frame - 1) as f64 * frame_dt;
@@ -202,6 +220,19 @@ pub fn bake(
             entry.pressure_residual = st.pressure.residual;
         }
         writer.write_frame(entry.clone(), &points)?;
+        if scene.output.mesh {
+            let surface = mesh::mesh_points(&points, &scene.mesh, &mesh_ctx);
+            let (rel, triangles) = mesh::remesh::write_mesh_file(writer.dir(), frame, &surface)?;
+            writer.set_mesh(frame, rel, triangles)?;
+        }
+        if frame == scene.output.frames {
+            if let Some((acc, gauges)) = flood_acc.as_mut() {
+                // The last frame's state closes the record (no interval after it).
+                let (depth, speed) = flood::columns_from_points(&points, &grid, ppc);
+                acc.add_sample(world.time, 0.0, &depth, &speed);
+                gauges.add_sample(world.time, &depth, &speed);
+            }
+        }
         summary.frames = frame;
         summary.substeps += substeps as u64;
         summary.particle_steps += substeps as u64 * world.particle_count() as u64;
@@ -210,6 +241,10 @@ pub fn bake(
             summary.wall_seconds = started.elapsed().as_secs_f64();
             return Err(Error::Interrupted);
         }
+    }
+    if let Some((acc, gauges)) = &flood_acc {
+        // Written last: write_products rewrites cache.json with the flood entry.
+        flood::write_products(writer.dir(), acc, gauges)?;
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)

@@ -107,6 +107,12 @@ impl CacheWriter {
         self.write_manifest()
     }
 
+    /// Records a field the format does not define (kept by every rewrite).
+    pub fn set_extra(&mut self, key: &str, value: serde_json::Value) -> Result<(), CacheError> {
+        self.manifest.extra.insert(key.to_owned(), value);
+        self.write_manifest()
+    }
+
     /// Attaches a mesh file that was written beside frame `frame`.
     pub fn set_mesh(&mut self, frame: u32, rel: String, triangles: u64) -> Result<(), CacheError> {
         if let Some(f) = self.manifest.frames.iter_mut().find(|f| f.frame == frame) {

@@ -17,6 +17,8 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("pressure_apply", include_str!("../../shaders/pressure_apply.wgsl")),
     ("g2p_gather", include_str!("../../shaders/g2p_gather.wgsl")),
     ("particles_advect", include_str!("../../shaders/particles_advect.wgsl")),
+    ("flood_scatter", include_str!("../../shaders/flood_scatter.wgsl")),
+    ("flood_columns", include_str!("../../shaders/flood_columns.wgsl")),
 ];
 
 /// Full source of kernel `name` (common prelude included).

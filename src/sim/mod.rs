@@ -9,4 +9,4 @@ pub mod state;
 pub mod timestep;
 pub mod world;
 
-pub use world::{FlipWorld, StepStats};
+pub use world::{ColumnSample, FlipWorld, StepStats};

@@ -26,6 +26,16 @@ pub struct StepStats {
     pub pressure: SolveReport,
 }
 
+/// Flood columns sampled at the start of a substep (docs/flood.md).
+#[derive(Debug, Clone, Default)]
+pub struct ColumnSample {
+    /// Start time of the substep, seconds.
+    pub time: f64,
+    pub dt: f64,
+    pub depth: Vec<f32>,
+    pub speed: Vec<f32>,
+}
+
 pub struct FlipWorld<'a> {
     gpu: &'a GpuContext,
     pub params: Params,
@@ -44,6 +54,9 @@ pub struct FlipWorld<'a> {
     g2p: G2pGather,
     advect: ParticlesAdvect,
     staging: wgpu::Buffer,
+    flood: Option<FloodColumns>,
+    /// The last substep's flood columns, when sampling is on.
+    pub columns: Option<ColumnSample>,
     /// Simulated time, seconds.
     pub time: f64,
     /// Largest particle speed after the last step (sets the next substep).
@@ -93,9 +106,17 @@ impl<'a> FlipWorld<'a> {
             params,
             state,
             staging,
+            flood: None,
+            columns: None,
             time: 0.0,
             max_speed,
         })
+    }
+
+    /// Samples flood columns (depth, speed) at the start of every substep.
+    pub fn enable_flood_columns(&mut self) {
+        let n = self.params.dims[0] * self.params.dims[1];
+        self.flood = Some(FloodColumns::new(&self.gpu.device, &self.state, n));
     }
 
     pub fn particle_count(&self) -> u32 {
@@ -113,9 +134,15 @@ impl<'a> FlipWorld<'a> {
         for b in [&s.mom, &s.wsum, &s.density, &s.count, &s.reduce] {
             enc.clear_buffer(b, 0, None);
         }
+        if let Some(f) = &self.flood {
+            f.clear(&mut enc);
+        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("p2g"), timestamp_writes: None });
             self.p2g.record(&mut pass, s);
+            if let Some(f) = &self.flood {
+                f.record(&mut pass, s);
+            }
             self.normalize.record(&mut pass, s);
             self.classify.record(&mut pass, s);
             self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
@@ -144,8 +171,20 @@ impl<'a> FlipWorld<'a> {
             self.advect.record(&mut pass, s);
         }
         enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
+        if let Some(f) = &self.flood {
+            f.copy_out(&mut enc);
+        }
         queue.submit([enc.finish()]);
         let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
+        if let Some(f) = &self.flood {
+            let raw: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&map_staging(dev, &f.staging, f.column_count as u64 * 8)?);
+            self.columns = Some(ColumnSample {
+                time: self.time,
+                dt,
+                depth: raw.iter().map(|c| c[0]).collect(),
+                speed: raw.iter().map(|c| c[1]).collect(),
+            });
+        }
         let k = slot::MAX_SPEED as usize * 4;
         let max_speed = f32::from_bits(u32::from_le_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]])) as f64;
         self.time += dt;
