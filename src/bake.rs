@@ -22,6 +22,8 @@ pub struct BakeOptions {
     /// Overrides `output.frames`.
     pub frames: Option<u32>,
     pub force: bool,
+    /// Time every GPU pass (timestamp queries) for the summary.
+    pub profile: bool,
 }
 
 /// What happened in one frame, for progress display and `--stats`.
@@ -41,6 +43,8 @@ pub struct BakeSummary {
     pub wall_seconds: f64,
     pub adapter: String,
     pub grid: [u32; 3],
+    /// Pass name -> (total seconds, count), when profiling.
+    pub passes: Vec<(String, f64, u64)>,
 }
 
 /// Volume of liquid: h^3 * sum over cells of min(1, rho / rho0), where rho
@@ -151,6 +155,9 @@ pub fn bake(
     let ppc = scene.physics.particles_per_cell;
     let started = Instant::now();
     let mut world = FlipWorld::new(gpu, &scene, &prep.solids)?;
+    if opts.profile {
+        world.enable_profiling();
+    }
     let mut writer = CacheWriter::create(&opts.out, &scene, opts.force)?;
     let mut summary = BakeSummary {
         particles: world.particle_count(),
@@ -245,6 +252,9 @@ pub fn bake(
     if let Some((acc, gauges)) = &flood_acc {
         // Written last: write_products rewrites cache.json with the flood entry.
         flood::write_products(writer.dir(), acc, gauges)?;
+    }
+    if let Some(p) = &world.profiler {
+        summary.passes = p.totals.iter().map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n)).collect();
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)

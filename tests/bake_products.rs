@@ -17,7 +17,7 @@ fn bake_to(json: &str, dir: &Path) -> Cache {
     scene.validate(Path::new("t.json")).unwrap();
     let solids = collision::build(&scene, Path::new(".")).unwrap();
     let prep = Prepared { scene, scene_dir: ".".into(), solids };
-    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true };
+    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true, profile: false };
     bake::bake(&gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
     Cache::open(dir).unwrap()
 }

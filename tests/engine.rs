@@ -25,7 +25,7 @@ fn bake_to(gpu: &GpuContext, json: &str, dir: &Path) -> Cache {
     let scene = scene(json);
     let solids = collision::build(&scene, Path::new(".")).unwrap();
     let prep = Prepared { scene, scene_dir: ".".into(), solids };
-    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true };
+    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true, profile: false };
     bake::bake(gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
     Cache::open(dir).unwrap()
 }

@@ -67,7 +67,7 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         );
         println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
     }
-    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force };
+    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force, profile: a.stats };
     let result = bake::bake(&gpu, &prep, &opts, &stop, |r| {
         let e = &r.entry;
         bar.set_position(e.frame as u64);
@@ -94,6 +94,25 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
                     s.substeps,
                     s.adapter
                 );
+            }
+            if a.stats {
+                println!(
+                    "summary: {} frames, {} particles, grid {}x{}x{}, {} substeps, wall {:.2} s, {:.3e} particle-steps/s",
+                    s.frames, s.particles, s.grid[0], s.grid[1], s.grid[2], s.substeps, s.wall_seconds,
+                    s.particle_steps as f64 / s.wall_seconds.max(1e-9)
+                );
+                if s.passes.is_empty() {
+                    println!("per-pass GPU time: the adapter has no timestamp queries");
+                } else {
+                    let total: f64 = s.passes.iter().map(|p| p.1).sum();
+                    println!("{:28} {:>10} {:>8} {:>10} {:>6}", "pass", "total_ms", "count", "mean_us", "share");
+                    for (name, secs, n) in &s.passes {
+                        println!(
+                            "{:28} {:10.1} {:8} {:10.1} {:5.1}%",
+                            name, secs * 1e3, n, secs * 1e6 / (*n).max(1) as f64, 100.0 * secs / total.max(1e-12)
+                        );
+                    }
+                }
             }
             Ok(())
         }

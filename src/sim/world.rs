@@ -12,6 +12,7 @@ use crate::cache::PointFrame;
 use crate::collision::SolidField;
 use crate::error::GpuError;
 use crate::gpu::readback::{map_staging, read_buffer};
+use crate::gpu::profiler::Profiler;
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
 
@@ -55,6 +56,8 @@ pub struct FlipWorld<'a> {
     advect: ParticlesAdvect,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
+    /// Per-pass GPU times, when profiling is on.
+    pub profiler: Option<Profiler>,
     /// The last substep's flood columns, when sampling is on.
     pub columns: Option<ColumnSample>,
     /// Simulated time, seconds.
@@ -108,9 +111,17 @@ impl<'a> FlipWorld<'a> {
             staging,
             flood: None,
             columns: None,
+            profiler: None,
             time: 0.0,
             max_speed,
         })
+    }
+
+    /// Times every pass with timestamp queries (where the adapter has them).
+    pub fn enable_profiling(&mut self) {
+        if self.gpu.timestamps {
+            self.profiler = Some(Profiler::new(&self.gpu.device, &self.gpu.queue));
+        }
     }
 
     /// Samples flood columns (depth, speed) at the start of every substep.
@@ -137,44 +148,77 @@ impl<'a> FlipWorld<'a> {
         if let Some(f) = &self.flood {
             f.clear(&mut enc);
         }
+        let mut prof = self.profiler.take();
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("p2g"), timestamp_writes: None });
+            let mut pass = begin(&mut enc, &mut prof, "p2g_scatter");
             self.p2g.record(&mut pass, s);
             if let Some(f) = &self.flood {
                 f.record(&mut pass, s);
             }
+        }
+        {
+            let mut pass = begin(&mut enc, &mut prof, "p2g_normalize+classify");
             self.normalize.record(&mut pass, s);
             self.classify.record(&mut pass, s);
+        }
+        {
+            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
             self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
         }
         let face_bytes = s.faces_n as u64 * 4;
         enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("forces"), timestamp_writes: None });
+            let mut pass = begin(&mut enc, &mut prof, "forces+boundary+rhs");
             self.forces.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
             self.rhs.record(&mut pass, s);
         }
+        if let Some(p) = &prof {
+            p.resolve(&mut enc);
+        }
         queue.submit([enc.finish()]);
+        if let Some(p) = prof.as_mut() {
+            p.collect(dev);
+        }
 
         // 3c: pressure.
+        let t0 = std::time::Instant::now();
         let report = self.jacobi.solve(dev, queue, s, self.tolerance, self.max_iterations)?;
+        if let Some(p) = prof.as_mut() {
+            p.add_wall("pressure solve (wall)", t0.elapsed().as_secs_f64());
+        }
 
         // 3d-5: projection, extrapolation, G2P, advection and collisions.
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: update") });
         enc.clear_buffer(&s.reduce, slot::MAX_SPEED * 4, Some(4));
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: None });
+            let mut pass = begin(&mut enc, &mut prof, "pressure_apply");
             self.apply.record(&mut pass, s);
+        }
+        {
+            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
             self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
+        }
+        {
+            let mut pass = begin(&mut enc, &mut prof, "g2p_gather");
             self.g2p.record(&mut pass, s);
+        }
+        {
+            let mut pass = begin(&mut enc, &mut prof, "particles_advect");
             self.advect.record(&mut pass, s);
+        }
+        if let Some(p) = &prof {
+            p.resolve(&mut enc);
         }
         enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
         if let Some(f) = &self.flood {
             f.copy_out(&mut enc);
         }
         queue.submit([enc.finish()]);
+        if let Some(p) = prof.as_mut() {
+            p.collect(dev);
+        }
+        self.profiler = prof;
         let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
         if let Some(f) = &self.flood {
             let raw: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&map_staging(dev, &f.staging, f.column_count as u64 * 8)?);
@@ -216,4 +260,10 @@ impl<'a> FlipWorld<'a> {
     pub fn read_faces(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
         read_buffer(&self.gpu.device, &self.gpu.queue, buffer, self.state.faces_n as u64 * 4)
     }
+}
+
+/// A compute pass, timed when a profiler is given.
+fn begin<'e>(enc: &'e mut wgpu::CommandEncoder, prof: &mut Option<Profiler>, label: &'static str) -> wgpu::ComputePass<'e> {
+    let timestamp_writes = prof.as_mut().and_then(|p| p.writes(label));
+    enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes })
 }
