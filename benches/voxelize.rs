@@ -16,7 +16,7 @@ fn main() {
     let n: u32 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(256);
     let threads = rayon::current_num_threads();
     let grid = Grid { origin: [0.0; 3], cell_size: 1.0 / n as f64, dims: [n; 3] };
-    println!("grid {n}^3 ({} cells), {threads} threads", grid.cell_count());
+    println!("grid {n}^3 ({} cells), {threads} threads, {}", grid.cell_count(), load());
 
     let t = Instant::now();
     let sphere = shapes::icosphere([0.5, 0.5, 0.5], 0.4, 8);
@@ -50,5 +50,15 @@ fn main() {
             fill = fill
         );
         drop((inside, dist));
+    }
+    println!("{}", load());
+}
+
+/// The machine's load average (Linux), to read the timings against: on a
+/// shared machine a load above the thread count slows every phase.
+fn load() -> String {
+    match std::fs::read_to_string("/proc/loadavg") {
+        Ok(s) => format!("load average {}", s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")),
+        Err(_) => "load average unknown".into(),
     }
 }

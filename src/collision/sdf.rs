@@ -176,7 +176,7 @@ fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool
         for (k, from) in layers {
             let (cur_d, prev_d, cur_c, prev_c) = two_planes(dist, closest, k, from, plane);
             let f = &frozen[k * plane..(k + 1) * plane];
-            cur_d.par_chunks_mut(nx).zip(cur_c.par_chunks_mut(nx)).enumerate().for_each(|(j, (d, c))| {
+            cur_d.par_chunks_mut(nx).zip(cur_c.par_chunks_mut(nx)).enumerate().with_min_len(8).for_each(|(j, (d, c))| {
                 for i in 0..nx {
                     if f[i + nx * j] {
                         continue;

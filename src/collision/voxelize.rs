@@ -264,3 +264,59 @@ pub fn classify_below(grid: &Grid, triangles: &[Triangle]) -> Vec<u8> {
     });
     solid
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Crossings of the vertical line through (x, y).
+    fn crossings(tris: &[Triangle], x: f64, y: f64) -> Vec<Crossing> {
+        let ids: Vec<u32> = (0..tris.len() as u32).collect();
+        let mut out = Vec::new();
+        column_crossings(tris, &ids, 2, x, y, 1e-9, &mut out);
+        out
+    }
+
+    // Two triangles of a square at z = 1 sharing the diagonal x = y.
+    const SQUARE: [Triangle; 2] = [
+        [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.0]],
+        [[0.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]],
+    ];
+
+    #[test]
+    fn a_ray_through_a_shared_edge_or_a_duplicate_crosses_once() {
+        assert_eq!(crossings(&SQUARE, 0.5, 0.5), vec![(1.0, 1)]);
+        assert_eq!(crossings(&SQUARE, 0.0, 0.0), vec![(1.0, 1)]); // shared vertex
+        let dup = [SQUARE[0], SQUARE[1], SQUARE[0]];
+        assert_eq!(crossings(&dup, 0.7, 0.2), vec![(1.0, 1)]);
+        assert!(crossings(&SQUARE, 1.5, 0.5).is_empty());
+    }
+
+    #[test]
+    fn a_ray_grazing_a_ridge_crosses_twice() {
+        // A sheet folded back over itself along x = 0.5: a ray along the fold
+        // touches the surface without passing through it, so it counts two
+        // crossings of opposite facing (no change of parity), not one.
+        let fold = [
+            [[0.0, 0.0, 1.0], [0.5, 0.0, 1.0], [0.5, 1.0, 1.0]],
+            [[0.5, 0.0, 1.0], [0.0, 0.0, 1.2], [0.5, 1.0, 1.0]],
+        ];
+        let xs = crossings(&fold, 0.5, 0.5);
+        assert_eq!(xs.len(), 2, "{xs:?}");
+        assert_eq!(xs[0].1 + xs[1].1, 0);
+    }
+
+    #[test]
+    fn solid_fill_of_a_cube_is_exact() {
+        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 10, 10] };
+        let (lo, hi) = ([0.2, 0.3, 0.1], [0.6, 0.5, 0.8]);
+        let c = |i: usize| [if i & 1 != 0 { hi[0] } else { lo[0] }, if i & 2 != 0 { hi[1] } else { lo[1] }, if i & 4 != 0 { hi[2] } else { lo[2] }];
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let tris: Vec<Triangle> = quads.iter().flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]]).collect();
+        let v = voxelize(&g, &tris, Fill::Solid);
+        assert_eq!(v.solid.iter().filter(|&&s| s == 1).count(), 4 * 2 * 7);
+        for (s, d) in v.solid.iter().zip(&v.sdf) {
+            assert_eq!(*s == 1, *d < 0.0);
+        }
+    }
+}
