@@ -357,3 +357,37 @@ fn voxelize_cli_writes_a_ply_of_the_solid_cells() {
     assert_eq!(run.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&run.stderr).contains("nope.json"));
 }
+
+fn ascii_stl(tris: &[shapes::Triangle]) -> String {
+    let mut s = String::from("solid cube\n");
+    for t in tris {
+        s.push_str("facet normal 0 0 0\n outer loop\n");
+        for v in t {
+            s.push_str(&format!("  vertex {} {} {}\n", v[0], v[1], v[2]));
+        }
+        s.push_str(" endloop\nendfacet\n");
+    }
+    s.push_str("endsolid cube\n");
+    s
+}
+
+#[test]
+fn ascii_and_binary_stl_fill_the_same_cells_and_shell_wraps_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = shapes::cuboid([-0.2, -0.2, -0.2], [0.2, 0.2, 0.2]);
+    std::fs::write(dir.path().join("a.stl"), ascii_stl(&cube)).unwrap();
+    std::fs::write(dir.path().join("b.stl"), to_binary_stl(&cube)).unwrap();
+    let a = build_in(dir.path(), &scene_json("a.stl", "solid", "")).unwrap();
+    let b = build_in(dir.path(), &scene_json("b.stl", "solid", "")).unwrap();
+    assert_eq!(a.solid, b.solid);
+    // Centres sit at odd multiples of h/2 = 1/64: those inside +-0.2 run from
+    // -11/64 to 11/64, 12 per axis.
+    assert_eq!(a.solid_count(), 12 * 12 * 12);
+    let s = build_in(dir.path(), &scene_json("a.stl", "shell", "")).unwrap();
+    let g = s.grid;
+    let centre = g.cell_of([0.0; 3]);
+    assert_eq!(s.solid[g.index(centre[0], centre[1], centre[2])], 0, "a shell is hollow");
+    let face = g.cell_of([0.2, 0.0, 0.0]);
+    assert_eq!(s.solid[g.index(face[0], face[1], face[2])], 1, "the face is solid");
+    assert!(s.solid_count() < a.solid_count());
+}
