@@ -21,7 +21,7 @@ pub struct ColumnBins {
     pub nu: usize,
     pub nv: usize,
     /// CSR: triangles of column c are `tris[start[c]..start[c + 1]]`.
-    start: Vec<u32>,
+    start: Vec<usize>,
     tris: Vec<u32>,
 }
 
@@ -40,7 +40,7 @@ impl ColumnBins {
             })
             .collect();
         pairs.par_sort_unstable();
-        let mut start = vec![0u32; nu * nv + 1];
+        let mut start = vec![0usize; nu * nv + 1];
         for &(c, _) in &pairs {
             start[c as usize + 1] += 1;
         }
@@ -53,7 +53,7 @@ impl ColumnBins {
 
     pub fn column(&self, ju: usize, jv: usize) -> &[u32] {
         let c = ju + self.nu * jv;
-        &self.tris[self.start[c] as usize..self.start[c + 1] as usize]
+        &self.tris[self.start[c]..self.start[c + 1]]
     }
 
     /// Triangle references stored, over all columns.
