@@ -391,3 +391,18 @@ fn ascii_and_binary_stl_fill_the_same_cells_and_shell_wraps_them() {
     assert_eq!(s.solid[g.index(face[0], face[1], face[2])], 1, "the face is solid");
     assert!(s.solid_count() < a.solid_count());
 }
+
+#[test]
+fn solid_fill_ignores_triangle_orientation() {
+    let g = sphere_grid();
+    let whole = voxelize(&g, &shapes::icosphere(C, R, 4), Fill::Solid);
+    // Every third triangle wound the other way (a common export defect).
+    let mut tris = shapes::icosphere(C, R, 4);
+    for t in tris.iter_mut().step_by(3) {
+        t.swap(1, 2);
+    }
+    let flipped = voxelize(&g, &tris, Fill::Solid);
+    assert_eq!(whole.solid, flipped.solid);
+    let worst = whole.sdf.iter().zip(&flipped.sdf).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-6, "{worst}");
+}
