@@ -447,7 +447,7 @@ mod tests {
     #[test]
     fn solid_distance_interpolates_between_centres() {
         let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [2, 1, 1] };
-        let s = SolidField { grid: g, solid: vec![1, 0], sdf: vec![-0.5, 0.5] };
+        let s = SolidField { grid: g, solid: vec![1, 0], sdf: vec![-0.5, 0.5], warnings: Vec::new() };
         assert!((solid_sdf_at(&s, [1.0, 0.5, 0.5])).abs() < 1e-12);
         assert!((solid_sdf_at(&s, [1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);
         assert!((solid_sdf_at(&s, [9.0, 0.5, 0.5]) - 0.5).abs() < 1e-12);
