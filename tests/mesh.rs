@@ -158,7 +158,7 @@ fn obstacles_are_cut_out_of_the_surface() {
     let grid = unit_tank([20, 10, 10], h);
     let post = Aabb { min: [0.3, 0.2, 0.0], max: [0.4, 0.3, 0.5] };
     let (solid, sdf) = boxes::voxelize_box(&grid, &post);
-    let field = SolidField { grid, solid, sdf };
+    let field = SolidField { grid, solid, sdf, warnings: Vec::new() };
     let inside = |p: [f64; 3]| boxes::box_sdf(p, post.min, post.max) < 0.0;
     let f = lattice([0.0; 3], [1.0, 0.5, 0.25], r, [0.0; 3], |p| !inside(p));
     let ctx = MeshContext { grid, solid: Some(&field), particle_radius: r };
@@ -190,7 +190,7 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
     let grid = unit_tank([20, 10, 8], h);
     let post = Aabb { min: [0.2, 0.2, 0.0], max: [0.3, 0.3, 0.4] };
     let (solid, sdf) = boxes::voxelize_box(&grid, &post);
-    let field = SolidField { grid, solid, sdf };
+    let field = SolidField { grid, solid, sdf, warnings: Vec::new() };
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = || {
         seed ^= seed << 13;
