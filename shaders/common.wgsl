@@ -128,3 +128,17 @@ fn corner_weight(k: u32, fr: vec3<f32>) -> f32 {
 fn ordered_bits(x: f32) -> u32 {
     return bitcast<u32>(max(x, 0.0));
 }
+
+// Trilinear stencil of face grid `axis` at x, clamped into the grid: the
+// lower corner and the fractions. Every face sampler uses it.
+struct Stencil {
+    base: vec3<i32>,
+    fr: vec3<f32>,
+};
+
+fn face_stencil(axis: u32, x: vec3<f32>) -> Stencil {
+    let d = vec3<f32>(face_dims(axis));
+    let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
+    let base = min(floor(g), d - vec3<f32>(2.0));
+    return Stencil(vec3<i32>(base), g - base);
+}

@@ -7,26 +7,13 @@
 @group(0) @binding(4) var<storage, read> faces_old: array<f32>;
 
 
-fn sample_new(axis: u32, x: vec3<f32>) -> f32 {
-    let d = vec3<f32>(face_dims(axis));
-    let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
-    let base = min(floor(g), d - vec3<f32>(2.0));
-    let fr = g - base;
-    var s = 0.0;
+// Samples the end-of-step and start-of-step grids at once (same stencil).
+fn sample_both(axis: u32, x: vec3<f32>) -> vec2<f32> {
+    let st = face_stencil(axis, x);
+    var s = vec2<f32>(0.0);
     for (var k = 0u; k < 8u; k = k + 1u) {
-        s = s + corner_weight(k, fr) * faces[face_index(axis, vec3<i32>(base) + corner(k))];
-    }
-    return s;
-}
-
-fn sample_old(axis: u32, x: vec3<f32>) -> f32 {
-    let d = vec3<f32>(face_dims(axis));
-    let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
-    let base = min(floor(g), d - vec3<f32>(2.0));
-    let fr = g - base;
-    var s = 0.0;
-    for (var k = 0u; k < 8u; k = k + 1u) {
-        s = s + corner_weight(k, fr) * faces_old[face_index(axis, vec3<i32>(base) + corner(k))];
+        let f = face_index(axis, st.base + corner(k));
+        s = s + corner_weight(k, st.fr) * vec2<f32>(faces[f], faces_old[f]);
     }
     return s;
 }
@@ -41,8 +28,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     var pic = vec3<f32>(0.0);
     var old = vec3<f32>(0.0);
     for (var a = 0u; a < 3u; a = a + 1u) {
-        pic[a] = sample_new(a, x);
-        old[a] = sample_old(a, x);
+        let both = sample_both(a, x);
+        pic[a] = both.x;
+        old[a] = both.y;
     }
     let flip = v + (pic - old);
     vel[p] = vec4<f32>(mix(pic, flip, P.flip_ratio), 0.0);

@@ -15,14 +15,11 @@
 @group(0) @binding(7) var<storage, read> solid: array<u32>;
 
 fn sample_faces(axis: u32, x: vec3<f32>, w_new: f32) -> f32 {
-    let d = vec3<f32>(face_dims(axis));
-    let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
-    let base = min(floor(g), d - vec3<f32>(2.0));
-    let fr = g - base;
+    let st = face_stencil(axis, x);
     var s = 0.0;
     for (var k = 0u; k < 8u; k = k + 1u) {
-        let f = face_index(axis, vec3<i32>(base) + corner(k));
-        s = s + corner_weight(k, fr) * mix(faces_old[f], faces[f], w_new);
+        let f = face_index(axis, st.base + corner(k));
+        s = s + corner_weight(k, st.fr) * mix(faces_old[f], faces[f], w_new);
     }
     return s;
 }
