@@ -87,3 +87,27 @@ fn no_adapter_error_says_how_to_get_one() {
     assert!(err.contains("mesa-vulkan-drivers"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn ctrl_c_stops_after_the_current_frame_with_a_valid_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD.replace("\"frames\": 2", "\"frames\": 100000")).unwrap();
+    let cache = dir.path().join("cache");
+    let mut child = flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(&cache).spawn().unwrap();
+    let third = cache.join("points/frame_000003.ply");
+    let t0 = std::time::Instant::now();
+    while !third.exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(third.exists(), "the bake never reached frame 3");
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "an interrupted bake must not exit 0");
+    let c = flip::cache::Cache::open(&cache).unwrap();
+    assert!(!c.manifest.complete);
+    assert!(c.manifest.frames.len() >= 3);
+    for e in &c.manifest.frames {
+        assert_eq!(c.points(e.frame).unwrap().len() as u64, e.count);
+    }
+}
