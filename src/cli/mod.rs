@@ -1,6 +1,9 @@
 //! The `flip` command line: raw arguments to checked settings, then the
 //! library. Each subcommand's arguments live beside the code they drive.
 
+mod bake;
+mod gpu;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
@@ -12,6 +15,14 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Simulate a scene and write its cache (cache.json + points/frame_NNNNNN.ply).
+    Bake(bake::BakeArgs),
+    /// Print the GPU adapter the engine would use, and its limits.
+    Gpu,
+    /// Maps of where the water went, how deep, how fast and when.
+    Floodmap(crate::flood::cli::FloodmapArgs),
+    /// Per-frame table of a cache; checks every file against the manifest.
+    Inspect(crate::inspect::cli::InspectArgs),
     /// Re-mesh the liquid surface of an existing cache, without re-simulating.
     Mesh(crate::mesh::cli::MeshArgs),
 }
@@ -19,6 +30,10 @@ pub enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Bake(a) => bake::run_bake(a),
+        Command::Gpu => gpu::run_gpu(),
+        Command::Floodmap(a) => crate::flood::cli::run(a),
+        Command::Inspect(a) => crate::inspect::cli::run(a),
         Command::Mesh(a) => crate::mesh::cli::run(a),
     }
 }
