@@ -287,6 +287,9 @@ fn small_cache(dir: &Path) -> (Scene, Vec<PointFrame>) {
         lattice([0.0; 3], [1.0, 0.5, 0.3], r, [0.0, 0.0, -1.0], |p| p[0] + p[2] < 0.6 || (p[2] < 0.1 && !(p[0] > 0.6 && p[0] < 0.7 && p[1] > 0.1 && p[1] < 0.2))),
     ];
     let mut w = CacheWriter::create(dir, &scene, false).unwrap();
+    // Meshed as the bake does: the scene's settings and obstacles.
+    let solid = flip::collision::build(&scene, Path::new(".")).unwrap();
+    let ctx = MeshContext { grid: Grid::of_scene(&scene), solid: Some(&solid), particle_radius: scene.particle_radius() };
     for (i, f) in frames.iter().enumerate() {
         let entry = FrameEntry {
             frame: i as u32 + 1,
@@ -304,15 +307,20 @@ fn small_cache(dir: &Path) -> (Scene, Vec<PointFrame>) {
             extra: Default::default(),
         };
         w.write_frame(entry, f).unwrap();
+        flip::mesh::mesh_into_cache(&mut w, i as u32 + 1, f, &scene.mesh, &ctx).unwrap();
     }
     (scene, frames)
 }
 
 #[test]
-fn flip_mesh_rewrites_a_cache_with_the_meshes_of_mesh_points() {
+fn flip_mesh_rewrites_a_cache_with_the_meshes_of_the_bake_and_of_mesh_points() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("cache");
     let (scene, frames) = small_cache(&dir);
+    let baked: Vec<Vec<u8>> = (1..=2).map(|n| std::fs::read(dir.join(format!("mesh/frame_{n:06}.ply"))).unwrap()).collect();
+    for n in 1..=2 {
+        std::fs::remove_file(dir.join(format!("mesh/frame_{n:06}.ply"))).unwrap();
+    }
     // A field some newer tool added must survive the manifest rewrite.
     let mpath = dir.join("cache.json");
     let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&mpath).unwrap()).unwrap();
@@ -341,6 +349,8 @@ fn flip_mesh_rewrites_a_cache_with_the_meshes_of_mesh_points() {
         let direct = mesh_points(f, &scene.mesh, &ctx);
         assert_eq!(e.triangles, Some(direct.triangles.len() as u64));
         assert_eq!(stored, direct, "frame {n}: re-meshed file differs from mesh_points");
+        let file = std::fs::read(dir.join(format!("mesh/frame_{n:06}.ply"))).unwrap();
+        assert!(file == baked[i], "frame {n}: re-meshed file differs from the one written while baking");
         check(&stored);
     }
 

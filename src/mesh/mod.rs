@@ -2,17 +2,20 @@
 //! (docs/meshing.md). Density field on a fine lattice (`levelset`), clipped
 //! by walls and obstacles, marching cubes (`marching_cubes`), Taubin
 //! smoothing and normals (`smooth`), velocities for motion blur
-//! (`velocity`). `remesh` redoes it for a finished cache.
+//! (`velocity`). `output` puts meshes in a cache; `remesh` redoes them for a
+//! finished cache.
 
 pub mod cli;
 pub mod levelset;
 pub mod marching_cubes;
+pub mod output;
 pub mod remesh;
 pub mod settings;
 pub mod smooth;
 pub mod velocity;
 
-pub use remesh::{remesh_cache, write_mesh_file, FrameRange, RemeshReport};
+pub use output::{mesh_into_cache, write_mesh_file};
+pub use remesh::{remesh_cache, FrameRange, RemeshReport};
 pub use settings::MeshSettings;
 
 use crate::cache::{MeshFrame, PointFrame};

@@ -4,8 +4,9 @@
 //! frame, unknown fields kept), so an interrupted re-mesh leaves a valid cache.
 
 use super::{mesh_points, MeshContext, MeshSettings};
-use crate::cache::atomic::{write_atomic, write_atomic_with};
-use crate::cache::{frame_file_name, ply, Cache, Manifest, MeshFrame};
+use super::output::write_mesh_file;
+use crate::cache::atomic::write_atomic;
+use crate::cache::{Cache, Manifest};
 use crate::collision::SolidField;
 use crate::error::{CacheError, Error, Result};
 use crate::grid::Grid;
@@ -88,18 +89,6 @@ fn cache_obstacles(manifest: &Manifest, dir: &Path) -> std::result::Result<Optio
         return Err("the scene's grid differs from the cache's".into());
     }
     Ok(Some(field))
-}
-
-/// Writes frame `frame`'s mesh as `mesh/frame_NNNNNN.ply` in the cache
-/// folder `dir` (atomically, creating `mesh/`), and returns the path to list
-/// in the manifest and the triangle count. The bake and `flip mesh` both
-/// write through this, so their files are named and laid out alike.
-pub fn write_mesh_file(dir: &Path, frame: u32, mesh: &MeshFrame) -> Result<(String, u64), CacheError> {
-    let mesh_dir = dir.join("mesh");
-    std::fs::create_dir_all(&mesh_dir).map_err(|e| CacheError::io(&mesh_dir, e))?;
-    let rel = format!("mesh/{}", frame_file_name(frame));
-    write_atomic_with(&dir.join(&rel), |w| ply::write_mesh(w, mesh))?;
-    Ok((rel, mesh.triangles.len() as u64))
 }
 
 pub fn remesh_cache(dir: &Path, settings: &MeshSettings, frames: FrameRange) -> Result<RemeshReport> {
