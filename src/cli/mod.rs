@@ -19,12 +19,14 @@ pub enum Command {
     Bake(bake::BakeArgs),
     /// Print the GPU adapter the engine would use, and its limits.
     Gpu,
+    /// Voxelise a scene's obstacles and write the solid cells as a PLY point cloud.
+    Voxelize(crate::collision::cli::VoxelizeArgs),
+    /// Re-mesh the liquid surface of an existing cache, without re-simulating.
+    Mesh(crate::mesh::cli::MeshArgs),
     /// Maps of where the water went, how deep, how fast and when.
     Floodmap(crate::flood::cli::FloodmapArgs),
     /// Per-frame table of a cache; checks every file against the manifest.
     Inspect(crate::inspect::cli::InspectArgs),
-    /// Re-mesh the liquid surface of an existing cache, without re-simulating.
-    Mesh(crate::mesh::cli::MeshArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -32,8 +34,9 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Bake(a) => bake::run_bake(a),
         Command::Gpu => gpu::run_gpu(),
+        Command::Voxelize(a) => crate::collision::cli::run(a),
+        Command::Mesh(a) => crate::mesh::cli::run(a),
         Command::Floodmap(a) => crate::flood::cli::run(a),
         Command::Inspect(a) => crate::inspect::cli::run(a),
-        Command::Mesh(a) => crate::mesh::cli::run(a),
     }
 }

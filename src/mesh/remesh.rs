@@ -4,7 +4,8 @@
 //! frame, unknown fields kept), so an interrupted re-mesh leaves a valid cache.
 
 use super::{mesh_points, MeshContext, MeshSettings};
-use super::output::write_mesh_file;
+/// Also here, where the bake first found it.
+pub use super::output::write_mesh_file;
 use crate::cache::atomic::write_atomic;
 use crate::cache::{Cache, Manifest};
 use crate::collision::SolidField;
