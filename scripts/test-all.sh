@@ -36,9 +36,10 @@ fi
 
 echo "== engine cache for the Blender tests"
 CACHE="$LOG/blender-cache"
-if target/debug/flip bake samples/dam_break/scene.json -o "$CACHE" --frames 4 --quiet 2>&1 | grep -v XDG_RUNTIME_DIR; then
+if target/debug/flip bake samples/dam_break/scene.json -o "$CACHE" --frames 4 --quiet 2>"$LOG/bake.err"; then
   export FLIP_TEST_CACHE="$CACHE" FLIP_TEST_BIN="$ROOT/target/debug/flip"
 else
+  grep -v XDG_RUNTIME_DIR "$LOG/bake.err"
   echo "bake for the Blender tests failed"; failed=$((failed + 1)); status=1
 fi
 
