@@ -21,8 +21,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
             let j = cell_index(n);
             let t = cell_type[j];
             if (t == SOLID) { continue; }
-            aq = aq + qi;
-            if (t == FLUID) { aq = aq - q[j]; }
+            // Neighbour differences: no cancellation of large q in f32.
+            aq = aq + select(qi, qi - q[j], t == FLUID);
         }
     }
     atomicMax(&reduce[1], ordered_bits(abs(rhs[i] - aq)));

@@ -147,8 +147,13 @@ impl Default for Physics {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
-    /// The seed's Jacobi iteration.
+    /// Conjugate gradients preconditioned by a multigrid V-cycle: iterations
+    /// do not grow with the resolution (docs/pressure.md).
     #[default]
+    Mgpcg,
+    /// Plain conjugate gradients, a baseline.
+    Cg,
+    /// The seed's Jacobi iteration.
     Jacobi,
 }
 
@@ -163,7 +168,7 @@ pub struct Pressure {
 
 impl Default for Pressure {
     fn default() -> Self {
-        Pressure { solver: Solver::Jacobi, tolerance: 1e-5, max_iterations: 2000 }
+        Pressure { solver: Solver::Mgpcg, tolerance: 1e-5, max_iterations: 2000 }
     }
 }
 

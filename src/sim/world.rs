@@ -5,7 +5,7 @@
 
 use super::kernels::*;
 use super::params::Params;
-use super::pressure::{JacobiSolver, PressureRhs, SolveReport};
+use super::pressure::{PressureRhs, PressureSolver, SolveReport};
 use super::seed::seed_particles;
 use super::state::{slot, SimState};
 use crate::cache::PointFrame;
@@ -39,7 +39,7 @@ pub struct FlipWorld<'a> {
     forces: ForcesApply,
     boundary: BoundaryEnforce,
     rhs: PressureRhs,
-    jacobi: JacobiSolver,
+    pressure: PressureSolver,
     apply: PressureApply,
     g2p: G2pGather,
     advect: ParticlesAdvect,
@@ -86,7 +86,7 @@ impl<'a> FlipWorld<'a> {
             forces: ForcesApply::new(d, &state),
             boundary: BoundaryEnforce::new(d, &state),
             rhs: PressureRhs::new(d, &state),
-            jacobi: JacobiSolver::new(d, &state),
+            pressure: PressureSolver::new(d, &params, &state, scene.pressure.solver),
             apply: PressureApply::new(d, &state),
             g2p: G2pGather::new(d, &state),
             advect: ParticlesAdvect::new(d, &state),
@@ -131,7 +131,7 @@ impl<'a> FlipWorld<'a> {
         queue.submit([enc.finish()]);
 
         // 3c: pressure.
-        let report = self.jacobi.solve(dev, queue, s, self.tolerance, self.max_iterations)?;
+        let report = self.pressure.solve(dev, queue, s, self.tolerance, self.max_iterations)?;
 
         // 3d-5: projection, extrapolation, G2P, advection and collisions.
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: update") });

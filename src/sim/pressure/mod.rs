@@ -1,12 +1,25 @@
 //! The pressure projection's linear solve. The right-hand side is built by
 //! `PressureRhs`; a solver then brings `state.pressure` to A q = b. Jacobi is
-//! the seed's method; faster solvers plug in beside it.
+//! the seed's method; CG is the unpreconditioned baseline; MGPCG (CG with a
+//! multigrid V-cycle preconditioner) is the default, converging in a number
+//! of iterations that does not grow with the resolution (docs/pressure.md).
 
+mod cg;
 mod jacobi;
+mod mgpcg;
+mod multigrid;
+mod reduce;
 mod rhs;
 
+pub use cg::CgSolver;
 pub use jacobi::JacobiSolver;
+pub use multigrid::level_dims;
 pub use rhs::PressureRhs;
+
+use super::params::Params;
+use super::state::SimState;
+use crate::error::GpuError;
+use crate::scene::Solver;
 
 /// What a solve achieved, reported per step in the manifest.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -14,4 +27,37 @@ pub struct SolveReport {
     pub iterations: u32,
     /// max |b - A q| / max |b| (0 when b = 0).
     pub residual: f64,
+}
+
+/// The solver a scene asked for (`pressure.solver`).
+pub enum PressureSolver {
+    Jacobi(JacobiSolver),
+    Cg(CgSolver),
+    Mgpcg(CgSolver),
+}
+
+impl PressureSolver {
+    pub fn new(device: &wgpu::Device, params: &Params, s: &SimState, kind: Solver) -> PressureSolver {
+        match kind {
+            Solver::Jacobi => PressureSolver::Jacobi(JacobiSolver::new(device, s)),
+            Solver::Cg => PressureSolver::Cg(CgSolver::new(device, params, s, false)),
+            Solver::Mgpcg => PressureSolver::Mgpcg(CgSolver::new(device, params, s, true)),
+        }
+    }
+
+    /// Brings `s.pressure` (the warm start) to A q = `s.rhs`. Needs the
+    /// `reduce` buffer's MAX_RHS slot to hold max|b| (pressure_rhs.wgsl sets it).
+    pub fn solve(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        s: &SimState,
+        tolerance: f64,
+        max_iterations: u32,
+    ) -> Result<SolveReport, GpuError> {
+        match self {
+            PressureSolver::Jacobi(j) => j.solve(device, queue, s, tolerance, max_iterations),
+            PressureSolver::Cg(c) | PressureSolver::Mgpcg(c) => c.solve(device, queue, s, tolerance, max_iterations),
+        }
+    }
 }

@@ -1,0 +1,34 @@
+// r = b - A x on one level (0 outside the fluid). Also the CG's start,
+// r0 = b - A q0, on the fine level.
+
+@group(0) @binding(1) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(2) var<storage, read> b: array<f32>;
+@group(0) @binding(3) var<storage, read> x: array<f32>;
+@group(0) @binding(4) var<storage, read_write> r: array<f32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    if (cell_type[i] != FLUID) {
+        r[i] = 0.0;
+        return;
+    }
+    let c = cell_decode(i);
+    let xi = x[i];
+    var ax = 0.0;
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        for (var s = -1; s <= 1; s = s + 2) {
+            let n = c + unit(a) * s;
+            if (!cell_inside(n)) { continue; }
+            let j = cell_index(n);
+            let t = cell_type[j];
+            if (t == SOLID) { continue; }
+            // Differences of neighbours lose far less f32 precision than
+            // 6 q_i - sum q_j when q is large and smooth.
+            ax = ax + select(xi, xi - x[j], t == FLUID);
+        }
+    }
+    r[i] = b[i] - ax;
+}

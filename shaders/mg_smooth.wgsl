@@ -1,0 +1,45 @@
+// One colour of a red-black Gauss-Seidel sweep of A x = b on one multigrid
+// level: x_i = (b_i + sum of fluid neighbours' x) / (non-solid neighbours)
+// for cells with (x + y + z) % 2 == S.color. Cells of one colour only read the
+// other colour, so the update is in place and race-free. With S.from_zero the
+// sweep starts from x = 0 (neighbours ignored, every other cell zeroed), which
+// spares a clear of x before each V-cycle.
+
+struct Sweep {
+    color: u32,
+    from_zero: u32,
+    pad0: u32,
+    pad1: u32,
+};
+
+@group(0) @binding(1) var<uniform> S: Sweep;
+@group(0) @binding(2) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(3) var<storage, read> b: array<f32>;
+@group(0) @binding(4) var<storage, read_write> x: array<f32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    let c = cell_decode(i);
+    let mine = u32((c.x + c.y + c.z) & 1) == S.color;
+    if (cell_type[i] != FLUID || !mine) {
+        if (S.from_zero == 1u) { x[i] = 0.0; }
+        return;
+    }
+    var diag = 0.0;
+    var sum = b[i];
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        for (var s = -1; s <= 1; s = s + 2) {
+            let n = c + unit(a) * s;
+            if (!cell_inside(n)) { continue; }
+            let j = cell_index(n);
+            let t = cell_type[j];
+            if (t == SOLID) { continue; }
+            diag = diag + 1.0;
+            if (t == FLUID && S.from_zero == 0u) { sum = sum + x[j]; }
+        }
+    }
+    x[i] = select(0.0, sum / diag, diag > 0.0);
+}

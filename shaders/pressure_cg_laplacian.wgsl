@@ -1,0 +1,31 @@
+// ap = A p on the fine grid (the pressure matrix of pressure_jacobi.wgsl:
+// non-solid neighbours on the diagonal, -1 per fluid neighbour).
+
+@group(0) @binding(1) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(2) var<storage, read> p: array<f32>;
+@group(0) @binding(3) var<storage, read_write> ap: array<f32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    if (cell_type[i] != FLUID) {
+        ap[i] = 0.0;
+        return;
+    }
+    let c = cell_decode(i);
+    let pi = p[i];
+    var sum = 0.0;
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        for (var s = -1; s <= 1; s = s + 2) {
+            let n = c + unit(a) * s;
+            if (!cell_inside(n)) { continue; }
+            let j = cell_index(n);
+            let t = cell_type[j];
+            if (t == SOLID) { continue; }
+            sum = sum + select(pi, pi - p[j], t == FLUID);
+        }
+    }
+    ap[i] = sum;
+}
