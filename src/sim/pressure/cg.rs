@@ -22,6 +22,10 @@ pub const CHECK_EVERY: u32 = 4;
 /// truthful: it carries the residual reached.
 const STALL_CHECKS_MGPCG: u32 = 3;
 const STALL_CHECKS_CG: u32 = 25;
+/// Stalled checks after which CG restarts from the true residual (plain CG's
+/// max-norm residual plateaus for a while in normal progress: restart late).
+const RESTART_MGPCG: u32 = 1;
+const RESTART_CG: u32 = 10;
 
 pub struct CgSolver {
     precond: Preconditioner,
@@ -128,11 +132,13 @@ impl CgSolver {
     ) -> Result<SolveReport, GpuError> {
         let mut iterations = 0;
         let mut batch = 0;
+        let mut restart = true;
         let (mut best, mut stalled) = (f64::INFINITY, 0);
-        let stall_limit = if self.levels() > 0 { STALL_CHECKS_MGPCG } else { STALL_CHECKS_CG };
+        let (stall_limit, restart_every) =
+            if self.levels() > 0 { (STALL_CHECKS_MGPCG, RESTART_MGPCG) } else { (STALL_CHECKS_CG, RESTART_CG) };
         loop {
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("cg") });
-            if iterations == 0 && batch == 0 {
+            if restart {
                 enc.clear_buffer(&self.p, 0, None);
                 enc.clear_buffer(&self.reduce.scalars, 0, None);
             }
@@ -141,6 +147,8 @@ impl CgSolver {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("pressure_cg"), timestamp_writes: None });
                 if iterations == 0 && batch == 0 {
                     self.precond.record_setup(&mut pass);
+                }
+                if restart {
                     self.start.dispatch(&mut pass, &self.start_group, s.cells_n);
                 }
                 for _ in 0..batch {
@@ -163,6 +171,9 @@ impl CgSolver {
             if rel <= tolerance || iterations >= max_iterations || stalled >= stall_limit {
                 return Ok(SolveReport { iterations, residual: rel });
             }
+            // In f32 the updated r drifts from b - A q; when progress stalls,
+            // restart from the true residual (and a fresh search direction).
+            restart = stalled > 0 && stalled % restart_every == 0;
             batch = CHECK_EVERY.min(max_iterations - iterations);
         }
     }

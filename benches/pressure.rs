@@ -1,0 +1,80 @@
+//! Time and iterations to reach a relative residual of 1e-5 on a dam-break
+//! frame (tests/pressure_support: a liquid column at a wall, a floor layer, a
+//! box obstacle; smooth right-hand side), Jacobi vs CG vs MGPCG, cold start.
+//! `cargo bench --bench pressure` (sizes: FLIP_BENCH_SIZES="64,128").
+//! Where Jacobi stops at its sweep cap above 1e-5, MGPCG is also timed to
+//! Jacobi's final residual, for a same-residual ratio.
+
+#[path = "../tests/pressure_support/mod.rs"]
+mod pressure_support;
+
+use flip::gpu::GpuContext;
+use flip::scene::Solver;
+use flip::sim::pressure::{level_dims, PressureSolver, SolveReport};
+use pressure_support::*;
+use std::time::Instant;
+
+const TOLERANCE: f64 = 1e-5;
+
+fn timed(gpu: &GpuContext, p: &Problem, solver: Solver, tolerance: f64, max_iterations: u32) -> (SolveReport, f64) {
+    let h = 1.0 / p.dims[0] as f64;
+    let (params, state) = state_for(gpu, p.dims, h);
+    let s = PressureSolver::new(&gpu.device, &params, &state, solver);
+    // One untimed solve compiles and warms everything; then a cold start again.
+    upload(gpu, &state, p);
+    let _ = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations.min(8));
+    upload(gpu, &state, p);
+    let _ = read_f32(gpu, &state.pressure, 1);
+    let t = Instant::now();
+    let report = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations).expect("solve");
+    let secs = t.elapsed().as_secs_f64();
+    let q = read_f32(gpu, &state.pressure, p.types.len());
+    let cpu = p.relative_residual(&q);
+    println!(
+        "  {:<7} {:>6} iterations  {:>9.3} s  {:>8.3} ms/iteration  residual {:.2e} (CPU f64 check {:.2e})",
+        format!("{solver:?}"),
+        report.iterations,
+        secs,
+        1e3 * secs / report.iterations.max(1) as f64,
+        report.residual,
+        cpu
+    );
+    (report, secs)
+}
+
+fn main() {
+    let gpu = GpuContext::new().expect("a GPU adapter");
+    println!("pressure solvers on {}", gpu.describe());
+    let sizes: Vec<u32> = std::env::var("FLIP_BENCH_SIZES")
+        .unwrap_or_else(|_| "64,128".into())
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    for n in sizes {
+        let types = dam_break_types(n);
+        let rhs = smooth_rhs([n; 3], &types);
+        let p = Problem { dims: [n; 3], types, rhs };
+        println!(
+            "\n{n}^3 dam-break frame: {} fluid cells, {} multigrid levels, tolerance {TOLERANCE:e}",
+            p.fluid_cells(),
+            level_dims([n; 3]).len()
+        );
+        // Jacobi's cap keeps the 128^3 run to about a minute on lavapipe.
+        let jacobi_cap = if n <= 64 { 20_000 } else { 3_000 };
+        let (rj, tj) = timed(&gpu, &p, Solver::Jacobi, TOLERANCE, jacobi_cap);
+        let (rc, tc) = timed(&gpu, &p, Solver::Cg, TOLERANCE, 2_000);
+        let (rm, tm) = timed(&gpu, &p, Solver::Mgpcg, TOLERANCE, 200);
+        println!("  time ratios at {TOLERANCE:e}: Jacobi/MGPCG {:.1}x, CG/MGPCG {:.1}x", tj / tm, tc / tm);
+        if rj.residual > TOLERANCE {
+            println!(
+                "  Jacobi stopped at its cap of {} sweeps at {:.2e}: the Jacobi ratio above is a lower bound",
+                rj.iterations, rj.residual
+            );
+            let (_, tm_same) = timed(&gpu, &p, Solver::Mgpcg, rj.residual, 200);
+            println!("  same residual ({:.2e}): Jacobi {:.2} s vs MGPCG {:.3} s = {:.1}x", rj.residual, tj, tm_same, tj / tm_same);
+        }
+        if rc.residual > TOLERANCE || rm.residual > TOLERANCE {
+            println!("  note: CG reached {:.2e}, MGPCG {:.2e}", rc.residual, rm.residual);
+        }
+    }
+}
