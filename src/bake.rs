@@ -3,7 +3,7 @@
 //! failed bake leaves every finished frame valid and listed.
 
 use crate::cache::manifest::{Bounds, FrameEntry};
-use crate::cache::{CacheWriter, PointFrame};
+use crate::cache::{checkpoint, kill_hook, CacheWriter, PointFrame};
 use crate::collision::{self, SolidField};
 use crate::error::{Error, GpuError, Result};
 use crate::gpu::GpuContext;
@@ -20,6 +20,8 @@ pub struct BakeOptions {
     /// Overrides `output.frames`.
     pub frames: Option<u32>,
     pub force: bool,
+    /// Continue after this checkpoint (`flip bake --resume`, see `cache::checkpoint::plan`).
+    pub resume: Option<std::sync::Arc<checkpoint::Checkpoint>>,
 }
 
 /// What happened in one frame, for progress display and `--stats`.
@@ -133,8 +135,11 @@ pub fn bake(
     let grid = prep.solids.grid;
     let ppc = scene.physics.particles_per_cell;
     let started = Instant::now();
-    let mut world = FlipWorld::new(gpu, &scene, &prep.solids)?;
-    let mut writer = CacheWriter::create(&opts.out, &scene, opts.force)?;
+    crate::budget::check(&scene, &gpu.limits)?;
+    let (mut world, mut writer, first) = match &opts.resume {
+        Some(c) => (FlipWorld::restore(gpu, &scene, &prep.solids, &c.snapshot)?, checkpoint::reopen(&opts.out, &scene, c)?, c.frame + 1),
+        None => (FlipWorld::new(gpu, &scene, &prep.solids)?, CacheWriter::create(&opts.out, &scene, opts.force)?, 1),
+    };
     let mut summary = BakeSummary {
         particles: world.particle_count(),
         adapter: gpu.describe(),
@@ -145,7 +150,7 @@ pub fn bake(
     let frame_dt = 1.0 / scene.output.fps;
     let g = scene.physics.gravity;
     let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    for frame in 1..=scene.output.frames {
+    for frame in first..=scene.output.frames {
         let t0 = Instant::now();
         let mut substeps = 0u32;
         let mut iterations_total = 0u64;
@@ -190,6 +195,10 @@ pub fn bake(
         summary.frames = frame;
         summary.substeps += substeps as u64;
         summary.particle_steps += substeps as u64 * world.particle_count() as u64;
+        if checkpoint::due(&scene.output, frame) {
+            checkpoint::save(&opts.out, &scene, frame, world.snapshot()?)?;
+        }
+        kill_hook::at("after", frame);
         on_frame(&FrameReport { entry, wall_seconds: t0.elapsed().as_secs_f64(), pressure_iterations_total: iterations_total });
         if stop.load(Ordering::SeqCst) && frame < scene.output.frames {
             summary.wall_seconds = started.elapsed().as_secs_f64();

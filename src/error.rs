@@ -72,6 +72,9 @@ pub enum GpuError {
     Device { adapter: String, message: String },
     #[error("scene needs {needed} on the GPU but the adapter allows {limit} ({what}); try a larger domain.cell_size (memory grows as 1/cell_size^3)")]
     TooLarge { what: String, needed: String, limit: String },
+    /// Refused before any allocation (see `budget`).
+    #[error("scene does not fit the GPU: its {what} need {needed} in one buffer but the adapter allows {limit} (all buffers: {total}); {suggestion}")]
+    OverBudget { what: String, needed: String, limit: String, total: String, suggestion: String },
     #[error("GPU readback failed: {0}")]
     Readback(String),
     #[error("simulation blew up at frame {frame}, t = {time:.4} s: {cause}")]

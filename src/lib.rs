@@ -2,6 +2,7 @@
 //! scene -> collision -> sim (GPU passes) -> cache -> mesh -> inspect / flood.
 
 pub mod bake;
+pub mod budget;
 pub mod cache;
 pub mod cli;
 pub mod collision;

@@ -177,11 +177,16 @@ pub struct Output {
     pub mesh: bool,
     /// Points where a depth and speed time series is recorded (docs/flood.md).
     pub gauges: Vec<Gauge>,
+    /// Frames between checkpoints of the full simulation state, so that
+    /// `flip bake --resume` can continue an interrupted bake (0: none).
+    pub checkpoint_every: u32,
+    /// How many of the newest checkpoints are kept (older ones are deleted).
+    pub checkpoints_kept: u32,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Output { fps: 30.0, frames: 60, points: true, mesh: false, gauges: Vec::new() }
+        Output { fps: 30.0, frames: 60, points: true, mesh: false, gauges: Vec::new(), checkpoint_every: 10, checkpoints_kept: 2 }
     }
 }
 
@@ -342,6 +347,9 @@ impl Scene {
         }
         if o.frames == 0 {
             return Err(bad("output.frames", "must be at least 1".into()));
+        }
+        if o.checkpoints_kept == 0 {
+            return Err(bad("output.checkpoints_kept", "must be at least 1 (use output.checkpoint_every = 0 for no checkpoints)".into()));
         }
         for (i, g) in o.gauges.iter().enumerate() {
             let field = format!("output.gauges[{i}]");

@@ -1,6 +1,8 @@
 //! The cache folder: the contract every reader depends on (docs/cache-format.md).
 
 pub mod atomic;
+pub mod checkpoint;
+pub mod kill_hook;
 pub mod manifest;
 pub mod ply;
 pub mod reader;

@@ -37,7 +37,7 @@ impl CacheWriter {
                     message: "folder is not empty and is not a flip cache; pass --force to write into it".into(),
                 });
             }
-            for sub in ["points", "mesh", "flood"] {
+            for sub in ["points", "mesh", "flood", super::checkpoint::DIR] {
                 let p = dir.join(sub);
                 if p.is_dir() {
                     std::fs::remove_dir_all(&p).map_err(|e| CacheError::io(&p, e))?;
@@ -98,7 +98,15 @@ impl CacheWriter {
         let rel = format!("points/{}", frame_file_name(entry.frame));
         let path = self.dir.join(&rel);
         let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);
-        write_atomic_with(&path, |w| ply::write_points(w, points, &comment))?;
+        write_atomic_with(&path, |w| {
+            ply::write_points(w, points, &comment)?;
+            if super::kill_hook::armed("frame", entry.frame) {
+                std::io::Write::flush(w)?;
+                super::kill_hook::at("frame", entry.frame);
+            }
+            Ok(())
+        })?;
+        super::kill_hook::at("unlisted", entry.frame);
         entry.points = rel;
         self.manifest.frames.retain(|f| f.frame != entry.frame);
         self.manifest.frames.push(entry);

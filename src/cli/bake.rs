@@ -28,12 +28,38 @@ pub struct BakeArgs {
     /// One line of figures per frame and a summary at the end.
     #[arg(long)]
     pub stats: bool,
+    /// Continue an interrupted bake from its newest valid checkpoint
+    /// (frames after it are discarded and baked again, identically).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
     let prep = bake::prepare(&a.scene)?;
     let gpu = GpuContext::new()?;
     let frames = a.frames.unwrap_or(prep.scene.output.frames);
+    let resume = if a.resume {
+        let mut scene = prep.scene.clone();
+        scene.output.frames = frames;
+        let mut notes = Vec::new();
+        let plan = crate::cache::checkpoint::plan(&a.out, &scene, &mut notes);
+        for n in &notes {
+            eprintln!("resume: {n}");
+        }
+        match plan {
+            crate::cache::checkpoint::Plan::Complete => {
+                println!("{} already holds all {frames} frames of this scene; nothing to resume", a.out.display());
+                return Ok(());
+            }
+            crate::cache::checkpoint::Plan::From(c) => {
+                eprintln!("resume: continuing after frame {} (t = {:.4} s)", c.frame, c.snapshot.time);
+                Some(Arc::new(*c))
+            }
+            crate::cache::checkpoint::Plan::Fresh => None,
+        }
+    } else {
+        None
+    };
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -62,9 +88,12 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
             prep.solids.grid.dims[0], prep.solids.grid.dims[1], prep.solids.grid.dims[2], prep.solids.grid.cell_size,
             prep.solids.solid_count()
         );
+        let mut scene = prep.scene.clone();
+        scene.output.frames = frames;
+        println!("{}", crate::budget::estimate(&scene).describe(&gpu.limits));
         println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
     }
-    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force };
+    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force, resume };
     let result = bake::bake(&gpu, &prep, &opts, &stop, |r| {
         let e = &r.entry;
         bar.set_position(e.frame as u64);

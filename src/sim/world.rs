@@ -26,6 +26,18 @@ pub struct StepStats {
     pub pressure: SolveReport,
 }
 
+/// The state a step carries to the next one, as CPU data (see `snapshot`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Snapshot {
+    /// Raw vec4 lanes, as on the GPU.
+    pub positions: Vec<[f32; 4]>,
+    pub velocities: Vec<[f32; 4]>,
+    /// The pressure solve's warm start, one value per cell.
+    pub pressure: Vec<f32>,
+    pub time: f64,
+    pub max_speed: f64,
+}
+
 pub struct FlipWorld<'a> {
     gpu: &'a GpuContext,
     pub params: Params,
@@ -167,6 +179,39 @@ impl<'a> FlipWorld<'a> {
             velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
             ids: (0..s.particles).collect(),
         })
+    }
+
+    /// Everything a later step depends on, read back bit for bit: a world
+    /// restored from it continues exactly as this one would (checkpoints).
+    pub fn snapshot(&self) -> Result<Snapshot, GpuError> {
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
+        let bytes = s.particles as u64 * 16;
+        let (positions, velocities) = if bytes == 0 {
+            (Vec::new(), Vec::new())
+        } else {
+            (
+                bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?),
+                bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?),
+            )
+        };
+        let pressure = bytemuck::pod_collect_to_vec(&self.read_cells(&s.pressure)?);
+        Ok(Snapshot { positions, velocities, pressure, time: self.time, max_speed: self.max_speed })
+    }
+
+    /// Builds a world from a snapshot of the same scene (particles, the
+    /// solver's warm start, time and the speed that sets the next substeps).
+    pub fn restore(gpu: &'a GpuContext, scene: &Scene, solids: &SolidField, snap: &Snapshot) -> Result<FlipWorld<'a>, GpuError> {
+        let mut w = Self::with_particles(gpu, scene, solids, &snap.positions, &snap.velocities)?;
+        if snap.pressure.len() != w.state.cells_n as usize {
+            return Err(GpuError::Device {
+                adapter: gpu.info.name.clone(),
+                message: format!("snapshot has {} pressure cells, the grid {}", snap.pressure.len(), w.state.cells_n),
+            });
+        }
+        gpu.queue.write_buffer(&w.state.pressure, 0, bytemuck::cast_slice(&snap.pressure));
+        w.time = snap.time;
+        w.max_speed = snap.max_speed;
+        Ok(w)
     }
 
     /// Reads any cell-sized f32/u32 buffer (for tests and diagnostics).

@@ -1,0 +1,171 @@
+//! GPU memory budget: what a scene will allocate, worked out from the scene
+//! alone (before seeding a single particle or creating a buffer), checked
+//! against the adapter's limits. A scene that cannot fit is refused with the
+//! estimate, the limit and a cell size that would fit, instead of failing
+//! inside wgpu (or exhausting host memory while seeding).
+
+use crate::error::GpuError;
+use crate::scene::Scene;
+use crate::sim::params::face_counts;
+use crate::sim::state::estimate_bytes;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Upper bound on seeded particles (exact for disjoint blocks without
+    /// obstacles: seeding skips overlaps and solid cells).
+    pub particles: u64,
+    pub cells: u64,
+    pub faces: u64,
+    /// Every buffer of the simulation state together.
+    pub total_bytes: u64,
+    /// The largest single buffer (one binding), and what it holds.
+    pub largest_bytes: u64,
+    pub largest: &'static str,
+}
+
+/// Particles the seeding lattice puts in the scene's fluid blocks, counted
+/// the way `sim::seed` walks them.
+pub fn particle_bound(scene: &Scene) -> u64 {
+    let d = &scene.domain;
+    let dims = d.grid();
+    let per_axis = (scene.physics.particles_per_cell as f64).cbrt().round().max(1.0);
+    let s = d.cell_size / per_axis;
+    scene
+        .fluid
+        .iter()
+        .map(|f| {
+            (0..3)
+                .map(|a| {
+                    let lo = (((f.aabb.min[a] - d.min[a]) / s - 0.5).ceil()).max(0.0);
+                    let hi = (((f.aabb.max[a] - d.min[a]) / s - 0.5).floor()).min(dims[a] as f64 * per_axis - 1.0);
+                    (hi - lo + 1.0).max(0.0) as u64
+                })
+                .product::<u64>()
+        })
+        .sum()
+}
+
+pub fn estimate(scene: &Scene) -> Estimate {
+    let dims = scene.domain.grid();
+    let cells = dims.iter().map(|&n| n as u64).product();
+    let faces = face_counts(dims).iter().map(|&n| n as u64).sum();
+    let particles = particle_bound(scene);
+    let (largest_bytes, largest) = if particles * 16 >= faces * 4 { (particles * 16, "particle positions") } else { (faces * 4, "face velocities") };
+    Estimate { particles, cells, faces, total_bytes: estimate_bytes(cells, faces, particles), largest_bytes, largest }
+}
+
+fn mib(b: u64) -> String {
+    format!("{:.1} MiB", b as f64 / 1048576.0)
+}
+
+impl Estimate {
+    /// The largest buffer the adapter takes: one storage binding and one
+    /// buffer at most.
+    pub fn buffer_limit(limits: &wgpu::Limits) -> u64 {
+        (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size)
+    }
+
+    pub fn fits(&self, limits: &wgpu::Limits) -> bool {
+        self.largest_bytes <= Self::buffer_limit(limits) && self.particles <= u32::MAX as u64
+    }
+
+    /// One line for `--stats`.
+    pub fn describe(&self, limits: &wgpu::Limits) -> String {
+        format!(
+            "GPU memory estimate {} for {} particles and {} cells; largest buffer {} ({}) of {} allowed",
+            mib(self.total_bytes),
+            self.particles,
+            self.cells,
+            mib(self.largest_bytes),
+            self.largest,
+            mib(Self::buffer_limit(limits))
+        )
+    }
+}
+
+/// The smallest cell size above the scene's that divides the domain into
+/// whole cells and fits the limits.
+pub fn suggest_cell_size(scene: &Scene, limits: &wgpu::Limits) -> Option<f64> {
+    let d = &scene.domain;
+    let size = d.aabb().size();
+    let nx = d.grid()[0];
+    (2..nx).rev().find_map(|n| {
+        let h = size[0] / n as f64;
+        let whole = (0..3).all(|a| {
+            let c = size[a] / h;
+            (c - c.round()).abs() <= 1e-3 && c.round() >= 2.0
+        });
+        if !whole {
+            return None;
+        }
+        let mut s = scene.clone();
+        s.domain.cell_size = h;
+        estimate(&s).fits(limits).then_some(h)
+    })
+}
+
+/// Refuses a scene whose buffers the adapter cannot hold.
+pub fn check(scene: &Scene, limits: &wgpu::Limits) -> Result<Estimate, GpuError> {
+    let e = estimate(scene);
+    if e.fits(limits) {
+        return Ok(e);
+    }
+    let suggestion = match suggest_cell_size(scene, limits) {
+        Some(h) => format!("domain.cell_size = {h} (now {}) would fit", scene.domain.cell_size),
+        None => "no cell size dividing this domain fits; shrink the fluid blocks or lower physics.particles_per_cell".into(),
+    };
+    let limit = Estimate::buffer_limit(limits);
+    Err(GpuError::OverBudget {
+        what: format!("{}, {} particles", e.largest, e.particles),
+        needed: mib(e.largest_bytes),
+        limit: mib(limit),
+        total: mib(e.total_bytes),
+        suggestion,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn scene(h: f64, ppc: u32) -> Scene {
+        let text = format!(
+            r#"{{"domain":{{"min":[0,0,0],"max":[2,1,1],"cell_size":{h}}},
+                "fluid":[{{"box":{{"min":[0,0,0],"max":[0.5,1,0.5]}}}}],"physics":{{"particles_per_cell":{ppc}}}}}"#
+        );
+        Scene::parse(&text, Path::new("t.json")).unwrap()
+    }
+
+    fn lavapipe() -> wgpu::Limits {
+        wgpu::Limits { max_storage_buffer_binding_size: 128 << 20, max_buffer_size: (2 << 30) - 1, ..wgpu::Limits::downlevel_defaults() }
+    }
+
+    #[test]
+    fn particle_bound_matches_the_seeding_lattice() {
+        // 0.5 x 1 x 0.5 m at h = 0.125: 4 x 8 x 4 cells of 8 particles.
+        let s = scene(0.125, 8);
+        assert_eq!(particle_bound(&s), 4 * 8 * 4 * 8);
+        let solids = crate::collision::build(&s, Path::new(".")).unwrap();
+        assert_eq!(crate::sim::seed::seed_particles(&s, &solids).positions.len() as u64, particle_bound(&s));
+    }
+
+    #[test]
+    fn too_large_is_refused_with_a_cell_size_that_fits() {
+        let limits = lavapipe();
+        assert!(check(&scene(0.03125, 8), &limits).is_ok());
+        // 1/256 m cells, 64 per cell: 128 x 256 x 128 x 64 = 268M particles, 4 GiB of positions.
+        let big = scene(1.0 / 256.0, 64);
+        let e = check(&big, &limits).unwrap_err().to_string();
+        assert!(e.contains("MiB") && e.contains("128.0 MiB") && e.contains("domain.cell_size = "), "{e}");
+        let h = suggest_cell_size(&big, &limits).unwrap();
+        let mut fixed = big.clone();
+        fixed.domain.cell_size = h;
+        assert!(fixed.validate(Path::new("t")).is_ok(), "suggested {h} is not a valid cell size");
+        assert!(estimate(&fixed).fits(&limits));
+        // The next finer whole-cell size along x would not fit.
+        let mut finer = big.clone();
+        finer.domain.cell_size = 2.0 / (2.0 / h + 1.0).round();
+        assert!(!estimate(&finer).fits(&limits) || finer.validate(Path::new("t")).is_err());
+    }
+}
