@@ -1,0 +1,345 @@
+//! A table of bad inputs (scenes, caches, command lines, output folders):
+//! each must end with a non-zero exit, a message naming the cause and no
+//! panic. Then the failures that happen mid-bake (a blow-up, a write that
+//! fails, a scene too large for the GPU): the frames finished before stay
+//! valid and listed. The bakes need a GPU adapter (lavapipe is enough).
+
+use flip::cache::{Cache, CacheWriter, FrameEntry, PointFrame};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const GOOD: &str = r#"{"domain":{"min":[0,0,0],"max":[1,0.5,0.5],"cell_size":0.0625},
+  "fluid":[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}],
+  "pressure":{"tolerance":1e-4,"max_iterations":200},
+  "output":{"fps":30,"frames":5,"checkpoint_every":3}}"#;
+
+fn flip(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flip")).args(args).current_dir(cwd).env_remove("FLIP_TEST_KILL_AT").output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A scene is GOOD with one substring replaced.
+fn scene_with(from: &str, to: &str) -> String {
+    assert!(GOOD.contains(from), "test table: '{from}' is not in the good scene");
+    GOOD.replacen(from, to, 1)
+}
+
+/// A scene with `extra` members added at the top level.
+fn scene_plus(extra: &str) -> String {
+    GOOD.replacen('{', &format!("{{{extra},"), 1)
+}
+
+/// A cache of two tiny frames in `dir/cache`, for the reader cases.
+fn small_cache(dir: &Path) -> PathBuf {
+    let out = dir.join("cache");
+    let scene = flip::scene::Scene::parse(GOOD, Path::new("s.json")).unwrap();
+    let mut w = CacheWriter::create(&out, &scene, false).unwrap();
+    for n in 1..=2 {
+        let f = PointFrame { positions: vec![[0.1, 0.1, 0.1]], velocities: vec![[0.0; 3]], ids: vec![0] };
+        w.write_frame(entry(n, &f), &f).unwrap();
+    }
+    out
+}
+
+fn entry(frame: u32, f: &PointFrame) -> FrameEntry {
+    let p = f.positions[0].map(|x| x as f64);
+    FrameEntry {
+        frame,
+        time: (frame - 1) as f64 / 30.0,
+        points: String::new(),
+        count: f.len() as u64,
+        bbox: flip::cache::manifest::Bounds { min: p, max: p },
+        max_speed: 0.0,
+        substeps: 1,
+        pressure_iterations: 1,
+        pressure_residual: 0.0,
+        fluid_volume: 0.0,
+        mesh: None,
+        triangles: None,
+        extra: Default::default(),
+    }
+}
+
+struct Case {
+    name: &'static str,
+    /// Files to write into the case's folder before running: (name, bytes).
+    files: Vec<(&'static str, Vec<u8>)>,
+    /// Build a small valid cache in `cache/` first.
+    cache: bool,
+    /// Run after the files are written, before the command.
+    tamper: fn(&Path),
+    args: Vec<&'static str>,
+    /// What the message must name (case-insensitive).
+    needle: &'static str,
+}
+
+fn case(name: &'static str, scene: String, args: &[&'static str], needle: &'static str) -> Case {
+    Case { name, files: vec![("s.json", scene.into_bytes())], cache: false, tamper: |_| {}, args: args.to_vec(), needle }
+}
+
+fn bake_scene(name: &'static str, scene: String, needle: &'static str) -> Case {
+    case(name, scene, &["bake", "s.json", "-o", "out", "-q"], needle)
+}
+
+fn reader(name: &'static str, args: &[&'static str], tamper: fn(&Path), needle: &'static str) -> Case {
+    Case { name, files: vec![], cache: true, tamper, args: args.to_vec(), needle }
+}
+
+fn table() -> Vec<Case> {
+    let g = || GOOD.to_string();
+    vec![
+        // Scene files.
+        case("scene file missing", g(), &["bake", "nope.json", "-o", "out"], "cannot read scene file"),
+        bake_scene("not JSON", "{domain: oops".into(), "key must be a string"),
+        bake_scene("empty file", String::new(), "EOF"),
+        bake_scene("unknown field", scene_plus(r#""fluidd":[]"#), "fluidd"),
+        bake_scene("negative cell size", scene_with("0.0625", "-1"), "domain.cell_size"),
+        bake_scene("cell size not dividing the domain", scene_with("0.0625", "0.07"), "whole number of cells"),
+        bake_scene("cell size of the wrong type", scene_with("0.0625", "\"fine\""), "domain.cell_size"),
+        bake_scene("cell size out of f64 range", scene_with("0.0625", "1e400"), "domain.cell_size"),
+        bake_scene("domain inverted", scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[-1,0.5,0.5]"#), "domain.max"),
+        bake_scene("domain of two numbers", scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[1,0.5]"#), "domain.max"),
+        bake_scene("too many cells", scene_with("0.0625", "0.0009765625"), "512^3"),
+        bake_scene("fluid outside the domain", scene_with("[0.375,0.5,0.3125]", "[3,0.5,0.3125]"), "fluid[0].box"),
+        bake_scene("no fluid", scene_with(r#"[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}]"#, "[]"), "at least one fluid block"),
+        bake_scene("obstacle with box and stl", scene_plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#), "exactly one"),
+        bake_scene("stl obstacle with zero scale", scene_plus(r#""obstacles":[{"stl":"a.stl","scale":0}]"#), "obstacles[0].scale"),
+        bake_scene("particles per cell not a cube", scene_plus(r#""physics":{"particles_per_cell":5}"#), "physics.particles_per_cell"),
+        bake_scene("flip ratio above 1", scene_plus(r#""physics":{"flip_ratio":2}"#), "physics.flip_ratio"),
+        bake_scene("cfl zero", scene_plus(r#""physics":{"cfl":0}"#), "physics.cfl"),
+        bake_scene("max substeps zero", scene_plus(r#""physics":{"max_substeps":0}"#), "physics.max_substeps"),
+        bake_scene("negative substeps", scene_plus(r#""physics":{"max_substeps":-3}"#), "physics.max_substeps"),
+        bake_scene("unknown solver", scene_with(r#""tolerance":1e-4"#, r#""solver":"magic","tolerance":1e-4"#), "pressure.solver"),
+        bake_scene("tolerance zero", scene_with("1e-4", "0"), "pressure.tolerance"),
+        bake_scene("fps zero", scene_with(r#""fps":30"#, r#""fps":0"#), "output.fps"),
+        bake_scene("zero frames", scene_with(r#""frames":5"#, r#""frames":0"#), "output.frames"),
+        bake_scene("no checkpoints kept", scene_with(r#""checkpoint_every":3"#, r#""checkpoint_every":3,"checkpoints_kept":0"#), "output.checkpoints_kept"),
+        bake_scene("gauge name with a slash", scene_with(r#""fps":30"#, r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#), "output.gauges[0].name"),
+        bake_scene("future version", scene_plus(r#""version":2"#), "unsupported version"),
+        // Command lines.
+        case("bake without an output", g(), &["bake", "s.json"], "--out"),
+        case("zero frames on the command line", g(), &["bake", "s.json", "-o", "out", "--frames", "0"], "--frames"),
+        case("frames not a number", g(), &["bake", "s.json", "-o", "out", "--frames", "ten"], "invalid value"),
+        case("unknown option", g(), &["bake", "s.json", "-o", "out", "--bogus"], "--bogus"),
+        case("unknown subcommand", g(), &["bakee"], "unrecognized subcommand"),
+        // Output folders.
+        Case {
+            name: "output path is a file",
+            files: vec![("s.json", g().into_bytes()), ("out", b"not a folder".to_vec())],
+            cache: false,
+            tamper: |_| {},
+            args: vec!["bake", "s.json", "-o", "out", "-q"],
+            needle: "not a folder",
+        },
+        Case {
+            name: "output folder holds other files",
+            files: vec![("s.json", g().into_bytes()), ("out/thesis.txt", b"precious".to_vec())],
+            cache: false,
+            tamper: |_| {},
+            args: vec!["bake", "s.json", "-o", "out", "-q"],
+            needle: "--force",
+        },
+        // Caches read back.
+        reader("inspect a folder with no cache", &["inspect", "nothing"], |_| {}, "cache.json"),
+        reader("inspect a garbled manifest", &["inspect", "cache"], |d| std::fs::write(d.join("cache/cache.json"), "{\"format\":").unwrap(), "not a valid manifest"),
+        reader(
+            "inspect a manifest of another format version",
+            &["inspect", "cache"],
+            |d| {
+                let p = d.join("cache/cache.json");
+                let t = std::fs::read_to_string(&p).unwrap().replacen("\"version\": 1", "\"version\": 9", 1);
+                std::fs::write(p, t).unwrap()
+            },
+            "version 9",
+        ),
+        reader(
+            "inspect a truncated frame",
+            &["inspect", "cache"],
+            |d| {
+                let p = d.join("cache/points/frame_000002.ply");
+                let b = std::fs::read(&p).unwrap();
+                std::fs::write(&p, &b[..b.len() - 5]).unwrap()
+            },
+            "truncated",
+        ),
+        reader(
+            "inspect a frame whose header lies about its count",
+            &["inspect", "cache"],
+            |d| {
+                let p = d.join("cache/points/frame_000001.ply");
+                let b = std::fs::read(&p).unwrap();
+                let t = String::from_utf8_lossy(&b).replacen("element vertex 1\n", "element vertex 4000000000\n", 1);
+                std::fs::write(&p, t.as_bytes()).unwrap()
+            },
+            "4000000000",
+        ),
+        reader("inspect a frame that is not PLY", &["inspect", "cache"], |d| std::fs::write(d.join("cache/points/frame_000001.ply"), b"hello").unwrap(), "not a PLY file"),
+        reader("inspect a frame that was deleted", &["inspect", "cache"], |d| std::fs::remove_file(d.join("cache/points/frame_000002.ply")).unwrap(), "frame_000002.ply"),
+        reader("floodmap of a folder with no cache", &["floodmap", "nothing"], |_| {}, "cache.json"),
+    ]
+}
+
+#[test]
+fn every_bad_input_fails_cleanly_naming_its_cause() {
+    let cases = table();
+    assert!(cases.len() >= 25, "only {} cases", cases.len());
+    let mut failures = Vec::new();
+    for c in &cases {
+        let t = tempfile::tempdir().unwrap();
+        for (name, bytes) in &c.files {
+            let p = t.path().join(name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        }
+        if c.cache {
+            small_cache(t.path());
+        }
+        (c.tamper)(t.path());
+        let o = flip(&c.args, t.path());
+        let msg = text(&o);
+        if o.status.success() {
+            failures.push(format!("{}: exited 0\n{msg}", c.name));
+        } else if o.status.code().is_none() {
+            failures.push(format!("{}: killed by a signal\n{msg}", c.name));
+        } else if msg.contains("panicked") {
+            failures.push(format!("{}: panicked\n{msg}", c.name));
+        } else if !msg.to_lowercase().contains(&c.needle.to_lowercase()) {
+            failures.push(format!("{}: message does not name '{}'\n{msg}", c.name, c.needle));
+        }
+    }
+    assert!(failures.is_empty(), "{} of {} cases failed:\n\n{}", failures.len(), cases.len(), failures.join("\n\n"));
+}
+
+fn listed(out: &Path) -> Vec<u32> {
+    Cache::open(out).unwrap().manifest.frames.iter().map(|f| f.frame).collect()
+}
+
+/// Every listed frame reads back with the count the manifest gives.
+fn assert_listed_frames_valid(out: &Path) {
+    let c = Cache::open(out).unwrap();
+    for f in &c.manifest.frames {
+        let p = c.points(f.frame).unwrap_or_else(|e| panic!("frame {} unreadable: {e}", f.frame));
+        assert_eq!(p.len() as u64, f.count);
+        assert!(p.positions.iter().flatten().all(|x| x.is_finite()));
+    }
+}
+
+#[test]
+fn blow_up_names_frame_time_and_cause_and_keeps_finished_frames() {
+    let t = tempfile::tempdir().unwrap();
+    let s = scene_with(r#""max":[0.375,0.5,0.3125]}}"#, r#""max":[0.375,0.5,0.3125]},"velocity":[200,0,0]}"#);
+    std::fs::write(t.path().join("s.json"), scene_plus_into(&s, r#""physics":{"max_substeps":2}"#)).unwrap();
+    let o = flip(&["bake", "s.json", "-o", "out", "-q"], t.path());
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("blew up at frame 2") && msg.contains("t = 0.0000 s") && msg.contains("CFL explosion"), "{msg}");
+    assert!(!msg.contains("panicked"), "{msg}");
+    let out = t.path().join("out");
+    assert_eq!(listed(&out), vec![1]);
+    assert_listed_frames_valid(&out);
+}
+
+fn scene_plus_into(scene: &str, extra: &str) -> String {
+    scene.replacen('{', &format!("{{{extra},"), 1)
+}
+
+#[test]
+fn a_write_that_fails_mid_bake_keeps_earlier_frames() {
+    // A regular file where the checkpoint folder should go: the write after
+    // frame 3 fails (as on a read-only or broken folder, even for root).
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("s.json"), GOOD).unwrap();
+    let out = t.path().join("out");
+    assert!(flip(&["bake", "s.json", "-o", "out", "-q", "--frames", "2"], t.path()).status.success());
+    std::fs::write(out.join("checkpoints"), b"in the way").unwrap();
+    let o = flip(&["bake", "s.json", "-o", "out", "-q"], t.path());
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("checkpoints") && !msg.contains("panicked"), "{msg}");
+    assert_eq!(listed(&out), vec![1, 2, 3]);
+    assert_listed_frames_valid(&out);
+}
+
+#[test]
+fn read_only_output_folder_keeps_earlier_frames() {
+    use std::os::unix::fs::PermissionsExt;
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("s.json"), GOOD).unwrap();
+    let out = t.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_flip"))
+        .args(["bake", "s.json", "-o", "out", "-q"])
+        .current_dir(t.path())
+        .env("FLIP_TEST_KILL_AT", "after:4")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let points = out.join("points");
+    let ro = std::fs::Permissions::from_mode(0o555);
+    std::fs::set_permissions(&points, ro.clone()).unwrap();
+    std::fs::set_permissions(&out, ro).unwrap();
+    let probe = points.join("probe");
+    if std::fs::write(&probe, b"x").is_ok() {
+        // Root ignores permissions: the check above (a file in the way) covers it.
+        let _ = std::fs::remove_file(&probe);
+        eprintln!("read_only_output_folder_keeps_earlier_frames: running as root, permissions are not enforced; skipped");
+    } else {
+        let o = flip(&["bake", "s.json", "-o", "out", "-q", "--resume"], t.path());
+        let msg = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{msg}");
+        assert!(msg.contains("ermission denied") && !msg.contains("panicked"), "{msg}");
+        assert_eq!(listed(&out), vec![1, 2, 3, 4]);
+        assert_listed_frames_valid(&out);
+    }
+    let rw = std::fs::Permissions::from_mode(0o755);
+    std::fs::set_permissions(&out, rw.clone()).unwrap();
+    std::fs::set_permissions(&points, rw).unwrap();
+}
+
+#[test]
+fn disk_full_fails_the_frame_and_keeps_the_ones_before() {
+    // /dev/full answers every write with ENOSPC, as a full disk does.
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full; skipped");
+        return;
+    }
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("cache");
+    let scene = flip::scene::Scene::parse(GOOD, Path::new("s.json")).unwrap();
+    let mut w = CacheWriter::create(&out, &scene, false).unwrap();
+    let f = PointFrame { positions: vec![[0.1, 0.1, 0.1]], velocities: vec![[0.0; 3]], ids: vec![0] };
+    w.write_frame(entry(1, &f), &f).unwrap();
+    std::os::unix::fs::symlink("/dev/full", out.join("points/.frame_000002.ply.tmp")).unwrap();
+    let e = w.write_frame(entry(2, &f), &f).unwrap_err().to_string();
+    assert!(e.contains("No space left") && e.contains("frame_000002.ply"), "{e}");
+    assert_eq!(listed(&out), vec![1]);
+    assert_listed_frames_valid(&out);
+    assert!(!out.join("points/frame_000002.ply").exists());
+}
+
+#[test]
+fn scene_too_large_for_the_gpu_is_refused_before_allocating() {
+    let t = tempfile::tempdir().unwrap();
+    // 512 x 256 x 256 cells full of water at 64 per cell: 2.1e9 particles.
+    let s = r#"{"domain":{"min":[0,0,0],"max":[4,2,2],"cell_size":0.0078125},
+        "fluid":[{"box":{"min":[0,0,0],"max":[4,2,2]}}],"physics":{"particles_per_cell":64}}"#;
+    std::fs::write(t.path().join("s.json"), s).unwrap();
+    let o = flip(&["bake", "s.json", "-o", "out"], t.path());
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("does not fit the GPU") && msg.contains("MiB") && msg.contains("domain.cell_size = "), "{msg}");
+    assert!(!t.path().join("out").exists(), "the cache folder was created before the refusal");
+}
+
+#[test]
+fn stats_prints_the_memory_estimate() {
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("s.json"), GOOD).unwrap();
+    let o = flip(&["bake", "s.json", "-o", "out", "--stats", "--frames", "1"], t.path());
+    let msg = text(&o);
+    assert!(o.status.success(), "{msg}");
+    // 6 x 8 x 5 cells of 8 particles; 16 x 8 x 8 cells.
+    assert!(msg.contains("GPU memory estimate") && msg.contains("1920 particles and 1024 cells"), "{msg}");
+}
