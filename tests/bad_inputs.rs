@@ -343,3 +343,31 @@ fn stats_prints_the_memory_estimate() {
     // 6 x 8 x 5 cells of 8 particles; 16 x 8 x 8 cells.
     assert!(msg.contains("GPU memory estimate") && msg.contains("1920 particles and 1024 cells"), "{msg}");
 }
+
+#[test]
+fn fuzz_seeds_are_read_as_the_fuzz_targets_expect() {
+    // The seeds start scripts/fuzz.sh's corpora: each must be a valid input,
+    // or the fuzzer starts from nothing useful.
+    let seeds = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    let files = |t: &str| -> Vec<PathBuf> { std::fs::read_dir(seeds.join(t)).unwrap().flatten().map(|e| e.path()).collect() };
+    for p in files("scene") {
+        let text = std::fs::read_to_string(&p).unwrap();
+        let s = flip::scene::Scene::parse(&text, &p).unwrap();
+        s.validate(&p).unwrap();
+    }
+    for p in files("ply_points") {
+        assert!(!flip::cache::ply::read_points(&p).unwrap().is_empty());
+    }
+    for p in files("ply_mesh") {
+        assert!(!flip::cache::ply::read_mesh(&p).unwrap().triangles.is_empty());
+    }
+    for p in files("checkpoint") {
+        let b = std::fs::read(&p).unwrap();
+        let c = flip::cache::checkpoint::decode(&b, &p).unwrap();
+        assert_eq!(flip::cache::checkpoint::encode(&c), b);
+    }
+    for p in files("stl") {
+        let m = stl_io::read_stl(&mut std::fs::File::open(&p).unwrap()).unwrap();
+        assert!(!m.faces.is_empty(), "{}", p.display());
+    }
+}

@@ -288,9 +288,13 @@ pub fn points_from_bytes(bytes: &[u8], path: &Path) -> Result<PointFrame, CacheE
 
 /// Reads a surface mesh written by [`write_mesh`].
 pub fn read_mesh(path: &Path) -> Result<MeshFrame, CacheError> {
-    let bytes = read_file(path)?;
+    mesh_from_bytes(&read_file(path)?, path)
+}
+
+/// [`read_mesh`] on bytes already in memory (`path` only names them in errors).
+pub fn mesh_from_bytes(bytes: &[u8], path: &Path) -> Result<MeshFrame, CacheError> {
     let bad = |m: String| CacheError::format(path, m);
-    let (elements, body) = parse_header(&bytes, path)?;
+    let (elements, body) = parse_header(bytes, path)?;
     let (vi, fi) = match (
         elements.iter().position(|e| e.name == "vertex"),
         elements.iter().position(|e| e.name == "face"),
