@@ -62,7 +62,7 @@ impl Estimate {
     /// The largest buffer the adapter takes: one storage binding and one
     /// buffer at most.
     pub fn buffer_limit(limits: &wgpu::Limits) -> u64 {
-        (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size)
+        limits.max_storage_buffer_binding_size.min(limits.max_buffer_size)
     }
 
     pub fn fits(&self, limits: &wgpu::Limits) -> bool {

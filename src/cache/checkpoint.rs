@@ -202,7 +202,7 @@ pub fn list(cache_dir: &Path) -> Vec<(u32, PathBuf)> {
             Some((n, e.path()))
         })
         .collect();
-    v.sort_by(|a, b| b.0.cmp(&a.0));
+    v.sort_by_key(|x| std::cmp::Reverse(x.0));
     v
 }
 
