@@ -124,7 +124,10 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
             Ok(())
         }
         Err(crate::Error::Interrupted) => {
-            anyhow::bail!("interrupted: the cache in {} holds every frame finished so far (complete: false)", a.out.display())
+            anyhow::bail!(
+                "interrupted: the cache in {} holds every frame finished so far (complete: false); add --resume to continue it",
+                a.out.display()
+            )
         }
         Err(e) => Err(e).with_context(|| format!("baking {}", a.scene.display())),
     }
