@@ -23,7 +23,7 @@ fn main() {
         let solids = collision::build(&scene, root).expect("solids");
         let prep = Prepared { scene, scene_dir: root.join("samples/dam_break"), solids };
         let out = std::env::temp_dir().join(format!("flip-bench-{cells}"));
-        let opts = BakeOptions { out: out.clone(), frames: Some(frames), force: true, profile: true };
+        let opts = BakeOptions { out: out.clone(), frames: Some(frames), force: true, profile: true, resume: None };
         let s = bake::bake(&gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).expect("bake");
         let rate = s.particle_steps as f64 / s.wall_seconds;
         println!(
