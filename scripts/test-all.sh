@@ -27,7 +27,7 @@ if [ "$p" = "0" ]; then echo "cargo ran no test"; status=1; fi
 
 if [ -f fuzz/Cargo.toml ]; then
   echo "== fuzz targets build"
-  if cargo build --quiet --manifest-path fuzz/Cargo.toml 2>&1 | tail -20; [ "${PIPESTATUS[0]}" = "0" ]; then
+  if CARGO_TARGET_DIR="$ROOT/target" cargo build --quiet --manifest-path fuzz/Cargo.toml 2>&1 | tail -20; [ "${PIPESTATUS[0]}" = "0" ]; then
     passed=$((passed + 1))
   else
     failed=$((failed + 1)); status=1
