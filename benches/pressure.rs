@@ -2,8 +2,10 @@
 //! frame (tests/pressure_support: a liquid column at a wall, a floor layer, a
 //! box obstacle; smooth right-hand side), Jacobi vs CG vs MGPCG, cold start.
 //! `cargo bench --bench pressure` (sizes: FLIP_BENCH_SIZES="64,128").
-//! Where Jacobi stops at its sweep cap above 1e-5, MGPCG is also timed to
-//! Jacobi's final residual, for a same-residual ratio.
+//! On lavapipe the baselines are capped at 128^3 (Jacobi 400 sweeps, CG 60
+//! iterations; FLIP_BENCH_JACOBI_CAP / FLIP_BENCH_CG_CAP override): where one
+//! stops above 1e-5, MGPCG is also timed to that baseline's final residual,
+//! for a same-residual ratio.
 
 #[path = "../tests/pressure_support/mod.rs"]
 mod pressure_support;
@@ -22,7 +24,7 @@ fn timed(gpu: &GpuContext, p: &Problem, solver: Solver, tolerance: f64, max_iter
     let s = PressureSolver::new(&gpu.device, &params, &state, solver);
     // One untimed solve compiles and warms everything; then a cold start again.
     upload(gpu, &state, p);
-    let _ = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations.min(8));
+    let _ = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations.min(1));
     upload(gpu, &state, p);
     let _ = read_f32(gpu, &state.pressure, 1);
     let t = Instant::now();
@@ -59,19 +61,19 @@ fn main() {
             p.fluid_cells(),
             level_dims([n; 3]).len()
         );
-        // Jacobi's cap keeps the 128^3 run to about a minute on lavapipe.
-        let jacobi_cap = if n <= 64 { 20_000 } else { 3_000 };
-        let (rj, tj) = timed(&gpu, &p, Solver::Jacobi, TOLERANCE, jacobi_cap);
-        let (rc, tc) = timed(&gpu, &p, Solver::Cg, TOLERANCE, 2_000);
+        let cap = |var: &str, small: u32, large: u32| {
+            std::env::var(var).ok().and_then(|v| v.parse().ok()).unwrap_or(if n <= 64 { small } else { large })
+        };
+        let (rj, tj) = timed(&gpu, &p, Solver::Jacobi, TOLERANCE, cap("FLIP_BENCH_JACOBI_CAP", 20_000, 400));
+        let (rc, tc) = timed(&gpu, &p, Solver::Cg, TOLERANCE, cap("FLIP_BENCH_CG_CAP", 2_000, 60));
         let (rm, tm) = timed(&gpu, &p, Solver::Mgpcg, TOLERANCE, 200);
-        println!("  time ratios at {TOLERANCE:e}: Jacobi/MGPCG {:.1}x, CG/MGPCG {:.1}x", tj / tm, tc / tm);
-        if rj.residual > TOLERANCE {
-            println!(
-                "  Jacobi stopped at its cap of {} sweeps at {:.2e}: the Jacobi ratio above is a lower bound",
-                rj.iterations, rj.residual
-            );
-            let (_, tm_same) = timed(&gpu, &p, Solver::Mgpcg, rj.residual, 200);
-            println!("  same residual ({:.2e}): Jacobi {:.2} s vs MGPCG {:.3} s = {:.1}x", rj.residual, tj, tm_same, tj / tm_same);
+        println!("  time ratios to each solver's stop: Jacobi/MGPCG {:.1}x, CG/MGPCG {:.1}x", tj / tm, tc / tm);
+        for (name, r, t) in [("Jacobi", rj, tj), ("CG", rc, tc)] {
+            if r.residual > TOLERANCE {
+                println!("  {name} stopped at its cap of {} iterations at {:.2e}; MGPCG to that residual:", r.iterations, r.residual);
+                let (_, same) = timed(&gpu, &p, Solver::Mgpcg, r.residual, 200);
+                println!("  same residual ({:.2e}): {name} {:.2} s vs MGPCG {:.3} s = {:.1}x", r.residual, t, same, t / same);
+            }
         }
         if rc.residual > TOLERANCE || rm.residual > TOLERANCE {
             println!("  note: CG reached {:.2e}, MGPCG {:.2e}", rc.residual, rm.residual);
