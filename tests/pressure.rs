@@ -91,6 +91,7 @@ fn mgpcg_on_dam_break(gpu: &GpuContext, n: u32) -> u32 {
     // The reported residual is the true one, not CG's recursive estimate.
     let cpu = p.relative_residual(&q);
     assert!(cpu <= 1.5e-5 && (cpu - report.residual).abs() <= 0.2 * report.residual + 1e-7, "n = {n}: cpu {cpu}, {report:?}");
+    println!("MGPCG on the {n}^3 dam-break frame: {} iterations, residual {:.2e}", report.iterations, report.residual);
     report.iterations
 }
 
