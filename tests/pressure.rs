@@ -187,3 +187,17 @@ fn a_dam_break_step_with_mgpcg_is_divergence_free() {
     assert!(fluid > 1000 && before > 0.1, "fluid cells {fluid}, max div before {before}");
     assert!(div_max <= 2e-5 * before, "max |div u| = {div_max} after, {before} before");
 }
+
+#[test]
+fn scenes_name_the_solvers_in_lowercase() {
+    let parse = |solver: &str| {
+        let text = format!(
+            r#"{{"domain": {{"min": [0, 0, 0], "max": [1, 1, 1], "cell_size": 0.25}}, "fluid": [], "pressure": {{"solver": "{solver}"}}}}"#
+        );
+        Scene::parse(&text, Path::new("s.json")).map(|s| s.pressure.solver)
+    };
+    assert_eq!(parse("mgpcg").ok(), Some(Solver::Mgpcg));
+    assert_eq!(parse("cg").ok(), Some(Solver::Cg));
+    assert_eq!(parse("jacobi").ok(), Some(Solver::Jacobi));
+    assert!(parse("MGPCG").is_err() && parse("sor").is_err());
+}
