@@ -176,10 +176,20 @@ pub fn bake(
     let mut flood_acc = None;
     if scene.flood.enabled {
         world.enable_flood_columns();
-        flood_acc = Some((
-            FloodAccumulator::new(grid, flood::ground_from_solid(&prep.solids), scene.flood.threshold),
-            GaugeRecorder::new(&scene.output.gauges, &grid),
-        ));
+        let mut acc = FloodAccumulator::new(grid, flood::ground_from_solid(&prep.solids), scene.flood.threshold);
+        let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
+        if let Some(c) = &opts.resume {
+            // A resumed bake continues the flood record of the checkpoint.
+            let saved = c.extra.iter().find(|(k, _)| k == "flood").map(|(_, v)| v.as_slice());
+            if saved.and_then(|b| flood::state::decode(b, &mut acc, &mut gauges)).is_none() {
+                return Err(crate::error::CacheError::format(
+                    opts.out.join("checkpoints"),
+                    "the checkpoint holds no flood record for this scene; bake again without --resume",
+                )
+                .into());
+            }
+        }
+        flood_acc = Some((acc, gauges));
     }
     let mesh_ctx = MeshContext { grid, solid: Some(&prep.solids), particle_radius: scene.particle_radius() };
 
@@ -249,7 +259,11 @@ pub fn bake(
         summary.substeps += substeps as u64;
         summary.particle_steps += substeps as u64 * world.particle_count() as u64;
         if checkpoint::due(&scene.output, frame) {
-            checkpoint::save(&opts.out, &scene, frame, world.snapshot()?)?;
+            let extra = match &flood_acc {
+                Some((acc, gauges)) => vec![("flood".to_owned(), flood::state::encode(acc, gauges))],
+                None => Vec::new(),
+            };
+            checkpoint::save_with(&opts.out, &scene, frame, world.snapshot()?, extra)?;
         }
         kill_hook::at("after", frame);
         on_frame(&FrameReport { entry, wall_seconds: t0.elapsed().as_secs_f64(), pressure_iterations_total: iterations_total });

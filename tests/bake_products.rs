@@ -158,3 +158,35 @@ fn meshes_written_during_a_bake_equal_flip_mesh_and_are_clean() {
         assert!(&after == before, "frame {}: flip mesh differs from the bake's mesh", e.frame);
     }
 }
+
+#[test]
+fn a_resumed_bake_writes_the_same_flood_products() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(
+        &scene,
+        r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.375], "cell_size": 0.0625 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
+             "flood": { "enabled": true },
+             "output": { "fps": 30, "frames": 8, "checkpoint_every": 2,
+                         "gauges": [ { "name": "g", "x": 0.6, "y": 0.06 } ] } }"#,
+    )
+    .unwrap();
+    let bake = |out: &Path, extra: &[&str], kill: Option<&str>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_flip"));
+        c.args(["bake", "-q"]).arg(&scene).arg("-o").arg(out).args(extra);
+        if let Some(k) = kill {
+            c.env("FLIP_TEST_KILL_AT", k);
+        }
+        c.output().unwrap()
+    };
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    assert!(bake(&a, &[], None).status.success());
+    assert!(!bake(&b, &[], Some("after:5")).status.success(), "the kill hook did not fire");
+    let out = bake(&b, &["--resume"], None);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["flood/max_depth.asc", "flood/arrival_time.asc", "flood/time_wet.asc", "flood/max_hazard.asc", "flood/gauges/g.csv"] {
+        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
+        assert!(x == y, "{f} differs after --resume");
+    }
+}

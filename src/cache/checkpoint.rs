@@ -209,10 +209,21 @@ pub fn list(cache_dir: &Path) -> Vec<(u32, PathBuf)> {
 /// Writes the checkpoint of `frame` atomically, then deletes all but the
 /// newest `output.checkpoints_kept`.
 pub fn save(cache_dir: &Path, scene: &Scene, frame: u32, snapshot: Snapshot) -> Result<PathBuf, CacheError> {
+    save_with(cache_dir, scene, frame, snapshot, Vec::new())
+}
+
+/// [`save`] with named extra sections (state other stages keep, e.g. "flood").
+pub fn save_with(
+    cache_dir: &Path,
+    scene: &Scene,
+    frame: u32,
+    snapshot: Snapshot,
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<PathBuf, CacheError> {
     let dir = cache_dir.join(DIR);
     std::fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
     let path = dir.join(file_name(frame));
-    let bytes = encode(&Checkpoint { frame, scene_hash: scene_hash(scene), snapshot, extra: Vec::new() });
+    let bytes = encode(&Checkpoint { frame, scene_hash: scene_hash(scene), snapshot, extra });
     atomic::write_atomic_with(&path, |w| {
         let half = bytes.len() / 2;
         w.write_all(&bytes[..half])?;

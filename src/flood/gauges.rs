@@ -51,6 +51,13 @@ impl GaugeRecorder {
         }
     }
 
+    /// Replaces every gauge's samples (checkpoint restore, flood::state).
+    pub fn restore_samples(&mut self, samples: Vec<Vec<(f64, f32, f32)>>) {
+        for (s, v) in self.series.iter_mut().zip(samples) {
+            s.samples = v;
+        }
+    }
+
     pub fn series(&self) -> &[GaugeSeries] {
         &self.series
     }

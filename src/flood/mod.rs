@@ -17,6 +17,7 @@ pub mod gauges;
 pub mod maps;
 pub mod products;
 pub mod raster;
+pub mod state;
 pub mod ticks;
 
 pub use columns::{column_count, columns_from_points, ground_from_solid};

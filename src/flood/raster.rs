@@ -120,6 +120,39 @@ impl FloodAccumulator {
         });
     }
 
+    /// The accumulated state, for checkpoints (flood::state).
+    #[allow(clippy::type_complexity)]
+    pub fn parts(&self) -> (&[f32], &[f64], &[f32], &[f32], &[f64], u64, Option<(f64, f64)>) {
+        (&self.max_depth, &self.arrival, &self.max_speed, &self.max_hazard, &self.time_wet, self.samples, self.span)
+    }
+
+    /// Puts back state from [`FloodAccumulator::parts`]; `None` (nothing
+    /// changed) when the arrays do not match this raster.
+    #[allow(clippy::too_many_arguments)]
+    pub fn restore_parts(
+        &mut self,
+        max_depth: Vec<f32>,
+        arrival: Vec<f64>,
+        max_speed: Vec<f32>,
+        max_hazard: Vec<f32>,
+        time_wet: Vec<f64>,
+        samples: u64,
+        span: Option<(f64, f64)>,
+    ) -> Option<()> {
+        let n = self.max_depth.len();
+        if [arrival.len(), max_speed.len(), max_hazard.len(), time_wet.len(), max_depth.len()].iter().any(|&l| l != n) {
+            return None;
+        }
+        self.max_depth = max_depth;
+        self.arrival = arrival;
+        self.max_speed = max_speed;
+        self.max_hazard = max_hazard;
+        self.time_wet = time_wet;
+        self.samples = samples;
+        self.span = span;
+        Some(())
+    }
+
     pub fn grid(&self) -> &Grid {
         &self.grid
     }

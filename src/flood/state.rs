@@ -1,0 +1,117 @@
+//! The flood accumulators as bytes, so a checkpoint carries them and a
+//! resumed bake writes the same flood products as an uninterrupted one.
+
+use super::gauges::GaugeRecorder;
+use super::raster::FloodAccumulator;
+
+fn put_f32s(b: &mut Vec<u8>, v: &[f32]) {
+    b.extend_from_slice(&(v.len() as u64).to_le_bytes());
+    for x in v {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+fn put_f64s(b: &mut Vec<u8>, v: &[f64]) {
+    b.extend_from_slice(&(v.len() as u64).to_le_bytes());
+    for x in v {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Option<&[u8]> {
+        if n > self.0.len() {
+            return None;
+        }
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        Some(a)
+    }
+    fn u64(&mut self) -> Option<u64> {
+        self.take(8).and_then(|b| b.try_into().ok()).map(u64::from_le_bytes)
+    }
+    fn f64(&mut self) -> Option<f64> {
+        self.u64().map(f64::from_bits)
+    }
+    fn len(&mut self, width: usize) -> Option<usize> {
+        let n = self.u64()? as usize;
+        // Never trust a length the remaining bytes cannot hold.
+        (n.checked_mul(width)? <= self.0.len()).then_some(n)
+    }
+    fn f32s(&mut self) -> Option<Vec<f32>> {
+        let n = self.len(4)?;
+        let raw = self.take(n * 4)?;
+        Some(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+    }
+    fn f64s(&mut self) -> Option<Vec<f64>> {
+        let n = self.len(8)?;
+        let raw = self.take(n * 8)?;
+        Some(raw.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
+    }
+}
+
+/// Serialises the accumulator and the gauges' series.
+pub fn encode(acc: &FloodAccumulator, gauges: &GaugeRecorder) -> Vec<u8> {
+    let mut b = Vec::new();
+    let (max_depth, arrival, max_speed, max_hazard, time_wet, samples, span) = acc.parts();
+    put_f32s(&mut b, max_depth);
+    put_f64s(&mut b, arrival);
+    put_f32s(&mut b, max_speed);
+    put_f32s(&mut b, max_hazard);
+    put_f64s(&mut b, time_wet);
+    b.extend_from_slice(&samples.to_le_bytes());
+    let (s0, s1, has) = match span {
+        Some((a, z)) => (a, z, 1u64),
+        None => (0.0, 0.0, 0),
+    };
+    b.extend_from_slice(&has.to_le_bytes());
+    b.extend_from_slice(&s0.to_le_bytes());
+    b.extend_from_slice(&s1.to_le_bytes());
+    b.extend_from_slice(&(gauges.series().len() as u64).to_le_bytes());
+    for s in gauges.series() {
+        b.extend_from_slice(&(s.samples.len() as u64).to_le_bytes());
+        for (t, d, v) in &s.samples {
+            b.extend_from_slice(&t.to_le_bytes());
+            b.extend_from_slice(&d.to_le_bytes());
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    b
+}
+
+/// Restores state written by [`encode`] into fresh accumulators of the same
+/// scene; `None` when the bytes do not fit them.
+pub fn decode(bytes: &[u8], acc: &mut FloodAccumulator, gauges: &mut GaugeRecorder) -> Option<()> {
+    let mut r = Reader(bytes);
+    let max_depth = r.f32s()?;
+    let arrival = r.f64s()?;
+    let max_speed = r.f32s()?;
+    let max_hazard = r.f32s()?;
+    let time_wet = r.f64s()?;
+    let samples = r.u64()?;
+    let has = r.u64()?;
+    let span = (r.f64()?, r.f64()?);
+    let span = (has == 1).then_some(span);
+    let n_series = r.u64()? as usize;
+    if n_series != gauges.series().len() {
+        return None;
+    }
+    let mut series = Vec::with_capacity(n_series);
+    for _ in 0..n_series {
+        let n = r.len(16)?;
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            let t = r.f64()?;
+            let rest = r.take(8)?;
+            let d = f32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]);
+            let s = f32::from_le_bytes([rest[4], rest[5], rest[6], rest[7]]);
+            v.push((t, d, s));
+        }
+        series.push(v);
+    }
+    acc.restore_parts(max_depth, arrival, max_speed, max_hazard, time_wet, samples, span)?;
+    gauges.restore_samples(series);
+    Some(())
+}
