@@ -3,7 +3,6 @@
 use crate::cache::PointFrame;
 use crate::grid::Grid;
 use serde::Serialize;
-use std::collections::HashMap;
 
 /// Density of water, kg/m^3.
 pub const WATER_DENSITY: f64 = 1000.0;
@@ -14,8 +13,10 @@ pub struct Measured {
     /// Bounds of the finite positions; `None` for an empty frame.
     pub bbox_min: Option<[f64; 3]>,
     pub bbox_max: Option<[f64; 3]>,
-    /// sum over cells of min(1, n / ppc) * h^3: the same filling rule as the
-    /// flood depth, so it is independent of the engine's own `fluid_volume`.
+    /// Recomputed from the file with the engine's definition
+    /// (`bake::fluid_volume`: wall-clamped trilinear density, min(1, rho/rho0)
+    /// per cell): a raw count per cell reads +-8% on an incompressible flow,
+    /// which would drown real drift in noise.
     pub volume_m3: f64,
     pub max_speed: f64,
     pub mean_speed: f64,
@@ -31,7 +32,6 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
     let h = grid.cell_size;
     let ppc = ppc.max(1) as f64;
     let mass = WATER_DENSITY * h * h * h / ppc;
-    let mut cells: HashMap<usize, u32> = HashMap::new();
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let (mut vmax, mut vsum, mut v2sum, mut good) = (0f64, 0f64, 0f64, 0u64);
     for (p, v) in f.positions.iter().zip(&f.velocities) {
@@ -43,8 +43,6 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
             lo[a] = lo[a].min(p[a]);
             hi[a] = hi[a].max(p[a]);
         }
-        let [i, j, k] = grid.cell_of(p);
-        *cells.entry(grid.index(i, j, k)).or_insert(0) += 1;
         let v2: f64 = v.iter().map(|&x| (x as f64) * (x as f64)).sum();
         let s = v2.sqrt();
         vmax = vmax.max(s);
@@ -52,13 +50,18 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         v2sum += v2;
         good += 1;
     }
-    let fill: f64 = cells.values().map(|&n| (n as f64 / ppc).min(1.0)).sum();
+    let finite = PointFrame {
+        positions: f.positions.iter().zip(&f.velocities).filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite())).map(|(p, _)| *p).collect(),
+        velocities: Vec::new(),
+        ids: Vec::new(),
+    };
+    let volume = crate::bake::fluid_volume(&finite, grid, ppc as u32);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,
         bbox_min: some.then_some(lo),
         bbox_max: some.then_some(hi),
-        volume_m3: fill * h * h * h,
+        volume_m3: volume,
         max_speed: vmax,
         mean_speed: if some { vsum / good as f64 } else { 0.0 },
         kinetic_energy_j: 0.5 * mass * v2sum,
