@@ -88,6 +88,47 @@ fn reader(name: &'static str, args: &[&'static str], tamper: fn(&Path), needle: 
     Case { name, files: vec![], cache: true, tamper, args: args.to_vec(), needle }
 }
 
+/// A binary STL of `tris` (normal left zero).
+fn stl_bytes(tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+    for t in tris {
+        b.extend_from_slice(&[0u8; 12]);
+        for v in t {
+            for c in v {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
+fn one_triangle() -> [[f32; 3]; 3] {
+    [[0.5, 0.1, 0.0], [0.7, 0.1, 0.0], [0.6, 0.3, 0.2]]
+}
+
+fn truncated_stl() -> Vec<u8> {
+    let b = stl_bytes(&[one_triangle(), one_triangle()]);
+    b[..b.len() - 20].to_vec()
+}
+
+fn nan_stl() -> Vec<u8> {
+    let mut t = one_triangle();
+    t[1][2] = f32::NAN;
+    stl_bytes(&[t])
+}
+
+/// A bake of GOOD with an STL obstacle `a.stl` holding `bytes` (None: absent).
+fn stl_case(name: &'static str, bytes: Option<Vec<u8>>, needle: &'static str) -> Case {
+    let scene = scene_plus(r#""obstacles":[{"stl":"a.stl","fill":"solid"}]"#);
+    let mut files = vec![("s.json", scene.into_bytes())];
+    if let Some(b) = bytes {
+        files.push(("a.stl", b));
+    }
+    Case { name, files, cache: false, tamper: |_| {}, args: vec!["bake", "s.json", "-o", "out", "-q"], needle }
+}
+
 fn table() -> Vec<Case> {
     let g = || GOOD.to_string();
     vec![
@@ -119,6 +160,12 @@ fn table() -> Vec<Case> {
         bake_scene("no checkpoints kept", scene_with(r#""checkpoint_every":3"#, r#""checkpoint_every":3,"checkpoints_kept":0"#), "output.checkpoints_kept"),
         bake_scene("gauge name with a slash", scene_with(r#""fps":30"#, r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#), "output.gauges[0].name"),
         bake_scene("future version", scene_plus(r#""version":2"#), "unsupported version"),
+        // STL obstacles (the file named in every message).
+        stl_case("STL file missing", None, "a.stl"),
+        stl_case("STL file empty", Some(Vec::new()), "a.stl"),
+        stl_case("STL file truncated", Some(truncated_stl()), "a.stl"),
+        stl_case("STL with a NaN coordinate", Some(nan_stl()), "a.stl"),
+        stl_case("STL with zero triangles", Some(stl_bytes(&[])), "a.stl"),
         // Command lines.
         case("bake without an output", g(), &["bake", "s.json"], "--out"),
         case("zero frames on the command line", g(), &["bake", "s.json", "-o", "out", "--frames", "0"], "--frames"),
