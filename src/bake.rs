@@ -11,7 +11,7 @@ use crate::grid::Grid;
 use crate::scene::Scene;
 use crate::flood::{self, FloodAccumulator, GaugeRecorder};
 use crate::mesh::{self, MeshContext};
-use crate::sim::{timestep, FlipWorld};
+use crate::sim::{timestep, FlipWorld, StepStats};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -118,6 +118,47 @@ fn check_finite(points: &PointFrame) -> Option<String> {
     None
 }
 
+/// Simulates from frame `frame - 1` to `frame` in equal CFL substeps,
+/// feeding the flood record; returns (substeps, pressure iterations, last
+/// step's figures). A CFL explosion or a NaN stops it with the frame named.
+fn advance_frame(
+    world: &mut FlipWorld<'_>,
+    scene: &Scene,
+    frame: u32,
+    frame_dt: f64,
+    g_norm: f64,
+    flood_acc: &mut Option<(FloodAccumulator, GaugeRecorder)>,
+) -> Result<(u32, u64, Option<StepStats>)> {
+    let cell = scene.domain.cell_size;
+    let n = timestep::substeps(frame_dt, world.max_speed, cell, g_norm, scene.physics.cfl);
+    if n > scene.physics.max_substeps as u64 {
+        return Err(GpuError::BlowUp {
+            frame,
+            time: world.time,
+            cause: format!(
+                "CFL explosion: max speed {:.3e} m/s would need {n} substeps (physics.max_substeps = {})",
+                world.max_speed, scene.physics.max_substeps
+            ),
+        }
+        .into());
+    }
+    let dt = frame_dt / n as f64;
+    let (mut iterations, mut last) = (0u64, None);
+    for _ in 0..n {
+        let st = world.step(dt)?;
+        iterations += st.pressure.iterations as u64;
+        if !st.max_speed.is_finite() {
+            return Err(GpuError::BlowUp { frame, time: world.time, cause: "NaN or infinite particle velocity".into() }.into());
+        }
+        last = Some(st);
+        if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
+            acc.add_sample(c.time, c.dt, &c.depth, &c.speed);
+            gauges.add_sample(c.time, &c.depth, &c.speed);
+        }
+    }
+    Ok((n as u32, iterations, last))
+}
+
 /// Everything a bake needs, prepared before the first frame.
 pub struct Prepared {
     pub scene: Scene,
@@ -198,39 +239,14 @@ pub fn bake(
     let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
     for frame in first..=scene.output.frames {
         let t0 = Instant::now();
-        let mut substeps = 0u32;
-        let mut iterations_total = 0u64;
-        let mut last = None;
-        if frame > 1 {
-            let n = timestep::substeps(frame_dt, world.max_speed, grid.cell_size, g_norm, scene.physics.cfl);
-            if n > scene.physics.max_substeps as u64 {
-                return Err(GpuError::BlowUp {
-                    frame,
-                    time: world.time,
-                    cause: format!(
-                        "CFL explosion: max speed {:.3e} m/s would need {n} substeps (physics.max_substeps = {})",
-                        world.max_speed, scene.physics.max_substeps
-                    ),
-                }
-                .into());
-            }
-            let dt = frame_dt / n as f64;
-            for _ in 0..n {
-                let st = world.step(dt)?;
-                substeps += 1;
-                iterations_total += st.pressure.iterations as u64;
-                if !st.max_speed.is_finite() {
-                    return Err(GpuError::BlowUp { frame, time: world.time, cause: "NaN or infinite particle velocity".into() }.into());
-                }
-                last = Some(st);
-                if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
-                    acc.add_sample(c.time, c.dt, &c.depth, &c.speed);
-                    gauges.add_sample(c.time, &c.depth, &c.speed);
-                }
-            }
+        let (substeps, iterations_total, last) = if frame > 1 {
+            let done = advance_frame(&mut world, &scene, frame, frame_dt, g_norm, &mut flood_acc)?;
             // Hit the frame time exactly, whatever rounding the substeps left.
             world.time = (frame - 1) as f64 * frame_dt;
-        }
+            done
+        } else {
+            (0, 0, None)
+        };
         let points = world.read_particles()?;
         if let Some(cause) = check_finite(&points) {
             return Err(GpuError::BlowUp { frame, time: world.time, cause }.into());
