@@ -82,9 +82,9 @@ pub fn frame_entry(frame: u32, time: f64, points: &PointFrame, grid: &Grid, ppc:
     let mut bbox = Bounds { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
     let mut max_speed = 0.0f64;
     for (p, v) in points.positions.iter().zip(&points.velocities) {
-        for a in 0..3 {
-            bbox.min[a] = bbox.min[a].min(p[a] as f64);
-            bbox.max[a] = bbox.max[a].max(p[a] as f64);
+        for (a, &x) in p.iter().enumerate() {
+            bbox.min[a] = bbox.min[a].min(x as f64);
+            bbox.max[a] = bbox.max[a].max(x as f64);
         }
         max_speed = max_speed.max(((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) as f64).sqrt());
     }

@@ -86,7 +86,7 @@ impl SimState {
         let f = params.face_count() as u64;
         let c = params.cell_count() as u64;
         let largest = (n * 16).max(f * 4).max(c * 4);
-        let binding_limit = limits.max_storage_buffer_binding_size as u64;
+        let binding_limit = limits.max_storage_buffer_binding_size;
         if largest > binding_limit || largest > limits.max_buffer_size {
             return Err(GpuError::TooLarge {
                 what: "largest buffer".into(),
