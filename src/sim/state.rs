@@ -43,9 +43,13 @@ pub struct SimState {
 }
 
 /// Bytes the state needs for `cells` cells, `faces` faces, `particles`
-/// particles; used to refuse a scene before allocating anything.
+/// particles; used to refuse a scene before allocating anything. Particles:
+/// position and velocity (vec4 each); faces: 7 arrays (velocities, P2G sums,
+/// validity); cells: 8 arrays here plus the MGPCG solver's 7 work vectors and
+/// its coarse levels (1/7 of the fine grid, times its 4 arrays), rounded up
+/// to 16 per cell.
 pub fn estimate_bytes(cells: u64, faces: u64, particles: u64) -> u64 {
-    particles * 32 + faces * 4 * 7 + cells * 4 * 8 + 256
+    particles * 32 + faces * 4 * 7 + cells * 4 * 16 + 256
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
