@@ -11,7 +11,10 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 fn main() {
-    let frames: u32 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(30);
+    let frames: u32 = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(30);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let scene_path = root.join("samples/dam_break/scene.json");
     let gpu = GpuContext::new().expect("a GPU adapter");
@@ -21,19 +24,38 @@ fn main() {
         let mut scene = Scene::load(&scene_path).expect("sample scene");
         scene.domain.cell_size = 2.0 / cells as f64;
         let solids = collision::build(&scene, root).expect("solids");
-        let prep = Prepared { scene, scene_dir: root.join("samples/dam_break"), solids };
+        let prep = Prepared {
+            scene,
+            scene_dir: root.join("samples/dam_break"),
+            solids,
+        };
         let out = std::env::temp_dir().join(format!("flip-bench-{cells}"));
-        let opts = BakeOptions { out: out.clone(), frames: Some(frames), force: true, profile: true, resume: None };
+        let opts = BakeOptions {
+            out: out.clone(),
+            frames: Some(frames),
+            force: true,
+            profile: true,
+            resume: None,
+        };
         let s = bake::bake(&gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).expect("bake");
         let rate = s.particle_steps as f64 / s.wall_seconds;
         println!(
             "\ncell 2/{cells} m: grid {:?}, {} particles, {} frames, {} substeps, wall {:.2} s, {:.3e} particle-steps/s",
             s.grid, s.particles, s.frames, s.substeps, s.wall_seconds, rate
         );
-        println!("  {:28} {:>10} {:>10} {:>6}", "pass", "total_ms", "mean_us", "share");
+        println!(
+            "  {:28} {:>10} {:>10} {:>6}",
+            "pass", "total_ms", "mean_us", "share"
+        );
         let total: f64 = s.passes.iter().map(|p| p.1).sum();
         for (name, secs, n) in &s.passes {
-            println!("  {:28} {:10.1} {:10.1} {:5.1}%", name, secs * 1e3, secs * 1e6 / (*n).max(1) as f64, 100.0 * secs / total.max(1e-12));
+            println!(
+                "  {:28} {:10.1} {:10.1} {:5.1}%",
+                name,
+                secs * 1e3,
+                secs * 1e6 / (*n).max(1) as f64,
+                100.0 * secs / total.max(1e-12)
+            );
         }
         results.push((cells, s.wall_seconds, rate, s.particles));
         let _ = std::fs::remove_dir_all(out);
@@ -41,6 +63,10 @@ fn main() {
     let (a, b) = (&results[0], &results[1]);
     println!(
         "\nratios 2/{} vs 2/{}: particles x{:.1}, wall time x{:.1}, particle-steps/s x{:.2}",
-        b.0, a.0, b.3 as f64 / a.3 as f64, b.1 / a.1, b.2 / a.2
+        b.0,
+        a.0,
+        b.3 as f64 / a.3 as f64,
+        b.1 / a.1,
+        b.2 / a.2
     );
 }

@@ -18,17 +18,31 @@ use std::time::Instant;
 
 const TOLERANCE: f64 = 1e-5;
 
-fn timed(gpu: &GpuContext, p: &Problem, solver: Solver, tolerance: f64, max_iterations: u32) -> (SolveReport, f64) {
+fn timed(
+    gpu: &GpuContext,
+    p: &Problem,
+    solver: Solver,
+    tolerance: f64,
+    max_iterations: u32,
+) -> (SolveReport, f64) {
     let h = 1.0 / p.dims[0] as f64;
     let (params, state) = state_for(gpu, p.dims, h);
     let s = PressureSolver::new(&gpu.device, &params, &state, solver);
     // One untimed solve compiles and warms everything; then a cold start again.
     upload(gpu, &state, p);
-    let _ = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations.min(1));
+    let _ = s.solve(
+        &gpu.device,
+        &gpu.queue,
+        &state,
+        tolerance,
+        max_iterations.min(1),
+    );
     upload(gpu, &state, p);
     let _ = read_f32(gpu, &state.pressure, 1);
     let t = Instant::now();
-    let report = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations).expect("solve");
+    let report = s
+        .solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations)
+        .expect("solve");
     let secs = t.elapsed().as_secs_f64();
     let q = read_f32(gpu, &state.pressure, p.types.len());
     let cpu = p.relative_residual(&q);
@@ -55,28 +69,60 @@ fn main() {
     for n in sizes {
         let types = dam_break_types(n);
         let rhs = smooth_rhs([n; 3], &types);
-        let p = Problem { dims: [n; 3], types, rhs };
+        let p = Problem {
+            dims: [n; 3],
+            types,
+            rhs,
+        };
         println!(
             "\n{n}^3 dam-break frame: {} fluid cells, {} multigrid levels, tolerance {TOLERANCE:e}",
             p.fluid_cells(),
             level_dims([n; 3]).len()
         );
         let cap = |var: &str, small: u32, large: u32| {
-            std::env::var(var).ok().and_then(|v| v.parse().ok()).unwrap_or(if n <= 64 { small } else { large })
+            std::env::var(var)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(if n <= 64 { small } else { large })
         };
-        let (rj, tj) = timed(&gpu, &p, Solver::Jacobi, TOLERANCE, cap("FLIP_BENCH_JACOBI_CAP", 20_000, 400));
-        let (rc, tc) = timed(&gpu, &p, Solver::Cg, TOLERANCE, cap("FLIP_BENCH_CG_CAP", 2_000, 60));
+        let (rj, tj) = timed(
+            &gpu,
+            &p,
+            Solver::Jacobi,
+            TOLERANCE,
+            cap("FLIP_BENCH_JACOBI_CAP", 20_000, 400),
+        );
+        let (rc, tc) = timed(
+            &gpu,
+            &p,
+            Solver::Cg,
+            TOLERANCE,
+            cap("FLIP_BENCH_CG_CAP", 2_000, 60),
+        );
         let (rm, tm) = timed(&gpu, &p, Solver::Mgpcg, TOLERANCE, 200);
-        println!("  time ratios to each solver's stop: Jacobi/MGPCG {:.1}x, CG/MGPCG {:.1}x", tj / tm, tc / tm);
+        println!(
+            "  time ratios to each solver's stop: Jacobi/MGPCG {:.1}x, CG/MGPCG {:.1}x",
+            tj / tm,
+            tc / tm
+        );
         for (name, r, t) in [("Jacobi", rj, tj), ("CG", rc, tc)] {
             if r.residual > TOLERANCE {
                 println!("  {name} stopped at its cap of {} iterations at {:.2e}; MGPCG to that residual:", r.iterations, r.residual);
                 let (_, same) = timed(&gpu, &p, Solver::Mgpcg, r.residual, 200);
-                println!("  same residual ({:.2e}): {name} {:.2} s vs MGPCG {:.3} s = {:.1}x", r.residual, t, same, t / same);
+                println!(
+                    "  same residual ({:.2e}): {name} {:.2} s vs MGPCG {:.3} s = {:.1}x",
+                    r.residual,
+                    t,
+                    same,
+                    t / same
+                );
             }
         }
         if rc.residual > TOLERANCE || rm.residual > TOLERANCE {
-            println!("  note: CG reached {:.2e}, MGPCG {:.2e}", rc.residual, rm.residual);
+            println!(
+                "  note: CG reached {:.2e}, MGPCG {:.2e}",
+                rc.residual, rm.residual
+            );
         }
     }
 }

@@ -13,10 +13,21 @@ use flip::scene::Fill;
 use std::time::Instant;
 
 fn main() {
-    let n: u32 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(256);
+    let n: u32 = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(256);
     let threads = rayon::current_num_threads();
-    let grid = Grid { origin: [0.0; 3], cell_size: 1.0 / n as f64, dims: [n; 3] };
-    println!("grid {n}^3 ({} cells), {threads} threads, {}", grid.cell_count(), load());
+    let grid = Grid {
+        origin: [0.0; 3],
+        cell_size: 1.0 / n as f64,
+        dims: [n; 3],
+    };
+    println!(
+        "grid {n}^3 ({} cells), {threads} threads, {}",
+        grid.cell_count(),
+        load()
+    );
 
     let t = Instant::now();
     let sphere = shapes::icosphere([0.5, 0.5, 0.5], 0.4, 8);
@@ -29,7 +40,11 @@ fn main() {
     );
     println!("meshes built in {:.2} s", t.elapsed().as_secs_f64());
 
-    for (name, tris, fill) in [("sphere", &sphere, Fill::Solid), ("sphere", &sphere, Fill::Shell), ("terrain", &terrain, Fill::Below)] {
+    for (name, tris, fill) in [
+        ("sphere", &sphere, Fill::Solid),
+        ("sphere", &sphere, Fill::Shell),
+        ("terrain", &terrain, Fill::Below),
+    ] {
         let t = Instant::now();
         let inside = match fill {
             Fill::Solid => Some(voxelize::classify_solid(&grid, tris)),
@@ -58,7 +73,10 @@ fn main() {
 /// shared machine a load above the thread count slows every phase.
 fn load() -> String {
     match std::fs::read_to_string("/proc/loadavg") {
-        Ok(s) => format!("load average {}", s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")),
+        Ok(s) => format!(
+            "load average {}",
+            s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        ),
         Err(_) => "load average unknown".into(),
     }
 }

@@ -6,11 +6,11 @@ use crate::cache::manifest::{Bounds, FrameEntry};
 use crate::cache::{checkpoint, kill_hook, CacheWriter, PointFrame};
 use crate::collision::{self, SolidField};
 use crate::error::{Error, GpuError, Result};
+use crate::flood::{self, FloodAccumulator, GaugeRecorder};
 use crate::gpu::GpuContext;
 use crate::grid::Grid;
-use crate::scene::Scene;
-use crate::flood::{self, FloodAccumulator, GaugeRecorder};
 use crate::mesh::{self, MeshContext};
+use crate::scene::Scene;
 use crate::sim::{timestep, FlipWorld, StepStats};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -78,8 +78,17 @@ pub fn fluid_volume(points: &PointFrame, grid: &Grid, ppc: u32) -> f64 {
 }
 
 /// Manifest entry of a frame from its particles.
-pub fn frame_entry(frame: u32, time: f64, points: &PointFrame, grid: &Grid, ppc: u32) -> FrameEntry {
-    let mut bbox = Bounds { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
+pub fn frame_entry(
+    frame: u32,
+    time: f64,
+    points: &PointFrame,
+    grid: &Grid,
+    ppc: u32,
+) -> FrameEntry {
+    let mut bbox = Bounds {
+        min: [f64::INFINITY; 3],
+        max: [f64::NEG_INFINITY; 3],
+    };
     let mut max_speed = 0.0f64;
     for (p, v) in points.positions.iter().zip(&points.velocities) {
         for (a, &x) in p.iter().enumerate() {
@@ -112,7 +121,9 @@ pub fn frame_entry(frame: u32, time: f64, points: &PointFrame, grid: &Grid, ppc:
 fn check_finite(points: &PointFrame) -> Option<String> {
     for (i, (p, v)) in points.positions.iter().zip(&points.velocities).enumerate() {
         if p.iter().chain(v.iter()).any(|x| !x.is_finite()) {
-            return Some(format!("particle {i} has a non-finite position or velocity"));
+            return Some(format!(
+                "particle {i} has a non-finite position or velocity"
+            ));
         }
     }
     None
@@ -148,7 +159,12 @@ fn advance_frame(
         let st = world.step(dt)?;
         iterations += st.pressure.iterations as u64;
         if !st.max_speed.is_finite() {
-            return Err(GpuError::BlowUp { frame, time: world.time, cause: "NaN or infinite particle velocity".into() }.into());
+            return Err(GpuError::BlowUp {
+                frame,
+                time: world.time,
+                cause: "NaN or infinite particle velocity".into(),
+            }
+            .into());
         }
         last = Some(st);
         if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
@@ -170,7 +186,11 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
     let scene = Scene::load(scene_path)?;
     let scene_dir = scene_path.parent().map(Path::to_owned).unwrap_or_default();
     let solids = collision::build(&scene, &scene_dir)?;
-    Ok(Prepared { scene, scene_dir, solids })
+    Ok(Prepared {
+        scene,
+        scene_dir,
+        solids,
+    })
 }
 
 /// Bakes a prepared scene. `on_frame` sees each written frame; `stop` is
@@ -199,8 +219,16 @@ pub fn bake(
     let started = Instant::now();
     crate::budget::check(&scene, &gpu.limits)?;
     let (mut world, mut writer, first) = match &opts.resume {
-        Some(c) => (FlipWorld::restore(gpu, &scene, &prep.solids, &c.snapshot)?, checkpoint::reopen(&opts.out, &scene, c)?, c.frame + 1),
-        None => (FlipWorld::new(gpu, &scene, &prep.solids)?, CacheWriter::create(&opts.out, &scene, opts.force)?, 1),
+        Some(c) => (
+            FlipWorld::restore(gpu, &scene, &prep.solids, &c.snapshot)?,
+            checkpoint::reopen(&opts.out, &scene, c)?,
+            c.frame + 1,
+        ),
+        None => (
+            FlipWorld::new(gpu, &scene, &prep.solids)?,
+            CacheWriter::create(&opts.out, &scene, opts.force)?,
+            1,
+        ),
     };
     if opts.profile {
         world.enable_profiling();
@@ -212,17 +240,32 @@ pub fn bake(
         ..Default::default()
     };
 
-    let scene_dir = std::fs::canonicalize(&prep.scene_dir).unwrap_or_else(|_| prep.scene_dir.clone());
-    writer.set_extra(flood::from_cache::SCENE_DIR_KEY, serde_json::Value::String(scene_dir.to_string_lossy().into_owned()))?;
+    let scene_dir =
+        std::fs::canonicalize(&prep.scene_dir).unwrap_or_else(|_| prep.scene_dir.clone());
+    writer.set_extra(
+        flood::from_cache::SCENE_DIR_KEY,
+        serde_json::Value::String(scene_dir.to_string_lossy().into_owned()),
+    )?;
     let mut flood_acc = None;
     if scene.flood.enabled {
         world.enable_flood_columns();
-        let mut acc = FloodAccumulator::new(grid, flood::ground_from_solid(&prep.solids), scene.flood.threshold);
+        let mut acc = FloodAccumulator::new(
+            grid,
+            flood::ground_from_solid(&prep.solids),
+            scene.flood.threshold,
+        );
         let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
         if let Some(c) = &opts.resume {
             // A resumed bake continues the flood record of the checkpoint.
-            let saved = c.extra.iter().find(|(k, _)| k == "flood").map(|(_, v)| v.as_slice());
-            if saved.and_then(|b| flood::state::decode(b, &mut acc, &mut gauges)).is_none() {
+            let saved = c
+                .extra
+                .iter()
+                .find(|(k, _)| k == "flood")
+                .map(|(_, v)| v.as_slice());
+            if saved
+                .and_then(|b| flood::state::decode(b, &mut acc, &mut gauges))
+                .is_none()
+            {
                 return Err(crate::error::CacheError::format(
                     opts.out.join("checkpoints"),
                     "the checkpoint holds no flood record for this scene; bake again without --resume",
@@ -232,7 +275,11 @@ pub fn bake(
         }
         flood_acc = Some((acc, gauges));
     }
-    let mesh_ctx = MeshContext { grid, solid: Some(&prep.solids), particle_radius: scene.particle_radius() };
+    let mesh_ctx = MeshContext {
+        grid,
+        solid: Some(&prep.solids),
+        particle_radius: scene.particle_radius(),
+    };
 
     let frame_dt = 1.0 / scene.output.fps;
     let g = scene.physics.gravity;
@@ -249,7 +296,12 @@ pub fn bake(
         };
         let points = world.read_particles()?;
         if let Some(cause) = check_finite(&points) {
-            return Err(GpuError::BlowUp { frame, time: world.time, cause }.into());
+            return Err(GpuError::BlowUp {
+                frame,
+                time: world.time,
+                cause,
+            }
+            .into());
         }
         let mut entry = frame_entry(frame, world.time, &points, &grid, ppc);
         entry.substeps = substeps;
@@ -276,13 +328,19 @@ pub fn bake(
         summary.particle_steps += substeps as u64 * world.particle_count() as u64;
         if checkpoint::due(&scene.output, frame) {
             let extra = match &flood_acc {
-                Some((acc, gauges)) => vec![("flood".to_owned(), flood::state::encode(acc, gauges))],
+                Some((acc, gauges)) => {
+                    vec![("flood".to_owned(), flood::state::encode(acc, gauges))]
+                }
                 None => Vec::new(),
             };
             checkpoint::save_with(&opts.out, &scene, frame, world.snapshot()?, extra)?;
         }
         kill_hook::at("after", frame);
-        on_frame(&FrameReport { entry, wall_seconds: t0.elapsed().as_secs_f64(), pressure_iterations_total: iterations_total });
+        on_frame(&FrameReport {
+            entry,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+            pressure_iterations_total: iterations_total,
+        });
         if stop.load(Ordering::SeqCst) && frame < scene.output.frames {
             summary.wall_seconds = started.elapsed().as_secs_f64();
             return Err(Error::Interrupted);
@@ -293,7 +351,11 @@ pub fn bake(
         flood::write_products(writer.dir(), acc, gauges)?;
     }
     if let Some(p) = &world.profiler {
-        summary.passes = p.totals.iter().map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n)).collect();
+        summary.passes = p
+            .totals
+            .iter()
+            .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
+            .collect();
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)

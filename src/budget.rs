@@ -28,7 +28,10 @@ pub struct Estimate {
 pub fn particle_bound(scene: &Scene) -> u64 {
     let d = &scene.domain;
     let dims = d.grid();
-    let per_axis = (scene.physics.particles_per_cell as f64).cbrt().round().max(1.0);
+    let per_axis = (scene.physics.particles_per_cell as f64)
+        .cbrt()
+        .round()
+        .max(1.0);
     let s = d.cell_size / per_axis;
     scene
         .fluid
@@ -37,7 +40,8 @@ pub fn particle_bound(scene: &Scene) -> u64 {
             (0..3)
                 .map(|a| {
                     let lo = (((f.aabb.min[a] - d.min[a]) / s - 0.5).ceil()).max(0.0);
-                    let hi = (((f.aabb.max[a] - d.min[a]) / s - 0.5).floor()).min(dims[a] as f64 * per_axis - 1.0);
+                    let hi = (((f.aabb.max[a] - d.min[a]) / s - 0.5).floor())
+                        .min(dims[a] as f64 * per_axis - 1.0);
                     (hi - lo + 1.0).max(0.0) as u64
                 })
                 .product::<u64>()
@@ -50,8 +54,19 @@ pub fn estimate(scene: &Scene) -> Estimate {
     let cells = dims.iter().map(|&n| n as u64).product();
     let faces = face_counts(dims).iter().map(|&n| n as u64).sum();
     let particles = particle_bound(scene);
-    let (largest_bytes, largest) = if particles * 16 >= faces * 4 { (particles * 16, "particle positions") } else { (faces * 4, "face velocities") };
-    Estimate { particles, cells, faces, total_bytes: estimate_bytes(cells, faces, particles), largest_bytes, largest }
+    let (largest_bytes, largest) = if particles * 16 >= faces * 4 {
+        (particles * 16, "particle positions")
+    } else {
+        (faces * 4, "face velocities")
+    };
+    Estimate {
+        particles,
+        cells,
+        faces,
+        total_bytes: estimate_bytes(cells, faces, particles),
+        largest_bytes,
+        largest,
+    }
 }
 
 fn mib(b: u64) -> String {
@@ -62,7 +77,9 @@ impl Estimate {
     /// The largest buffer the adapter takes: one storage binding and one
     /// buffer at most.
     pub fn buffer_limit(limits: &wgpu::Limits) -> u64 {
-        limits.max_storage_buffer_binding_size.min(limits.max_buffer_size)
+        limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
     }
 
     pub fn fits(&self, limits: &wgpu::Limits) -> bool {
@@ -138,7 +155,11 @@ mod tests {
     }
 
     fn lavapipe() -> wgpu::Limits {
-        wgpu::Limits { max_storage_buffer_binding_size: 128 << 20, max_buffer_size: (2 << 30) - 1, ..wgpu::Limits::downlevel_defaults() }
+        wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: (2 << 30) - 1,
+            ..wgpu::Limits::downlevel_defaults()
+        }
     }
 
     #[test]
@@ -147,7 +168,12 @@ mod tests {
         let s = scene(0.125, 8);
         assert_eq!(particle_bound(&s), 4 * 8 * 4 * 8);
         let solids = crate::collision::build(&s, Path::new(".")).unwrap();
-        assert_eq!(crate::sim::seed::seed_particles(&s, &solids).positions.len() as u64, particle_bound(&s));
+        assert_eq!(
+            crate::sim::seed::seed_particles(&s, &solids)
+                .positions
+                .len() as u64,
+            particle_bound(&s)
+        );
     }
 
     #[test]
@@ -157,11 +183,17 @@ mod tests {
         // 1/256 m cells, 64 per cell: 128 x 256 x 128 x 64 = 268M particles, 4 GiB of positions.
         let big = scene(1.0 / 256.0, 64);
         let e = check(&big, &limits).unwrap_err().to_string();
-        assert!(e.contains("MiB") && e.contains("128.0 MiB") && e.contains("domain.cell_size = "), "{e}");
+        assert!(
+            e.contains("MiB") && e.contains("128.0 MiB") && e.contains("domain.cell_size = "),
+            "{e}"
+        );
         let h = suggest_cell_size(&big, &limits).unwrap();
         let mut fixed = big.clone();
         fixed.domain.cell_size = h;
-        assert!(fixed.validate(Path::new("t")).is_ok(), "suggested {h} is not a valid cell size");
+        assert!(
+            fixed.validate(Path::new("t")).is_ok(),
+            "suggested {h} is not a valid cell size"
+        );
         assert!(estimate(&fixed).fits(&limits));
         // The next finer whole-cell size along x would not fit.
         let mut finer = big.clone();

@@ -54,10 +54,16 @@ pub enum CacheError {
 
 impl CacheError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        CacheError::Io { path: path.into(), source }
+        CacheError::Io {
+            path: path.into(),
+            source,
+        }
     }
     pub fn format(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        CacheError::Format { path: path.into(), message: message.into() }
+        CacheError::Format {
+            path: path.into(),
+            message: message.into(),
+        }
     }
 }
 
@@ -71,14 +77,28 @@ pub enum GpuError {
     #[error("cannot create the GPU device on {adapter}: {message}")]
     Device { adapter: String, message: String },
     #[error("scene needs {needed} on the GPU but the adapter allows {limit} ({what}); try a larger domain.cell_size (memory grows as 1/cell_size^3)")]
-    TooLarge { what: String, needed: String, limit: String },
+    TooLarge {
+        what: String,
+        needed: String,
+        limit: String,
+    },
     /// Refused before any allocation (see `budget`).
     #[error("scene does not fit the GPU: its {what} need {needed} in one buffer but the adapter allows {limit} (all buffers: {total}); {suggestion}")]
-    OverBudget { what: String, needed: String, limit: String, total: String, suggestion: String },
+    OverBudget {
+        what: String,
+        needed: String,
+        limit: String,
+        total: String,
+        suggestion: String,
+    },
     #[error("GPU readback failed: {0}")]
     Readback(String),
     #[error("simulation blew up at frame {frame}, t = {time:.4} s: {cause}")]
-    BlowUp { frame: u32, time: f64, cause: String },
+    BlowUp {
+        frame: u32,
+        time: f64,
+        cause: String,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]

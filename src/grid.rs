@@ -14,7 +14,11 @@ pub struct Grid {
 
 impl Grid {
     pub fn of_scene(scene: &Scene) -> Grid {
-        Grid { origin: scene.domain.min, cell_size: scene.domain.cell_size, dims: scene.domain.grid() }
+        Grid {
+            origin: scene.domain.min,
+            cell_size: scene.domain.cell_size,
+            dims: scene.domain.grid(),
+        }
     }
 
     pub fn cell_count(&self) -> usize {

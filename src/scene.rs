@@ -44,7 +44,11 @@ pub struct Aabb {
 
 impl Aabb {
     pub fn size(&self) -> Vec3 {
-        [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]]
+        [
+            self.max[0] - self.min[0],
+            self.max[1] - self.min[1],
+            self.max[2] - self.min[2],
+        ]
     }
     pub fn contains(&self, p: Vec3) -> bool {
         (0..3).all(|a| p[a] >= self.min[a] && p[a] <= self.max[a])
@@ -64,7 +68,10 @@ pub struct Domain {
 
 impl Domain {
     pub fn aabb(&self) -> Aabb {
-        Aabb { min: self.min, max: self.max }
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
     }
     /// Cell counts; the domain is rounded to whole cells (validated to be close).
     pub fn grid(&self) -> [u32; 3] {
@@ -175,7 +182,11 @@ pub struct Pressure {
 
 impl Default for Pressure {
     fn default() -> Self {
-        Pressure { solver: Solver::Mgpcg, tolerance: 1e-5, max_iterations: 2000 }
+        Pressure {
+            solver: Solver::Mgpcg,
+            tolerance: 1e-5,
+            max_iterations: 2000,
+        }
     }
 }
 
@@ -198,7 +209,15 @@ pub struct Output {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { fps: 30.0, frames: 60, points: true, mesh: false, gauges: Vec::new(), checkpoint_every: 10, checkpoints_kept: 2 }
+        Output {
+            fps: 30.0,
+            frames: 60,
+            points: true,
+            mesh: false,
+            gauges: Vec::new(),
+            checkpoint_every: 10,
+            checkpoints_kept: 2,
+        }
     }
 }
 
@@ -224,15 +243,20 @@ pub struct Flood {
 
 impl Default for Flood {
     fn default() -> Self {
-        Flood { enabled: false, threshold: 0.01 }
+        Flood {
+            enabled: false,
+            threshold: 0.01,
+        }
     }
 }
 
 impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         let scene = Scene::parse(&text, path)?;
         scene.validate(path)?;
         Ok(scene)
@@ -246,7 +270,11 @@ impl Scene {
             let inner = e.into_inner();
             SceneError::Parse {
                 path: path.to_owned(),
-                field: if field == "." { "(top level)".into() } else { field },
+                field: if field == "." {
+                    "(top level)".into()
+                } else {
+                    field
+                },
                 message: inner.to_string(),
             }
         })
@@ -260,7 +288,13 @@ impl Scene {
             message,
         };
         if self.version != 1 {
-            return Err(bad("version", format!("unsupported version {} (this program reads 1)", self.version)));
+            return Err(bad(
+                "version",
+                format!(
+                    "unsupported version {} (this program reads 1)",
+                    self.version
+                ),
+            ));
         }
         let d = &self.domain;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
@@ -268,29 +302,45 @@ impl Scene {
             return Err(bad("domain", "min and max must be finite numbers".into()));
         }
         if !(d.cell_size.is_finite() && d.cell_size > 0.0) {
-            return Err(bad("domain.cell_size", format!("must be a positive number, got {}", d.cell_size)));
+            return Err(bad(
+                "domain.cell_size",
+                format!("must be a positive number, got {}", d.cell_size),
+            ));
         }
         for a in 0..3 {
             if d.max[a] <= d.min[a] {
                 return Err(bad(
                     "domain.max",
-                    format!("max[{a}] = {} must be greater than min[{a}] = {}", d.max[a], d.min[a]),
+                    format!(
+                        "max[{a}] = {} must be greater than min[{a}] = {}",
+                        d.max[a], d.min[a]
+                    ),
                 ));
             }
             let n = (d.max[a] - d.min[a]) / d.cell_size;
             if n < 2.0 {
-                return Err(bad("domain.cell_size", format!("{} leaves fewer than 2 cells along axis {a}", d.cell_size)));
+                return Err(bad(
+                    "domain.cell_size",
+                    format!("{} leaves fewer than 2 cells along axis {a}", d.cell_size),
+                ));
             }
             if (n - n.round()).abs() > 1e-3 {
                 return Err(bad(
                     "domain.cell_size",
-                    format!("domain size along axis {a} ({}) is not a whole number of cells of {}", d.max[a] - d.min[a], d.cell_size),
+                    format!(
+                        "domain size along axis {a} ({}) is not a whole number of cells of {}",
+                        d.max[a] - d.min[a],
+                        d.cell_size
+                    ),
                 ));
             }
         }
         let cells: f64 = d.grid().iter().map(|&n| n as f64).product();
         if cells > 512.0 * 512.0 * 512.0 {
-            return Err(bad("domain.cell_size", format!("{cells:.0} cells is more than this program handles (512^3)")));
+            return Err(bad(
+                "domain.cell_size",
+                format!("{cells:.0} cells is more than this program handles (512^3)"),
+            ));
         }
         if self.fluid.is_empty() {
             return Err(bad("fluid", "at least one fluid block is needed".into()));
@@ -309,7 +359,10 @@ impl Scene {
                 }
             }
             if !finite(&f.velocity) {
-                return Err(bad(&format!("fluid[{i}].velocity"), "must be finite".into()));
+                return Err(bad(
+                    &format!("fluid[{i}].velocity"),
+                    "must be finite".into(),
+                ));
             }
         }
         for (i, o) in self.obstacles.iter().enumerate() {
@@ -318,10 +371,16 @@ impl Scene {
                 (Some(b), None) => check_box(b, &format!("{field}.box"), &bad)?,
                 (None, Some(_)) => {
                     if !(o.scale.is_finite() && o.scale > 0.0) {
-                        return Err(bad(&format!("{field}.scale"), format!("must be positive, got {}", o.scale)));
+                        return Err(bad(
+                            &format!("{field}.scale"),
+                            format!("must be positive, got {}", o.scale),
+                        ));
                     }
                     if !finite(&o.rotate_deg) || !finite(&o.translate) {
-                        return Err(bad(&field, "rotate_deg and translate must be finite".into()));
+                        return Err(bad(
+                            &field,
+                            "rotate_deg and translate must be finite".into(),
+                        ));
                     }
                 }
                 _ => return Err(bad(&field, "give exactly one of \"box\" or \"stl\"".into())),
@@ -332,55 +391,93 @@ impl Scene {
             return Err(bad("physics.gravity", "must be finite".into()));
         }
         if !(0.0..=1.0).contains(&p.flip_ratio) {
-            return Err(bad("physics.flip_ratio", format!("must be in [0, 1], got {}", p.flip_ratio)));
+            return Err(bad(
+                "physics.flip_ratio",
+                format!("must be in [0, 1], got {}", p.flip_ratio),
+            ));
         }
         if ![1, 8, 27, 64].contains(&p.particles_per_cell) {
-            return Err(bad("physics.particles_per_cell", format!("must be 1, 8, 27 or 64, got {}", p.particles_per_cell)));
+            return Err(bad(
+                "physics.particles_per_cell",
+                format!("must be 1, 8, 27 or 64, got {}", p.particles_per_cell),
+            ));
         }
         if !(p.cfl.is_finite() && p.cfl > 0.0 && p.cfl <= 10.0) {
-            return Err(bad("physics.cfl", format!("must be in (0, 10], got {}", p.cfl)));
+            return Err(bad(
+                "physics.cfl",
+                format!("must be in (0, 10], got {}", p.cfl),
+            ));
         }
         if !(p.density_correction.is_finite() && (0.0..=10.0).contains(&p.density_correction)) {
-            return Err(bad("physics.density_correction", format!("must be in [0, 10], got {}", p.density_correction)));
+            return Err(bad(
+                "physics.density_correction",
+                format!("must be in [0, 10], got {}", p.density_correction),
+            ));
         }
         if p.max_substeps == 0 {
             return Err(bad("physics.max_substeps", "must be at least 1".into()));
         }
         let pr = &self.pressure;
         if !(pr.tolerance.is_finite() && pr.tolerance > 0.0 && pr.tolerance < 1.0) {
-            return Err(bad("pressure.tolerance", format!("must be in (0, 1), got {}", pr.tolerance)));
+            return Err(bad(
+                "pressure.tolerance",
+                format!("must be in (0, 1), got {}", pr.tolerance),
+            ));
         }
         if pr.max_iterations == 0 {
             return Err(bad("pressure.max_iterations", "must be at least 1".into()));
         }
         let o = &self.output;
         if !(o.fps.is_finite() && o.fps > 0.0 && o.fps <= 10_000.0) {
-            return Err(bad("output.fps", format!("must be in (0, 10000], got {}", o.fps)));
+            return Err(bad(
+                "output.fps",
+                format!("must be in (0, 10000], got {}", o.fps),
+            ));
         }
         if o.frames == 0 {
             return Err(bad("output.frames", "must be at least 1".into()));
         }
         if o.checkpoints_kept == 0 {
-            return Err(bad("output.checkpoints_kept", "must be at least 1 (use output.checkpoint_every = 0 for no checkpoints)".into()));
+            return Err(bad(
+                "output.checkpoints_kept",
+                "must be at least 1 (use output.checkpoint_every = 0 for no checkpoints)".into(),
+            ));
         }
         for (i, g) in o.gauges.iter().enumerate() {
             let field = format!("output.gauges[{i}]");
             let name_ok = !g.name.is_empty()
                 && !g.name.starts_with('.')
-                && g.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+                && g.name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
             if !name_ok {
-                return Err(bad(&format!("{field}.name"), format!("'{}' must be letters, digits, '-', '_' or '.' (it names a file)", g.name)));
+                return Err(bad(
+                    &format!("{field}.name"),
+                    format!(
+                        "'{}' must be letters, digits, '-', '_' or '.' (it names a file)",
+                        g.name
+                    ),
+                ));
             }
             if o.gauges[..i].iter().any(|h| h.name == g.name) {
-                return Err(bad(&format!("{field}.name"), format!("'{}' is used by an earlier gauge", g.name)));
+                return Err(bad(
+                    &format!("{field}.name"),
+                    format!("'{}' is used by an earlier gauge", g.name),
+                ));
             }
             if !(g.x >= d.min[0] && g.x <= d.max[0] && g.y >= d.min[1] && g.y <= d.max[1]) {
-                return Err(bad(&field, format!("({}, {}) is outside the domain's plan", g.x, g.y)));
+                return Err(bad(
+                    &field,
+                    format!("({}, {}) is outside the domain's plan", g.x, g.y),
+                ));
             }
         }
         let t = self.flood.threshold;
         if !(t.is_finite() && t > 0.0) {
-            return Err(bad("flood.threshold", format!("must be a positive depth in metres, got {t}")));
+            return Err(bad(
+                "flood.threshold",
+                format!("must be a positive depth in metres, got {t}"),
+            ));
         }
         if let Err((field, message)) = self.mesh.check() {
             return Err(bad(&format!("mesh.{field}"), message));
@@ -394,13 +491,23 @@ impl Scene {
     }
 }
 
-fn check_box(b: &Aabb, field: &str, bad: &dyn Fn(&str, String) -> SceneError) -> Result<(), SceneError> {
+fn check_box(
+    b: &Aabb,
+    field: &str,
+    bad: &dyn Fn(&str, String) -> SceneError,
+) -> Result<(), SceneError> {
     if !b.min.iter().chain(b.max.iter()).all(|x| x.is_finite()) {
         return Err(bad(field, "min and max must be finite".into()));
     }
     for a in 0..3 {
         if b.max[a] <= b.min[a] {
-            return Err(bad(&format!("{field}.max"), format!("max[{a}] = {} must be greater than min[{a}] = {}", b.max[a], b.min[a])));
+            return Err(bad(
+                &format!("{field}.max"),
+                format!(
+                    "max[{a}] = {} must be greater than min[{a}] = {}",
+                    b.max[a], b.min[a]
+                ),
+            ));
         }
     }
     Ok(())
@@ -432,28 +539,49 @@ mod tests {
     fn errors_name_the_field() {
         let e = parse(&OK.replace("0.0625", "-1")).unwrap_err().to_string();
         assert!(e.contains("domain.cell_size"), "{e}");
-        let e = parse(&OK.replace("\"fluid\"", "\"fluidd\"")).unwrap_err().to_string();
+        let e = parse(&OK.replace("\"fluid\"", "\"fluidd\""))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("fluidd"), "{e}");
-        let e = parse(&OK.replace("[0.5,1,0.5]", "[3,1,0.5]")).unwrap_err().to_string();
+        let e = parse(&OK.replace("[0.5,1,0.5]", "[3,1,0.5]"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("fluid[0].box"), "{e}");
-        let e = parse(&OK.replace("\"max\":[2,1,1]", "\"max\":[-2,1,1]")).unwrap_err().to_string();
+        let e = parse(&OK.replace("\"max\":[2,1,1]", "\"max\":[-2,1,1]"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("domain.max"), "{e}");
-        let e = parse(r#"{"domain":{"min":[0,0,0],"max":[2,1,1],"cell_size":"x"},"fluid":[]}"#).unwrap_err().to_string();
+        let e = parse(r#"{"domain":{"min":[0,0,0],"max":[2,1,1],"cell_size":"x"},"fluid":[]}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("domain.cell_size"), "{e}");
     }
 
     #[test]
     fn gauges_and_flood_are_checked() {
         let with = |extra: &str| OK.replacen('{', &format!("{{{extra},"), 1);
-        let s = parse(&with(r#""output":{"gauges":[{"name":"bridge","x":1.0,"y":0.5}]},"flood":{"enabled":true}"#)).unwrap();
+        let s = parse(&with(
+            r#""output":{"gauges":[{"name":"bridge","x":1.0,"y":0.5}]},"flood":{"enabled":true}"#,
+        ))
+        .unwrap();
         assert_eq!(s.output.gauges[0].name, "bridge");
         assert!(s.flood.enabled);
         assert_eq!(s.flood.threshold, 0.01);
-        let e = parse(&with(r#""output":{"gauges":[{"name":"../x","x":1.0,"y":0.5}]}"#)).unwrap_err().to_string();
+        let e = parse(&with(
+            r#""output":{"gauges":[{"name":"../x","x":1.0,"y":0.5}]}"#,
+        ))
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("output.gauges[0].name"), "{e}");
-        let e = parse(&with(r#""output":{"gauges":[{"name":"a","x":5.0,"y":0.5}]}"#)).unwrap_err().to_string();
+        let e = parse(&with(
+            r#""output":{"gauges":[{"name":"a","x":5.0,"y":0.5}]}"#,
+        ))
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("output.gauges[0]"), "{e}");
-        let e = parse(&with(r#""flood":{"threshold":0}"#)).unwrap_err().to_string();
+        let e = parse(&with(r#""flood":{"threshold":0}"#))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("flood.threshold"), "{e}");
     }
 }

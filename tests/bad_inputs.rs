@@ -14,16 +14,28 @@ const GOOD: &str = r#"{"domain":{"min":[0,0,0],"max":[1,0.5,0.5],"cell_size":0.0
   "output":{"fps":30,"frames":5,"checkpoint_every":3}}"#;
 
 fn flip(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flip")).args(args).current_dir(cwd).env_remove("FLIP_TEST_KILL_AT").output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_flip"))
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("FLIP_TEST_KILL_AT")
+        .output()
+        .unwrap()
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 /// A scene is GOOD with one substring replaced.
 fn scene_with(from: &str, to: &str) -> String {
-    assert!(GOOD.contains(from), "test table: '{from}' is not in the good scene");
+    assert!(
+        GOOD.contains(from),
+        "test table: '{from}' is not in the good scene"
+    );
     GOOD.replacen(from, to, 1)
 }
 
@@ -38,7 +50,11 @@ fn small_cache(dir: &Path) -> PathBuf {
     let scene = flip::scene::Scene::parse(GOOD, Path::new("s.json")).unwrap();
     let mut w = CacheWriter::create(&out, &scene, false).unwrap();
     for n in 1..=2 {
-        let f = PointFrame { positions: vec![[0.1, 0.1, 0.1]], velocities: vec![[0.0; 3]], ids: vec![0] };
+        let f = PointFrame {
+            positions: vec![[0.1, 0.1, 0.1]],
+            velocities: vec![[0.0; 3]],
+            ids: vec![0],
+        };
         w.write_frame(entry(n, &f), &f).unwrap();
     }
     out
@@ -77,15 +93,34 @@ struct Case {
 }
 
 fn case(name: &'static str, scene: String, args: &[&'static str], needle: &'static str) -> Case {
-    Case { name, files: vec![("s.json", scene.into_bytes())], cache: false, tamper: |_| {}, args: args.to_vec(), needle }
+    Case {
+        name,
+        files: vec![("s.json", scene.into_bytes())],
+        cache: false,
+        tamper: |_| {},
+        args: args.to_vec(),
+        needle,
+    }
 }
 
 fn bake_scene(name: &'static str, scene: String, needle: &'static str) -> Case {
     case(name, scene, &["bake", "s.json", "-o", "out", "-q"], needle)
 }
 
-fn reader(name: &'static str, args: &[&'static str], tamper: fn(&Path), needle: &'static str) -> Case {
-    Case { name, files: vec![], cache: true, tamper, args: args.to_vec(), needle }
+fn reader(
+    name: &'static str,
+    args: &[&'static str],
+    tamper: fn(&Path),
+    needle: &'static str,
+) -> Case {
+    Case {
+        name,
+        files: vec![],
+        cache: true,
+        tamper,
+        args: args.to_vec(),
+        needle,
+    }
 }
 
 /// A binary STL of `tris` (normal left zero).
@@ -126,40 +161,156 @@ fn stl_case(name: &'static str, bytes: Option<Vec<u8>>, needle: &'static str) ->
     if let Some(b) = bytes {
         files.push(("a.stl", b));
     }
-    Case { name, files, cache: false, tamper: |_| {}, args: vec!["bake", "s.json", "-o", "out", "-q"], needle }
+    Case {
+        name,
+        files,
+        cache: false,
+        tamper: |_| {},
+        args: vec!["bake", "s.json", "-o", "out", "-q"],
+        needle,
+    }
 }
 
 fn table() -> Vec<Case> {
     let g = || GOOD.to_string();
     vec![
         // Scene files.
-        case("scene file missing", g(), &["bake", "nope.json", "-o", "out"], "cannot read scene file"),
+        case(
+            "scene file missing",
+            g(),
+            &["bake", "nope.json", "-o", "out"],
+            "cannot read scene file",
+        ),
         bake_scene("not JSON", "{domain: oops".into(), "key must be a string"),
         bake_scene("empty file", String::new(), "EOF"),
         bake_scene("unknown field", scene_plus(r#""fluidd":[]"#), "fluidd"),
-        bake_scene("negative cell size", scene_with("0.0625", "-1"), "domain.cell_size"),
-        bake_scene("cell size not dividing the domain", scene_with("0.0625", "0.07"), "whole number of cells"),
-        bake_scene("cell size of the wrong type", scene_with("0.0625", "\"fine\""), "domain.cell_size"),
-        bake_scene("cell size out of f64 range", scene_with("0.0625", "1e400"), "domain.cell_size"),
-        bake_scene("domain inverted", scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[-1,0.5,0.5]"#), "domain.max"),
-        bake_scene("domain of two numbers", scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[1,0.5]"#), "domain.max"),
-        bake_scene("too many cells", scene_with("0.0625", "0.0009765625"), "512^3"),
-        bake_scene("fluid outside the domain", scene_with("[0.375,0.5,0.3125]", "[3,0.5,0.3125]"), "fluid[0].box"),
-        bake_scene("no fluid", scene_with(r#"[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}]"#, "[]"), "at least one fluid block"),
-        bake_scene("obstacle with box and stl", scene_plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#), "exactly one"),
-        bake_scene("stl obstacle with zero scale", scene_plus(r#""obstacles":[{"stl":"a.stl","scale":0}]"#), "obstacles[0].scale"),
-        bake_scene("particles per cell not a cube", scene_plus(r#""physics":{"particles_per_cell":5}"#), "physics.particles_per_cell"),
-        bake_scene("flip ratio above 1", scene_plus(r#""physics":{"flip_ratio":2}"#), "physics.flip_ratio"),
-        bake_scene("cfl zero", scene_plus(r#""physics":{"cfl":0}"#), "physics.cfl"),
-        bake_scene("max substeps zero", scene_plus(r#""physics":{"max_substeps":0}"#), "physics.max_substeps"),
-        bake_scene("negative substeps", scene_plus(r#""physics":{"max_substeps":-3}"#), "physics.max_substeps"),
-        bake_scene("unknown solver", scene_with(r#""tolerance":1e-4"#, r#""solver":"magic","tolerance":1e-4"#), "pressure.solver"),
-        bake_scene("tolerance zero", scene_with("1e-4", "0"), "pressure.tolerance"),
-        bake_scene("fps zero", scene_with(r#""fps":30"#, r#""fps":0"#), "output.fps"),
-        bake_scene("zero frames", scene_with(r#""frames":5"#, r#""frames":0"#), "output.frames"),
-        bake_scene("no checkpoints kept", scene_with(r#""checkpoint_every":3"#, r#""checkpoint_every":3,"checkpoints_kept":0"#), "output.checkpoints_kept"),
-        bake_scene("gauge name with a slash", scene_with(r#""fps":30"#, r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#), "output.gauges[0].name"),
-        bake_scene("future version", scene_plus(r#""version":2"#), "unsupported version"),
+        bake_scene(
+            "negative cell size",
+            scene_with("0.0625", "-1"),
+            "domain.cell_size",
+        ),
+        bake_scene(
+            "cell size not dividing the domain",
+            scene_with("0.0625", "0.07"),
+            "whole number of cells",
+        ),
+        bake_scene(
+            "cell size of the wrong type",
+            scene_with("0.0625", "\"fine\""),
+            "domain.cell_size",
+        ),
+        bake_scene(
+            "cell size out of f64 range",
+            scene_with("0.0625", "1e400"),
+            "domain.cell_size",
+        ),
+        bake_scene(
+            "domain inverted",
+            scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[-1,0.5,0.5]"#),
+            "domain.max",
+        ),
+        bake_scene(
+            "domain of two numbers",
+            scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[1,0.5]"#),
+            "domain.max",
+        ),
+        bake_scene(
+            "too many cells",
+            scene_with("0.0625", "0.0009765625"),
+            "512^3",
+        ),
+        bake_scene(
+            "fluid outside the domain",
+            scene_with("[0.375,0.5,0.3125]", "[3,0.5,0.3125]"),
+            "fluid[0].box",
+        ),
+        bake_scene(
+            "no fluid",
+            scene_with(
+                r#"[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}]"#,
+                "[]",
+            ),
+            "at least one fluid block",
+        ),
+        bake_scene(
+            "obstacle with box and stl",
+            scene_plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#),
+            "exactly one",
+        ),
+        bake_scene(
+            "stl obstacle with zero scale",
+            scene_plus(r#""obstacles":[{"stl":"a.stl","scale":0}]"#),
+            "obstacles[0].scale",
+        ),
+        bake_scene(
+            "particles per cell not a cube",
+            scene_plus(r#""physics":{"particles_per_cell":5}"#),
+            "physics.particles_per_cell",
+        ),
+        bake_scene(
+            "flip ratio above 1",
+            scene_plus(r#""physics":{"flip_ratio":2}"#),
+            "physics.flip_ratio",
+        ),
+        bake_scene(
+            "cfl zero",
+            scene_plus(r#""physics":{"cfl":0}"#),
+            "physics.cfl",
+        ),
+        bake_scene(
+            "max substeps zero",
+            scene_plus(r#""physics":{"max_substeps":0}"#),
+            "physics.max_substeps",
+        ),
+        bake_scene(
+            "negative substeps",
+            scene_plus(r#""physics":{"max_substeps":-3}"#),
+            "physics.max_substeps",
+        ),
+        bake_scene(
+            "unknown solver",
+            scene_with(
+                r#""tolerance":1e-4"#,
+                r#""solver":"magic","tolerance":1e-4"#,
+            ),
+            "pressure.solver",
+        ),
+        bake_scene(
+            "tolerance zero",
+            scene_with("1e-4", "0"),
+            "pressure.tolerance",
+        ),
+        bake_scene(
+            "fps zero",
+            scene_with(r#""fps":30"#, r#""fps":0"#),
+            "output.fps",
+        ),
+        bake_scene(
+            "zero frames",
+            scene_with(r#""frames":5"#, r#""frames":0"#),
+            "output.frames",
+        ),
+        bake_scene(
+            "no checkpoints kept",
+            scene_with(
+                r#""checkpoint_every":3"#,
+                r#""checkpoint_every":3,"checkpoints_kept":0"#,
+            ),
+            "output.checkpoints_kept",
+        ),
+        bake_scene(
+            "gauge name with a slash",
+            scene_with(
+                r#""fps":30"#,
+                r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#,
+            ),
+            "output.gauges[0].name",
+        ),
+        bake_scene(
+            "future version",
+            scene_plus(r#""version":2"#),
+            "unsupported version",
+        ),
         // STL obstacles (the file named in every message).
         stl_case("STL file missing", None, "a.stl"),
         stl_case("STL file empty", Some(Vec::new()), "a.stl"),
@@ -168,14 +319,37 @@ fn table() -> Vec<Case> {
         stl_case("STL with zero triangles", Some(stl_bytes(&[])), "a.stl"),
         // Command lines.
         case("bake without an output", g(), &["bake", "s.json"], "--out"),
-        case("zero frames on the command line", g(), &["bake", "s.json", "-o", "out", "--frames", "0"], "--frames"),
-        case("frames not a number", g(), &["bake", "s.json", "-o", "out", "--frames", "ten"], "invalid value"),
-        case("unknown option", g(), &["bake", "s.json", "-o", "out", "--bogus"], "--bogus"),
-        case("unknown subcommand", g(), &["bakee"], "unrecognized subcommand"),
+        case(
+            "zero frames on the command line",
+            g(),
+            &["bake", "s.json", "-o", "out", "--frames", "0"],
+            "--frames",
+        ),
+        case(
+            "frames not a number",
+            g(),
+            &["bake", "s.json", "-o", "out", "--frames", "ten"],
+            "invalid value",
+        ),
+        case(
+            "unknown option",
+            g(),
+            &["bake", "s.json", "-o", "out", "--bogus"],
+            "--bogus",
+        ),
+        case(
+            "unknown subcommand",
+            g(),
+            &["bakee"],
+            "unrecognized subcommand",
+        ),
         // Output folders.
         Case {
             name: "output path is a file",
-            files: vec![("s.json", g().into_bytes()), ("out", b"not a folder".to_vec())],
+            files: vec![
+                ("s.json", g().into_bytes()),
+                ("out", b"not a folder".to_vec()),
+            ],
             cache: false,
             tamper: |_| {},
             args: vec!["bake", "s.json", "-o", "out", "-q"],
@@ -183,21 +357,38 @@ fn table() -> Vec<Case> {
         },
         Case {
             name: "output folder holds other files",
-            files: vec![("s.json", g().into_bytes()), ("out/thesis.txt", b"precious".to_vec())],
+            files: vec![
+                ("s.json", g().into_bytes()),
+                ("out/thesis.txt", b"precious".to_vec()),
+            ],
             cache: false,
             tamper: |_| {},
             args: vec!["bake", "s.json", "-o", "out", "-q"],
             needle: "--force",
         },
         // Caches read back.
-        reader("inspect a folder with no cache", &["inspect", "nothing"], |_| {}, "cache.json"),
-        reader("inspect a garbled manifest", &["inspect", "cache"], |d| std::fs::write(d.join("cache/cache.json"), "{\"format\":").unwrap(), "not a valid manifest"),
+        reader(
+            "inspect a folder with no cache",
+            &["inspect", "nothing"],
+            |_| {},
+            "cache.json",
+        ),
+        reader(
+            "inspect a garbled manifest",
+            &["inspect", "cache"],
+            |d| std::fs::write(d.join("cache/cache.json"), "{\"format\":").unwrap(),
+            "not a valid manifest",
+        ),
         reader(
             "inspect a manifest of another format version",
             &["inspect", "cache"],
             |d| {
                 let p = d.join("cache/cache.json");
-                let t = std::fs::read_to_string(&p).unwrap().replacen("\"version\": 1", "\"version\": 9", 1);
+                let t = std::fs::read_to_string(&p).unwrap().replacen(
+                    "\"version\": 1",
+                    "\"version\": 9",
+                    1,
+                );
                 std::fs::write(p, t).unwrap()
             },
             "version 9",
@@ -218,14 +409,33 @@ fn table() -> Vec<Case> {
             |d| {
                 let p = d.join("cache/points/frame_000001.ply");
                 let b = std::fs::read(&p).unwrap();
-                let t = String::from_utf8_lossy(&b).replacen("element vertex 1\n", "element vertex 4000000000\n", 1);
+                let t = String::from_utf8_lossy(&b).replacen(
+                    "element vertex 1\n",
+                    "element vertex 4000000000\n",
+                    1,
+                );
                 std::fs::write(&p, t.as_bytes()).unwrap()
             },
             "4000000000",
         ),
-        reader("inspect a frame that is not PLY", &["inspect", "cache"], |d| std::fs::write(d.join("cache/points/frame_000001.ply"), b"hello").unwrap(), "not a PLY file"),
-        reader("inspect a frame that was deleted", &["inspect", "cache"], |d| std::fs::remove_file(d.join("cache/points/frame_000002.ply")).unwrap(), "frame_000002.ply"),
-        reader("floodmap of a folder with no cache", &["floodmap", "nothing"], |_| {}, "cache.json"),
+        reader(
+            "inspect a frame that is not PLY",
+            &["inspect", "cache"],
+            |d| std::fs::write(d.join("cache/points/frame_000001.ply"), b"hello").unwrap(),
+            "not a PLY file",
+        ),
+        reader(
+            "inspect a frame that was deleted",
+            &["inspect", "cache"],
+            |d| std::fs::remove_file(d.join("cache/points/frame_000002.ply")).unwrap(),
+            "frame_000002.ply",
+        ),
+        reader(
+            "floodmap of a folder with no cache",
+            &["floodmap", "nothing"],
+            |_| {},
+            "cache.json",
+        ),
     ]
 }
 
@@ -254,21 +464,38 @@ fn every_bad_input_fails_cleanly_naming_its_cause() {
         } else if msg.contains("panicked") {
             failures.push(format!("{}: panicked\n{msg}", c.name));
         } else if !msg.to_lowercase().contains(&c.needle.to_lowercase()) {
-            failures.push(format!("{}: message does not name '{}'\n{msg}", c.name, c.needle));
+            failures.push(format!(
+                "{}: message does not name '{}'\n{msg}",
+                c.name, c.needle
+            ));
         }
     }
-    assert!(failures.is_empty(), "{} of {} cases failed:\n\n{}", failures.len(), cases.len(), failures.join("\n\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n\n")
+    );
 }
 
 fn listed(out: &Path) -> Vec<u32> {
-    Cache::open(out).unwrap().manifest.frames.iter().map(|f| f.frame).collect()
+    Cache::open(out)
+        .unwrap()
+        .manifest
+        .frames
+        .iter()
+        .map(|f| f.frame)
+        .collect()
 }
 
 /// Every listed frame reads back with the count the manifest gives.
 fn assert_listed_frames_valid(out: &Path) {
     let c = Cache::open(out).unwrap();
     for f in &c.manifest.frames {
-        let p = c.points(f.frame).unwrap_or_else(|e| panic!("frame {} unreadable: {e}", f.frame));
+        let p = c
+            .points(f.frame)
+            .unwrap_or_else(|e| panic!("frame {} unreadable: {e}", f.frame));
         assert_eq!(p.len() as u64, f.count);
         assert!(p.positions.iter().flatten().all(|x| x.is_finite()));
     }
@@ -277,12 +504,24 @@ fn assert_listed_frames_valid(out: &Path) {
 #[test]
 fn blow_up_names_frame_time_and_cause_and_keeps_finished_frames() {
     let t = tempfile::tempdir().unwrap();
-    let s = scene_with(r#""max":[0.375,0.5,0.3125]}}"#, r#""max":[0.375,0.5,0.3125]},"velocity":[200,0,0]}"#);
-    std::fs::write(t.path().join("s.json"), scene_plus_into(&s, r#""physics":{"max_substeps":2}"#)).unwrap();
+    let s = scene_with(
+        r#""max":[0.375,0.5,0.3125]}}"#,
+        r#""max":[0.375,0.5,0.3125]},"velocity":[200,0,0]}"#,
+    );
+    std::fs::write(
+        t.path().join("s.json"),
+        scene_plus_into(&s, r#""physics":{"max_substeps":2}"#),
+    )
+    .unwrap();
     let o = flip(&["bake", "s.json", "-o", "out", "-q"], t.path());
     let msg = text(&o);
     assert_eq!(o.status.code(), Some(1), "{msg}");
-    assert!(msg.contains("blew up at frame 2") && msg.contains("t = 0.0000 s") && msg.contains("CFL explosion"), "{msg}");
+    assert!(
+        msg.contains("blew up at frame 2")
+            && msg.contains("t = 0.0000 s")
+            && msg.contains("CFL explosion"),
+        "{msg}"
+    );
     assert!(!msg.contains("panicked"), "{msg}");
     let out = t.path().join("out");
     assert_eq!(listed(&out), vec![1]);
@@ -300,12 +539,20 @@ fn a_write_that_fails_mid_bake_keeps_earlier_frames() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("s.json"), GOOD).unwrap();
     let out = t.path().join("out");
-    assert!(flip(&["bake", "s.json", "-o", "out", "-q", "--frames", "2"], t.path()).status.success());
+    assert!(flip(
+        &["bake", "s.json", "-o", "out", "-q", "--frames", "2"],
+        t.path()
+    )
+    .status
+    .success());
     std::fs::write(out.join("checkpoints"), b"in the way").unwrap();
     let o = flip(&["bake", "s.json", "-o", "out", "-q"], t.path());
     let msg = text(&o);
     assert_eq!(o.status.code(), Some(1), "{msg}");
-    assert!(msg.contains("checkpoints") && !msg.contains("panicked"), "{msg}");
+    assert!(
+        msg.contains("checkpoints") && !msg.contains("panicked"),
+        "{msg}"
+    );
     assert_eq!(listed(&out), vec![1, 2, 3]);
     assert_listed_frames_valid(&out);
 }
@@ -336,7 +583,10 @@ fn read_only_output_folder_keeps_earlier_frames() {
         let o = flip(&["bake", "s.json", "-o", "out", "-q", "--resume"], t.path());
         let msg = text(&o);
         assert_eq!(o.status.code(), Some(1), "{msg}");
-        assert!(msg.contains("ermission denied") && !msg.contains("panicked"), "{msg}");
+        assert!(
+            msg.contains("ermission denied") && !msg.contains("panicked"),
+            "{msg}"
+        );
         assert_eq!(listed(&out), vec![1, 2, 3, 4]);
         assert_listed_frames_valid(&out);
     }
@@ -356,11 +606,18 @@ fn disk_full_fails_the_frame_and_keeps_the_ones_before() {
     let out = t.path().join("cache");
     let scene = flip::scene::Scene::parse(GOOD, Path::new("s.json")).unwrap();
     let mut w = CacheWriter::create(&out, &scene, false).unwrap();
-    let f = PointFrame { positions: vec![[0.1, 0.1, 0.1]], velocities: vec![[0.0; 3]], ids: vec![0] };
+    let f = PointFrame {
+        positions: vec![[0.1, 0.1, 0.1]],
+        velocities: vec![[0.0; 3]],
+        ids: vec![0],
+    };
     w.write_frame(entry(1, &f), &f).unwrap();
     std::os::unix::fs::symlink("/dev/full", out.join("points/.frame_000002.ply.tmp")).unwrap();
     let e = w.write_frame(entry(2, &f), &f).unwrap_err().to_string();
-    assert!(e.contains("No space left") && e.contains("frame_000002.ply"), "{e}");
+    assert!(
+        e.contains("No space left") && e.contains("frame_000002.ply"),
+        "{e}"
+    );
     assert_eq!(listed(&out), vec![1]);
     assert_listed_frames_valid(&out);
     assert!(!out.join("points/frame_000002.ply").exists());
@@ -376,19 +633,33 @@ fn scene_too_large_for_the_gpu_is_refused_before_allocating() {
     let o = flip(&["bake", "s.json", "-o", "out"], t.path());
     let msg = text(&o);
     assert_eq!(o.status.code(), Some(1), "{msg}");
-    assert!(msg.contains("does not fit the GPU") && msg.contains("MiB") && msg.contains("domain.cell_size = "), "{msg}");
-    assert!(!t.path().join("out").exists(), "the cache folder was created before the refusal");
+    assert!(
+        msg.contains("does not fit the GPU")
+            && msg.contains("MiB")
+            && msg.contains("domain.cell_size = "),
+        "{msg}"
+    );
+    assert!(
+        !t.path().join("out").exists(),
+        "the cache folder was created before the refusal"
+    );
 }
 
 #[test]
 fn stats_prints_the_memory_estimate() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("s.json"), GOOD).unwrap();
-    let o = flip(&["bake", "s.json", "-o", "out", "--stats", "--frames", "1"], t.path());
+    let o = flip(
+        &["bake", "s.json", "-o", "out", "--stats", "--frames", "1"],
+        t.path(),
+    );
     let msg = text(&o);
     assert!(o.status.success(), "{msg}");
     // 6 x 8 x 5 cells of 8 particles; 16 x 8 x 8 cells.
-    assert!(msg.contains("GPU memory estimate") && msg.contains("1920 particles and 1024 cells"), "{msg}");
+    assert!(
+        msg.contains("GPU memory estimate") && msg.contains("1920 particles and 1024 cells"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -396,7 +667,13 @@ fn fuzz_seeds_are_read_as_the_fuzz_targets_expect() {
     // The seeds start scripts/fuzz.sh's corpora: each must be a valid input,
     // or the fuzzer starts from nothing useful.
     let seeds = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
-    let files = |t: &str| -> Vec<PathBuf> { std::fs::read_dir(seeds.join(t)).unwrap().flatten().map(|e| e.path()).collect() };
+    let files = |t: &str| -> Vec<PathBuf> {
+        std::fs::read_dir(seeds.join(t))
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .collect()
+    };
     for p in files("scene") {
         let text = std::fs::read_to_string(&p).unwrap();
         let s = flip::scene::Scene::parse(&text, &p).unwrap();
@@ -406,7 +683,10 @@ fn fuzz_seeds_are_read_as_the_fuzz_targets_expect() {
         assert!(!flip::cache::ply::read_points(&p).unwrap().is_empty());
     }
     for p in files("ply_mesh") {
-        assert!(!flip::cache::ply::read_mesh(&p).unwrap().triangles.is_empty());
+        assert!(!flip::cache::ply::read_mesh(&p)
+            .unwrap()
+            .triangles
+            .is_empty());
     }
     for p in files("checkpoint") {
         let b = std::fs::read(&p).unwrap();

@@ -16,8 +16,18 @@ fn bake_to(json: &str, dir: &Path) -> Cache {
     let scene = Scene::parse(json, Path::new("t.json")).unwrap();
     scene.validate(Path::new("t.json")).unwrap();
     let solids = collision::build(&scene, Path::new(".")).unwrap();
-    let prep = Prepared { scene, scene_dir: ".".into(), solids };
-    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true, profile: false, resume: None };
+    let prep = Prepared {
+        scene,
+        scene_dir: ".".into(),
+        solids,
+    };
+    let opts = BakeOptions {
+        out: dir.to_owned(),
+        frames: None,
+        force: true,
+        profile: false,
+        resume: None,
+    };
     bake::bake(&gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
     Cache::open(dir).unwrap()
 }
@@ -42,22 +52,36 @@ fn tank_at_rest_maps_its_depth_and_gauge_reads_it() {
         for i in 0..16 {
             let d = depth.at(i, j).unwrap();
             if i < 8 {
-                assert!((d - 0.25).abs() < 1e-4, "column ({i},{j}) under the water: depth {d}");
+                assert!(
+                    (d - 0.25).abs() < 1e-4,
+                    "column ({i},{j}) under the water: depth {d}"
+                );
                 assert_eq!(arrival.at(i, j).unwrap(), 0.0, "column ({i},{j}): arrival");
             } else {
                 // Under the dry shelf of the obstacle (ground at 0.375 m).
                 assert_eq!(d, 0.0, "dry column ({i},{j}) has depth {d}");
-                assert_eq!(arrival.at(i, j).unwrap(), arrival.nodata, "dry column ({i},{j}) has an arrival time");
+                assert_eq!(
+                    arrival.at(i, j).unwrap(),
+                    arrival.nodata,
+                    "dry column ({i},{j}) has an arrival time"
+                );
             }
         }
     }
     let csv = std::fs::read_to_string(dir.path().join("flood/gauges/inside.csv")).unwrap();
     let first = csv.lines().nth(1).unwrap();
-    let cols: Vec<f64> = first.split(',').map(|x| x.trim().parse().unwrap()).collect();
+    let cols: Vec<f64> = first
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect();
     assert_eq!(cols[0], 0.0, "first gauge sample is at t = 0: {first}");
     assert!((cols[1] - 0.25).abs() < h, "gauge depth at t=0: {first}");
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("cache.json")).unwrap()).unwrap();
-    assert!(m.get("flood").is_some(), "flood products are listed in cache.json");
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("cache.json")).unwrap()).unwrap();
+    assert!(
+        m.get("flood").is_some(),
+        "flood products are listed in cache.json"
+    );
     assert_eq!(m["complete"], true);
 }
 
@@ -85,7 +109,10 @@ fn dam_break_arrival_grows_with_distance_and_never_beats_ritter() {
         let x_near = i as f64 * cell;
         if x_near > x0 {
             let ritter_t = (x_near - x0) / (2.0 * (G * h0).sqrt());
-            assert!(t + 1e-9 >= ritter_t, "column {i}: wet at {t} s, before Ritter's front ({ritter_t} s)");
+            assert!(
+                t + 1e-9 >= ritter_t,
+                "column {i}: wet at {t} s, before Ritter's front ({ritter_t} s)"
+            );
         }
         times.push((i, t));
     }
@@ -94,7 +121,10 @@ fn dam_break_arrival_grows_with_distance_and_never_beats_ritter() {
     for &(i, ti) in &times {
         for &(k, tk) in &times {
             if k >= i + 4 {
-                assert!(tk + 1e-9 >= ti, "column {k} wet at {tk} s, before column {i} ({ti} s)");
+                assert!(
+                    tk + 1e-9 >= ti,
+                    "column {k} wet at {tk} s, before column {i} ({ti} s)"
+                );
             }
         }
     }
@@ -119,8 +149,18 @@ fn gpu_columns_match_the_cpu_definition() {
         let c = world.columns.clone().unwrap();
         let (depth, speed) = flip::flood::columns_from_points(&before, &solids.grid, 8);
         for k in 0..depth.len() {
-            assert!((c.depth[k] - depth[k]).abs() < 1e-5, "column {k}: depth {} vs {}", c.depth[k], depth[k]);
-            assert!((c.speed[k] - speed[k]).abs() < 2e-3, "column {k}: speed {} vs {}", c.speed[k], speed[k]);
+            assert!(
+                (c.depth[k] - depth[k]).abs() < 1e-5,
+                "column {k}: depth {} vs {}",
+                c.depth[k],
+                depth[k]
+            );
+            assert!(
+                (c.speed[k] - speed[k]).abs() < 2e-3,
+                "column {k}: speed {} vs {}",
+                c.speed[k],
+                speed[k]
+            );
         }
     }
 }
@@ -137,25 +177,54 @@ fn meshes_written_during_a_bake_equal_flip_mesh_and_are_clean() {
     );
     let mut during = Vec::new();
     for e in &cache.manifest.frames {
-        let m = cache.mesh(e.frame).unwrap().expect("every frame has a mesh");
+        let m = cache
+            .mesh(e.frame)
+            .unwrap()
+            .expect("every frame has a mesh");
         assert_eq!(Some(m.triangles.len() as u64), e.triangles);
         assert!(!m.triangles.is_empty(), "frame {}: empty mesh", e.frame);
         for t in &m.triangles {
             let p = t.map(|i| m.positions[i as usize].map(|x| x as f64));
             let a = [0, 1, 2].map(|k| p[1][k] - p[0][k]);
             let b = [0, 1, 2].map(|k| p[2][k] - p[0][k]);
-            let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-            assert!(cross.iter().map(|x| x * x).sum::<f64>() > 0.0, "frame {}: degenerate triangle", e.frame);
+            let cross = [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ];
+            assert!(
+                cross.iter().map(|x| x * x).sum::<f64>() > 0.0,
+                "frame {}: degenerate triangle",
+                e.frame
+            );
         }
-        assert!(m.positions.iter().chain(&m.normals).chain(&m.velocities).flatten().all(|x| x.is_finite()));
+        assert!(m
+            .positions
+            .iter()
+            .chain(&m.normals)
+            .chain(&m.velocities)
+            .flatten()
+            .all(|x| x.is_finite()));
         during.push(std::fs::read(dir.path().join(e.mesh.as_ref().unwrap())).unwrap());
     }
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flip")).arg("mesh").arg(dir.path()).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flip"))
+        .arg("mesh")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let cache = Cache::open(dir.path()).unwrap();
     for (e, before) in cache.manifest.frames.iter().zip(&during) {
         let after = std::fs::read(dir.path().join(e.mesh.as_ref().unwrap())).unwrap();
-        assert!(&after == before, "frame {}: flip mesh differs from the bake's mesh", e.frame);
+        assert!(
+            &after == before,
+            "frame {}: flip mesh differs from the bake's mesh",
+            e.frame
+        );
     }
 }
 
@@ -174,7 +243,11 @@ fn a_resumed_bake_writes_the_same_flood_products() {
     .unwrap();
     let bake = |out: &Path, extra: &[&str], kill: Option<&str>| {
         let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_flip"));
-        c.args(["bake", "-q"]).arg(&scene).arg("-o").arg(out).args(extra);
+        c.args(["bake", "-q"])
+            .arg(&scene)
+            .arg("-o")
+            .arg(out)
+            .args(extra);
         if let Some(k) = kill {
             c.env("FLIP_TEST_KILL_AT", k);
         }
@@ -182,11 +255,27 @@ fn a_resumed_bake_writes_the_same_flood_products() {
     };
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     assert!(bake(&a, &[], None).status.success());
-    assert!(!bake(&b, &[], Some("after:5")).status.success(), "the kill hook did not fire");
+    assert!(
+        !bake(&b, &[], Some("after:5")).status.success(),
+        "the kill hook did not fire"
+    );
     let out = bake(&b, &["--resume"], None);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["flood/max_depth.asc", "flood/arrival_time.asc", "flood/time_wet.asc", "flood/max_hazard.asc", "flood/gauges/g.csv"] {
-        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "flood/max_depth.asc",
+        "flood/arrival_time.asc",
+        "flood/time_wet.asc",
+        "flood/max_hazard.asc",
+        "flood/gauges/g.csv",
+    ] {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
         assert!(x == y, "{f} differs after --resume");
     }
 }

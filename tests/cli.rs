@@ -16,29 +16,77 @@ const GOOD: &str = r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.25], "cel
 fn bake_scene(text: &str, dir: &Path) -> std::process::Output {
     let scene = dir.join("scene.json");
     std::fs::write(&scene, text).unwrap();
-    flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(dir.join("out")).output().unwrap()
+    flip()
+        .args(["bake", "-q"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap()
 }
 
 #[test]
 fn bad_scenes_name_the_field_and_never_panic() {
     let cases: &[(&str, String, &str)] = &[
-        ("malformed JSON", GOOD.replace("\"fluid\":", "\"fluid\" "), "line"),
-        ("unknown field", GOOD.replace("\"cell_size\"", "\"cellsize\""), "cellsize"),
-        ("negative cell size", GOOD.replace("0.0625", "-0.0625"), "domain.cell_size"),
-        ("zero cell size", GOOD.replace("0.0625", "0"), "domain.cell_size"),
-        ("fluid outside the domain", GOOD.replace("[0.125,0.25,0.125]", "[0.125,0.25,0.75]"), "fluid[0].box"),
-        ("min > max", GOOD.replace("\"max\": [0.5,0.25,0.25]", "\"max\": [-0.5,0.25,0.25]"), "domain.max"),
-        ("wrong type", GOOD.replace("\"frames\": 2", "\"frames\": \"two\""), "output.frames"),
-        ("missing domain", GOOD.replace("\"domain\"", "\"domian\""), "domian"),
-        ("flip ratio out of range", GOOD.replace("\"output\"", "\"physics\": {\"flip_ratio\": 2}, \"output\""), "physics.flip_ratio"),
+        (
+            "malformed JSON",
+            GOOD.replace("\"fluid\":", "\"fluid\" "),
+            "line",
+        ),
+        (
+            "unknown field",
+            GOOD.replace("\"cell_size\"", "\"cellsize\""),
+            "cellsize",
+        ),
+        (
+            "negative cell size",
+            GOOD.replace("0.0625", "-0.0625"),
+            "domain.cell_size",
+        ),
+        (
+            "zero cell size",
+            GOOD.replace("0.0625", "0"),
+            "domain.cell_size",
+        ),
+        (
+            "fluid outside the domain",
+            GOOD.replace("[0.125,0.25,0.125]", "[0.125,0.25,0.75]"),
+            "fluid[0].box",
+        ),
+        (
+            "min > max",
+            GOOD.replace("\"max\": [0.5,0.25,0.25]", "\"max\": [-0.5,0.25,0.25]"),
+            "domain.max",
+        ),
+        (
+            "wrong type",
+            GOOD.replace("\"frames\": 2", "\"frames\": \"two\""),
+            "output.frames",
+        ),
+        (
+            "missing domain",
+            GOOD.replace("\"domain\"", "\"domian\""),
+            "domian",
+        ),
+        (
+            "flip ratio out of range",
+            GOOD.replace("\"output\"", "\"physics\": {\"flip_ratio\": 2}, \"output\""),
+            "physics.flip_ratio",
+        ),
     ];
     for (what, text, needle) in cases {
         let dir = tempfile::tempdir().unwrap();
         let out = bake_scene(text, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{what}: exit 0");
-        assert!(err.contains(needle), "{what}: message does not name {needle}: {err}");
-        assert!(err.contains("scene.json"), "{what}: message does not name the file: {err}");
+        assert!(
+            err.contains(needle),
+            "{what}: message does not name {needle}: {err}"
+        );
+        assert!(
+            err.contains("scene.json"),
+            "{what}: message does not name the file: {err}"
+        );
         assert!(!err.contains("panicked"), "{what}: panic: {err}");
         assert!(!dir.path().join("out").exists(), "{what}: wrote output");
     }
@@ -46,7 +94,10 @@ fn bad_scenes_name_the_field_and_never_panic() {
 
 #[test]
 fn missing_scene_file_is_named() {
-    let out = flip().args(["bake", "/nonexistent/scene.json", "-o", "/tmp/never"]).output().unwrap();
+    let out = flip()
+        .args(["bake", "/nonexistent/scene.json", "-o", "/tmp/never"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("/nonexistent/scene.json"), "{err}");
@@ -62,13 +113,26 @@ fn a_non_empty_folder_that_is_not_a_cache_is_refused_without_force() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("--force"), "{err}");
-    assert_eq!(std::fs::read_to_string(out_dir.join("thesis.txt")).unwrap(), "precious");
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("thesis.txt")).unwrap(),
+        "precious"
+    );
     // A cache folder is rebaked in place without --force.
     let scene = dir.path().join("scene.json");
     let cache = dir.path().join("cache");
     for _ in 0..2 {
-        let out = flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(&cache).output().unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = flip()
+            .args(["bake", "-q"])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&cache)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     assert!(cache.join("points/frame_000002.ply").exists());
 }
@@ -94,14 +158,23 @@ fn ctrl_c_stops_after_the_current_frame_with_a_valid_cache() {
     let scene = dir.path().join("scene.json");
     std::fs::write(&scene, GOOD.replace("\"frames\": 2", "\"frames\": 100000")).unwrap();
     let cache = dir.path().join("cache");
-    let mut child = flip().args(["bake", "-q"]).arg(&scene).arg("-o").arg(&cache).spawn().unwrap();
+    let mut child = flip()
+        .args(["bake", "-q"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&cache)
+        .spawn()
+        .unwrap();
     let third = cache.join("points/frame_000003.ply");
     let t0 = std::time::Instant::now();
     while !third.exists() && t0.elapsed().as_secs() < 120 {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     assert!(third.exists(), "the bake never reached frame 3");
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     let status = child.wait().unwrap();
     assert!(!status.success(), "an interrupted bake must not exit 0");
     let c = flip::cache::Cache::open(&cache).unwrap();

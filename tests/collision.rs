@@ -13,7 +13,11 @@ const R: f64 = 0.5; // 32 cells across
 
 /// A 40^3 grid around a sphere of radius R centred on `c`.
 fn sphere_grid() -> Grid {
-    Grid { origin: [-0.625; 3], cell_size: H, dims: [40; 3] }
+    Grid {
+        origin: [-0.625; 3],
+        cell_size: H,
+        dims: [40; 3],
+    }
 }
 
 fn solid_volume(solid: &[u8]) -> f64 {
@@ -38,7 +42,8 @@ fn solid_sphere_volume_within_3_percent() {
         for j in 0..40 {
             for i in 0..40 {
                 let p = g.center(i, j, k);
-                let r = ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2)).sqrt();
+                let r =
+                    ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2)).sqrt();
                 let s = v.solid[g.index(i, j, k)];
                 if r < R - H {
                     assert_eq!(s, 1, "empty cell inside at {p:?}");
@@ -65,7 +70,12 @@ fn sphere_with_holes_and_duplicates_still_fills() {
     let holed = voxelize(&g, &tris, Fill::Solid);
     let ratio = solid_volume(&holed.solid) / sphere_volume();
     assert!((ratio - 1.0).abs() < 0.03, "volume ratio {ratio}");
-    let differ = whole.solid.iter().zip(&holed.solid).filter(|(a, b)| a != b).count();
+    let differ = whole
+        .solid
+        .iter()
+        .zip(&holed.solid)
+        .filter(|(a, b)| a != b)
+        .count();
     let total = whole.solid.iter().filter(|&&s| s != 0).count();
     assert!(differ * 200 < total, "{differ} cells of {total} changed");
 }
@@ -79,7 +89,8 @@ fn shell_is_a_watertight_band() {
         for j in 0..40 {
             for i in 0..40 {
                 let p = g.center(i, j, k);
-                let r = ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2)).sqrt();
+                let r =
+                    ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2)).sqrt();
                 let idx = g.index(i, j, k);
                 // The facets lie at most ~0.001 inside the sphere.
                 if (r - R).abs() > band + 0.002 {
@@ -98,7 +109,14 @@ fn shell_is_a_watertight_band() {
             continue;
         }
         seen[idx] = true;
-        for (a, b, c) in [(1i64, 0i64, 0i64), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)] {
+        for (a, b, c) in [
+            (1i64, 0i64, 0i64),
+            (-1, 0, 0),
+            (0, 1, 0),
+            (0, -1, 0),
+            (0, 0, 1),
+            (0, 0, -1),
+        ] {
             let n = [i as i64 + a, j as i64 + b, k as i64 + c];
             if n.iter().all(|&x| (0..40).contains(&x)) {
                 stack.push(n.map(|x| x as u32));
@@ -118,12 +136,22 @@ fn sdf_matches_the_analytic_sphere() {
         for j in 0..40 {
             for i in 0..40 {
                 let p = g.center(i, j, k);
-                let exact = ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2)).sqrt() - R;
+                let exact = ((p[0] - C[0]).powi(2) + (p[1] - C[1]).powi(2) + (p[2] - C[2]).powi(2))
+                    .sqrt()
+                    - R;
                 let idx = g.index(i, j, k);
                 let got = v.sdf[idx] as f64;
-                assert_eq!(v.solid[idx] != 0, got < 0.0, "sign disagrees with the solid flag at {p:?}");
+                assert_eq!(
+                    v.solid[idx] != 0,
+                    got < 0.0,
+                    "sign disagrees with the solid flag at {p:?}"
+                );
                 if exact.abs() > H {
-                    assert_eq!(got < 0.0, exact < 0.0, "wrong sign at {p:?}: {got} vs {exact}");
+                    assert_eq!(
+                        got < 0.0,
+                        exact < 0.0,
+                        "wrong sign at {p:?}: {got} vs {exact}"
+                    );
                 }
                 let err = (got - exact).abs();
                 // Inside the exact band (2 cells of the facets, which lie
@@ -136,11 +164,23 @@ fn sdf_matches_the_analytic_sphere() {
             }
         }
     }
-    eprintln!("sdf error: near {:.4} cells, far {:.4} cells", worst_near / H, worst_far / H);
-    assert!(worst_near < 0.05 * H, "near-surface error {} cells", worst_near / H);
+    eprintln!(
+        "sdf error: near {:.4} cells, far {:.4} cells",
+        worst_near / H,
+        worst_far / H
+    );
+    assert!(
+        worst_near < 0.05 * H,
+        "near-surface error {} cells",
+        worst_near / H
+    );
     // Swept closest points: a first-order Eikonal sweep is off by a whole
     // cell at the centre here.
-    assert!(worst_far < 0.25 * H, "far-field error {} cells", worst_far / H);
+    assert!(
+        worst_far < 0.25 * H,
+        "far-field error {} cells",
+        worst_far / H
+    );
 }
 
 /// f(x, y) of a rolling terrain, its triangulation over a margin around the
@@ -153,7 +193,11 @@ const TY: [f64; 2] = [-0.1, 0.6];
 
 #[test]
 fn below_fills_every_cell_under_a_terrain_and_none_above() {
-    let g = Grid { origin: [0.0; 3], cell_size: 0.025, dims: [40, 20, 24] };
+    let g = Grid {
+        origin: [0.0; 3],
+        cell_size: 0.025,
+        dims: [40, 20, 24],
+    };
     let tris = shapes::heightfield(terrain, TX, TY, 37, 23);
     let v = voxelize(&g, &tris, Fill::Below);
     let mut solid = 0;
@@ -166,7 +210,14 @@ fn below_fills_every_cell_under_a_terrain_and_none_above() {
                 if (p[2] - s).abs() < 1e-9 {
                     continue;
                 }
-                assert_eq!(v.solid[idx] != 0, p[2] < s, "cell {:?} at z {} vs surface {}", (i, j, k), p[2], s);
+                assert_eq!(
+                    v.solid[idx] != 0,
+                    p[2] < s,
+                    "cell {:?} at z {} vs surface {}",
+                    (i, j, k),
+                    p[2],
+                    s
+                );
                 assert_eq!(v.sdf[idx] < 0.0, p[2] < s, "sdf sign at {:?}", (i, j, k));
                 solid += v.solid[idx] as usize;
             }
@@ -179,9 +230,20 @@ fn below_fills_every_cell_under_a_terrain_and_none_above() {
 fn below_keeps_the_air_under_an_overhang() {
     // A sheet that folds back over itself (a ledge): at x in (0.4, 0.6) a
     // vertical ray meets the ledge top, the ledge underside and the ground.
-    let g = Grid { origin: [0.0; 3], cell_size: 0.05, dims: [20, 4, 20] };
+    let g = Grid {
+        origin: [0.0; 3],
+        cell_size: 0.05,
+        dims: [20, 4, 20],
+    };
     let (y0, y1) = (-0.1, 0.3);
-    let path = [[-0.1, 0.2], [0.6, 0.2], [0.6, 0.5], [0.4, 0.5], [0.4, 0.6], [1.1, 0.6]];
+    let path = [
+        [-0.1, 0.2],
+        [0.6, 0.2],
+        [0.6, 0.5],
+        [0.4, 0.5],
+        [0.4, 0.6],
+        [1.1, 0.6],
+    ];
     let mut tris = Vec::new();
     for s in path.windows(2) {
         let (a, b) = (s[0], s[1]);
@@ -220,15 +282,29 @@ fn scene_stl_obstacle_is_placed_by_scale_rotate_translate() {
     let dir = tempfile::tempdir().unwrap();
     // A 2 x 1 x 1 box at the origin: scaled by 0.2, turned 90 degrees about
     // z (long side along y), moved to x = 0.3.
-    std::fs::write(dir.path().join("b.stl"), to_binary_stl(&shapes::cuboid([-1.0, -0.5, -0.5], [1.0, 0.5, 0.5]))).unwrap();
-    let f = build_in(dir.path(), &scene_json("b.stl", "solid", r#","scale":0.2,"rotate_deg":[0,0,90],"translate":[0.3,0,0]"#)).unwrap();
+    std::fs::write(
+        dir.path().join("b.stl"),
+        to_binary_stl(&shapes::cuboid([-1.0, -0.5, -0.5], [1.0, 0.5, 0.5])),
+    )
+    .unwrap();
+    let f = build_in(
+        dir.path(),
+        &scene_json(
+            "b.stl",
+            "solid",
+            r#","scale":0.2,"rotate_deg":[0,0,90],"translate":[0.3,0,0]"#,
+        ),
+    )
+    .unwrap();
     assert!(f.warnings.is_empty(), "{:?}", f.warnings);
     let g = f.grid;
     // Box now spans x 0.2..0.4, y -0.2..0.2, z -0.1..0.1: 6.4 x 12.8 x 6.4 cells.
-    let solid_at = |p: [f64; 3]| f.solid[{
-        let c = g.cell_of(p);
-        g.index(c[0], c[1], c[2])
-    }];
+    let solid_at = |p: [f64; 3]| {
+        f.solid[{
+            let c = g.cell_of(p);
+            g.index(c[0], c[1], c[2])
+        }]
+    };
     assert_eq!(solid_at([0.3, 0.15, 0.0]), 1);
     assert_eq!(solid_at([0.3, -0.15, 0.05]), 1);
     assert_eq!(solid_at([0.15, 0.0, 0.0]), 0);
@@ -246,10 +322,22 @@ fn warnings_for_degenerate_triangles_and_an_obstacle_outside_the_domain() {
     std::fs::write(dir.path().join("s.stl"), to_binary_stl(&tris)).unwrap();
     let f = build_in(dir.path(), &scene_json("s.stl", "solid", "")).unwrap();
     assert_eq!(f.warnings.len(), 1, "{:?}", f.warnings);
-    assert!(f.warnings[0].contains("1 degenerate") && f.warnings[0].contains("s.stl"), "{}", f.warnings[0]);
+    assert!(
+        f.warnings[0].contains("1 degenerate") && f.warnings[0].contains("s.stl"),
+        "{}",
+        f.warnings[0]
+    );
     assert!(f.solid_count() > 0);
-    let f = build_in(dir.path(), &scene_json("s.stl", "solid", r#","translate":[5,0,0]"#)).unwrap();
-    assert!(f.warnings.iter().any(|w| w.contains("outside the domain")), "{:?}", f.warnings);
+    let f = build_in(
+        dir.path(),
+        &scene_json("s.stl", "solid", r#","translate":[5,0,0]"#),
+    )
+    .unwrap();
+    assert!(
+        f.warnings.iter().any(|w| w.contains("outside the domain")),
+        "{:?}",
+        f.warnings
+    );
     assert_eq!(f.solid_count(), 0);
 }
 
@@ -289,7 +377,10 @@ fn bad_stl_files_give_errors_that_name_them() {
 // ----- Samples and the CLI -----
 
 fn sample(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("samples").join(name).join("scene.json")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("samples")
+        .join(name)
+        .join("scene.json")
 }
 
 #[test]
@@ -299,7 +390,11 @@ fn samples_voxelize_without_warnings() {
         let scene = Scene::load(&path).unwrap();
         let f = collision::build(&scene, path.parent().unwrap()).unwrap();
         assert!(f.warnings.is_empty(), "{name}: {:?}", f.warnings);
-        assert!(f.solid_count() > 100, "{name}: {} solid cells", f.solid_count());
+        assert!(
+            f.solid_count() > 100,
+            "{name}: {} solid cells",
+            f.solid_count()
+        );
         // The fluid starts mostly in the open.
         let g = f.grid;
         let (mut wet, mut buried) = (0, 0);
@@ -315,7 +410,10 @@ fn samples_voxelize_without_warnings() {
                 }
             }
         }
-        assert!(buried * 2 < wet, "{name}: {buried} of {wet} fluid cells are solid");
+        assert!(
+            buried * 2 < wet,
+            "{name}: {buried} of {wet} fluid cells are solid"
+        );
     }
 }
 
@@ -333,11 +431,18 @@ fn voxelize_cli_writes_a_ply_of_the_solid_cells() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let scene = Scene::load(&path).unwrap();
     let f = collision::build(&scene, path.parent().unwrap()).unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(stdout.contains(&format!("{} solid cells", f.solid_count())), "{stdout}");
+    assert!(
+        stdout.contains(&format!("{} solid cells", f.solid_count())),
+        "{stdout}"
+    );
     let mut file = std::fs::File::open(&out).unwrap();
     let ply = Parser::<DefaultElement>::new().read_ply(&mut file).unwrap();
     let verts = &ply.payload["vertex"];
@@ -353,7 +458,10 @@ fn voxelize_cli_writes_a_ply_of_the_solid_cells() {
         assert_eq!(f.solid[g.index(c[0], c[1], c[2])], 1, "{p:?}");
     }
     // A missing scene fails with exit code 1 and says why.
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_flip")).args(["voxelize", "nope.json"]).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_flip"))
+        .args(["voxelize", "nope.json"])
+        .output()
+        .unwrap();
     assert_eq!(run.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&run.stderr).contains("nope.json"));
 }
@@ -386,9 +494,17 @@ fn ascii_and_binary_stl_fill_the_same_cells_and_shell_wraps_them() {
     let s = build_in(dir.path(), &scene_json("a.stl", "shell", "")).unwrap();
     let g = s.grid;
     let centre = g.cell_of([0.0; 3]);
-    assert_eq!(s.solid[g.index(centre[0], centre[1], centre[2])], 0, "a shell is hollow");
+    assert_eq!(
+        s.solid[g.index(centre[0], centre[1], centre[2])],
+        0,
+        "a shell is hollow"
+    );
     let face = g.cell_of([0.2, 0.0, 0.0]);
-    assert_eq!(s.solid[g.index(face[0], face[1], face[2])], 1, "the face is solid");
+    assert_eq!(
+        s.solid[g.index(face[0], face[1], face[2])],
+        1,
+        "the face is solid"
+    );
     assert!(s.solid_count() < a.solid_count());
 }
 
@@ -403,6 +519,11 @@ fn solid_fill_ignores_triangle_orientation() {
     }
     let flipped = voxelize(&g, &tris, Fill::Solid);
     assert_eq!(whole.solid, flipped.solid);
-    let worst = whole.sdf.iter().zip(&flipped.sdf).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let worst = whole
+        .sdf
+        .iter()
+        .zip(&flipped.sdf)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
     assert!(worst < 1e-6, "{worst}");
 }

@@ -24,8 +24,18 @@ fn scene(json: &str) -> Scene {
 fn bake_to(gpu: &GpuContext, json: &str, dir: &Path) -> Cache {
     let scene = scene(json);
     let solids = collision::build(&scene, Path::new(".")).unwrap();
-    let prep = Prepared { scene, scene_dir: ".".into(), solids };
-    let opts = BakeOptions { out: dir.to_owned(), frames: None, force: true, profile: false, resume: None };
+    let prep = Prepared {
+        scene,
+        scene_dir: ".".into(),
+        solids,
+    };
+    let opts = BakeOptions {
+        out: dir.to_owned(),
+        frames: None,
+        force: true,
+        profile: false,
+        resume: None,
+    };
     bake::bake(gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
     Cache::open(dir).unwrap()
 }
@@ -60,7 +70,12 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
     let limit = 0.02 * (G * 0.25).sqrt();
     let v0 = m.frames[0].fluid_volume;
     for f in &m.frames {
-        assert!(f.max_speed < limit, "frame {}: max speed {} >= {limit}", f.frame, f.max_speed);
+        assert!(
+            f.max_speed < limit,
+            "frame {}: max speed {} >= {limit}",
+            f.frame,
+            f.max_speed
+        );
         let drift = (f.fluid_volume - v0).abs() / v0;
         assert!(drift < 0.01, "frame {}: volume drift {drift}", f.frame);
     }
@@ -85,7 +100,11 @@ fn free_fall_follows_z0_minus_half_g_t_squared() {
     let z = centroid(&cache.points(10).unwrap())[2];
     let expected = z0 - 0.5 * G * t * t;
     let drop = z0 - expected;
-    assert!(((z0 - z) - drop).abs() < 0.01 * drop, "fell {} m, expected {drop} m", z0 - z);
+    assert!(
+        ((z0 - z) - drop).abs() < 0.01 * drop,
+        "fell {} m, expected {drop} m",
+        z0 - z
+    );
 }
 
 #[test]
@@ -106,11 +125,19 @@ fn dam_break_respects_ritter_conserves_volume_and_stays_in_the_domain() {
     let mut front_moved = false;
     for e in &m.frames {
         let f = cache.points(e.frame).unwrap();
-        let front = f.positions.iter().map(|p| p[0] as f64).fold(f64::MIN, f64::max);
+        let front = f
+            .positions
+            .iter()
+            .map(|p| p[0] as f64)
+            .fold(f64::MIN, f64::max);
         let ritter = x0 + 2.0 * (G * h0).sqrt() * e.time;
         if ritter < 1.0 {
             // One cell of slack: the seeded front sits half a sub-spacing from x0.
-            assert!(front <= ritter + 0.03125, "frame {}: front {front} ahead of Ritter {ritter}", e.frame);
+            assert!(
+                front <= ritter + 0.03125,
+                "frame {}: front {front} ahead of Ritter {ritter}",
+                e.frame
+            );
         }
         front_moved |= front > x0 + 0.2;
         for p in f.positions.iter().chain(f.velocities.iter()) {
@@ -118,13 +145,23 @@ fn dam_break_respects_ritter_conserves_volume_and_stays_in_the_domain() {
         }
         for p in &f.positions {
             assert!(
-                p[0] >= 0.0 && p[0] <= 1.0 && p[1] >= 0.0 && p[1] <= 0.125 && p[2] >= 0.0 && p[2] <= 0.5,
+                p[0] >= 0.0
+                    && p[0] <= 1.0
+                    && p[1] >= 0.0
+                    && p[1] <= 0.125
+                    && p[2] >= 0.0
+                    && p[2] <= 0.5,
                 "frame {}: particle outside the domain at {p:?}",
                 e.frame
             );
         }
         let drift = (e.fluid_volume - v0).abs() / v0;
-        assert!(drift < 0.02, "frame {}: volume drift {:.2}%", e.frame, drift * 100.0);
+        assert!(
+            drift < 0.02,
+            "frame {}: volume drift {:.2}%",
+            e.frame,
+            drift * 100.0
+        );
     }
     assert!(front_moved, "the column never collapsed");
 }
@@ -146,7 +183,12 @@ fn particles_never_enter_a_box_obstacle() {
     for e in &cache.manifest.frames {
         for p in &cache.points(e.frame).unwrap().positions {
             let c = g.cell_of([p[0] as f64, p[1] as f64, p[2] as f64]);
-            assert_eq!(solids.solid[g.index(c[0], c[1], c[2])], 0, "frame {}: particle {p:?} in a solid cell", e.frame);
+            assert_eq!(
+                solids.solid[g.index(c[0], c[1], c[2])],
+                0,
+                "frame {}: particle {p:?} in a solid cell",
+                e.frame
+            );
             hit |= p[0] > 0.45 && p[0] < 0.5 && p[2] < 0.125;
         }
     }
@@ -170,9 +212,15 @@ fn projection_leaves_divergence_below_the_tolerance() {
         world.step(dt).unwrap();
     }
     let st = world.step(dt).unwrap();
-    assert!(st.pressure.residual <= tol, "solver stopped at {}", st.pressure.residual);
-    let faces: Vec<f32> = bytemuck::pod_collect_to_vec(&world.read_faces(&world.state.faces).unwrap());
-    let types: Vec<u32> = bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.cell_type).unwrap());
+    assert!(
+        st.pressure.residual <= tol,
+        "solver stopped at {}",
+        st.pressure.residual
+    );
+    let faces: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&world.read_faces(&world.state.faces).unwrap());
+    let types: Vec<u32> =
+        bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.cell_type).unwrap());
     let rhs: Vec<f32> = bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.rhs).unwrap());
     let [nx, ny, nz] = solids.grid.dims.map(|n| n as usize);
     let h = solids.grid.cell_size;
@@ -189,7 +237,10 @@ fn projection_leaves_divergence_below_the_tolerance() {
                     continue;
                 }
                 fluid += 1;
-                let div = (u(i + 1, j, k) - u(i, j, k) + v(i, j + 1, k) - v(i, j, k) + w(i, j, k + 1) - w(i, j, k)) / h;
+                let div = (u(i + 1, j, k) - u(i, j, k) + v(i, j + 1, k) - v(i, j, k)
+                    + w(i, j, k + 1)
+                    - w(i, j, k))
+                    / h;
                 max_div = max_div.max(div.abs());
                 max_b = max_b.max((rhs[c] as f64).abs());
             }
@@ -201,8 +252,14 @@ fn projection_leaves_divergence_below_the_tolerance() {
     let speed_scale = world.max_speed.max(1e-6);
     // After: |div| <= tol * |div before|, plus f32 rounding of face differences.
     let allowed = tol * div_before + 1e-5 * speed_scale / h;
-    assert!(max_div <= allowed, "max |div u| = {max_div:e} > {allowed:e} (before: {div_before:e})");
-    assert!(div_before > 1e3 * allowed, "the test needs a flow to project (div before {div_before:e})");
+    assert!(
+        max_div <= allowed,
+        "max |div u| = {max_div:e} > {allowed:e} (before: {div_before:e})"
+    );
+    assert!(
+        div_before > 1e3 * allowed,
+        "the test needs a flow to project (div before {div_before:e})"
+    );
 }
 
 #[test]
@@ -241,6 +298,10 @@ fn bakes_are_deterministic_and_readable_by_an_independent_ply_reader() {
         assert_eq!(get(el, "vy"), ours.velocities[i][1] as f64);
         assert_eq!(get(el, "id"), i as f64);
     }
-    let moved = ours.positions.iter().zip(&ca.points(1).unwrap().positions).any(|(p, q)| p != q);
+    let moved = ours
+        .positions
+        .iter()
+        .zip(&ca.points(1).unwrap().positions)
+        .any(|(p, q)| p != q);
     assert!(moved);
 }

@@ -36,7 +36,11 @@ fn block(x_max: f64, z_max: f64, v: [f32; 3]) -> PointFrame {
     for k in 0..n(z_max) {
         for j in 0..n(1.0) {
             for i in 0..n(x_max) {
-                let p = [(i as f64 + 0.5) * s, (j as f64 + 0.5) * s, (k as f64 + 0.5) * s];
+                let p = [
+                    (i as f64 + 0.5) * s,
+                    (j as f64 + 0.5) * s,
+                    (k as f64 + 0.5) * s,
+                ];
                 f.ids.push(f.positions.len() as u32);
                 f.positions.push(p.map(|x| x as f32));
                 f.velocities.push(v);
@@ -84,7 +88,12 @@ fn grid() -> Grid {
 }
 
 fn floodmap(dir: &Path, extra: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_flip")).arg("floodmap").arg(dir).args(extra).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_flip"))
+        .arg("floodmap")
+        .arg(dir)
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 fn tmp() -> tempfile::TempDir {
@@ -102,7 +111,11 @@ fn tank_at_rest_maps_its_own_depth() {
     let tank = block(0.5, 0.5, [0.0; 3]);
     write_cache(&dir, &[tank.clone(), tank.clone(), tank]);
     let out = floodmap(&dir, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let depth = read_asc(&dir.join("flood/max_depth.asc")).unwrap();
     let arrival = read_asc(&dir.join("flood/arrival_time.asc")).unwrap();
     let wet = read_asc(&dir.join("flood/time_wet.asc")).unwrap();
@@ -122,9 +135,13 @@ fn tank_at_rest_maps_its_own_depth() {
             }
         }
     }
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
     // 4 x 8 wet columns of 0.125 m.
-    assert!((summary["flooded_area_m2"].as_f64().unwrap() - 32.0 * H * H).abs() < 1e-9, "{summary}");
+    assert!(
+        (summary["flooded_area_m2"].as_f64().unwrap() - 32.0 * H * H).abs() < 1e-9,
+        "{summary}"
+    );
     assert!((summary["max_depth_m"].as_f64().unwrap() - 0.5).abs() < 1e-6);
     assert_eq!(summary["last_arrival_s"].as_f64(), Some(0.0));
     assert_eq!(summary["threshold_m"].as_f64(), Some(0.01));
@@ -135,10 +152,16 @@ fn dam_break_front_arrives_later_further_away() {
     let t = tmp();
     let dir = cache_dir(&t);
     // The front advances two cells per frame, 0.25 m deep.
-    let frames: Vec<PointFrame> = (0..6).map(|n| block(0.5 + 0.25 * n as f64, 0.25, [1.0, 0.0, 0.0])).collect();
+    let frames: Vec<PointFrame> = (0..6)
+        .map(|n| block(0.5 + 0.25 * n as f64, 0.25, [1.0, 0.0, 0.0]))
+        .collect();
     write_cache(&dir, &frames);
     let out = floodmap(&dir, &["--threshold", "0.05"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let arrival = read_asc(&dir.join("flood/arrival_time.asc")).unwrap();
     let speed = read_asc(&dir.join("flood/max_speed.asc")).unwrap();
     let mut last = -1.0;
@@ -149,15 +172,27 @@ fn dam_break_front_arrives_later_further_away() {
             assert_eq!(a, NODATA as f64, "column {i} is never reached");
             continue;
         }
-        let frame = if right <= 0.5 { 0.0 } else { ((right - 0.5) / 0.25).ceil() };
-        assert!((a - frame / FPS).abs() < 1e-6, "column {i}: arrival {a}, expected {}", frame / FPS);
+        let frame = if right <= 0.5 {
+            0.0
+        } else {
+            ((right - 0.5) / 0.25).ceil()
+        };
+        assert!(
+            (a - frame / FPS).abs() < 1e-6,
+            "column {i}: arrival {a}, expected {}",
+            frame / FPS
+        );
         assert!(a >= last, "arrival must not decrease with distance");
         last = a;
         assert!((speed.at(i, 3).unwrap() - 1.0).abs() < 1e-6);
     }
     assert!(last > 0.4, "the front reached far columns late ({last})");
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
-    assert!((summary["last_arrival_s"].as_f64().unwrap() - 0.5).abs() < 1e-9, "{summary}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+    assert!(
+        (summary["last_arrival_s"].as_f64().unwrap() - 0.5).abs() < 1e-9,
+        "{summary}"
+    );
     assert_eq!(summary["threshold_m"].as_f64(), Some(0.05));
 }
 
@@ -168,16 +203,33 @@ fn gauge_in_the_water_reads_the_initial_depth() {
     let tank = block(0.5, 0.5, [0.0; 3]);
     write_cache(&dir, &[tank.clone(), block(0.5, 0.25, [0.0; 3])]);
     let out = floodmap(&dir, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let csv = std::fs::read_to_string(dir.join("flood/gauges/in_water.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(csv.lines().next(), Some("t_s,depth_m,speed_m_s"));
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0][0], 0.0);
-    assert!((rows[0][1] - 0.5).abs() <= H, "initial depth {}", rows[0][1]);
+    assert!(
+        (rows[0][1] - 0.5).abs() <= H,
+        "initial depth {}",
+        rows[0][1]
+    );
     assert!((rows[1][1] - 0.25).abs() <= H, "later depth {}", rows[1][1]);
     let dry = std::fs::read_to_string(dir.join("flood/gauges/dry.csv")).unwrap();
-    assert!(dry.lines().skip(1).all(|l| l.split(',').nth(1) == Some("0")), "{dry}");
+    assert!(
+        dry.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(1) == Some("0")),
+        "{dry}"
+    );
 }
 
 #[test]
@@ -185,7 +237,9 @@ fn asc_files_match_the_rasters_and_pngs_decode() {
     let t = tmp();
     let dir = cache_dir(&t);
     let g = grid();
-    let frames: Vec<PointFrame> = (0..3).map(|n| block(0.5 + 0.25 * n as f64, 0.375, [0.5, 0.25, 0.0])).collect();
+    let frames: Vec<PointFrame> = (0..3)
+        .map(|n| block(0.5 + 0.25 * n as f64, 0.375, [0.5, 0.25, 0.0]))
+        .collect();
     write_cache(&dir, &frames);
     // The library path the bake will take, fed the same way floodmap is.
     let mut acc = FloodAccumulator::new(g, vec![0.0; 128], 0.01);
@@ -200,29 +254,56 @@ fn asc_files_match_the_rasters_and_pngs_decode() {
     for l in Layer::ALL {
         let a = read_asc(&dir.join(format!("flood/{}.asc", l.name()))).unwrap();
         assert_eq!((a.ncols, a.nrows), (16, 8));
-        assert_eq!((a.xllcorner, a.yllcorner, a.cellsize, a.nodata), (0.0, 0.0, H, -9999.0));
+        assert_eq!(
+            (a.xllcorner, a.yllcorner, a.cellsize, a.nodata),
+            (0.0, 0.0, H, -9999.0)
+        );
         let want = acc.layer(l);
         for j in 0..8 {
             for i in 0..16 {
-                assert_eq!(a.at(i, j).unwrap() as f32, want[i + 16 * j], "{} at ({i}, {j})", l.name());
+                assert_eq!(
+                    a.at(i, j).unwrap() as f32,
+                    want[i + 16 * j],
+                    "{} at ({i}, {j})",
+                    l.name()
+                );
             }
         }
         let file = std::fs::File::open(dir.join(format!("flood/{}.png", l.name()))).unwrap();
-        let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        assert!(info.width >= 16 * 16 && info.height >= 8 * 16, "{} is {}x{}", l.name(), info.width, info.height);
+        assert!(
+            info.width >= 16 * 16 && info.height >= 8 * 16,
+            "{} is {}x{}",
+            l.name(),
+            info.width,
+            info.height
+        );
         assert_eq!(info.color_type, png::ColorType::Rgb);
-        let coloured = buf.chunks(3).filter(|p| p[0] != p[1] || p[1] != p[2]).count();
-        assert!(coloured > 1000, "{} has only {coloured} coloured pixels", l.name());
+        let coloured = buf
+            .chunks(3)
+            .filter(|p| p[0] != p[1] || p[1] != p[2])
+            .count();
+        assert!(
+            coloured > 1000,
+            "{} has only {coloured} coloured pixels",
+            l.name()
+        );
     }
     // Speed of the mean velocity (0.5, 0.25, 0), depth 0.375 m.
     let v = (0.5f32 * 0.5 + 0.25 * 0.25).sqrt();
     assert!((summary.max_speed_m_s - v as f64).abs() < 1e-6);
     assert!((summary.max_hazard_m2_s - 0.375 * v as f64).abs() < 1e-6);
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("cache.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("cache.json")).unwrap()).unwrap();
     assert_eq!(m["flood"]["max_depth"], "flood/max_depth.asc");
-    assert_eq!(m["flood"]["gauges"]["in_water"], "flood/gauges/in_water.csv");
+    assert_eq!(
+        m["flood"]["gauges"]["in_water"],
+        "flood/gauges/in_water.csv"
+    );
     assert_eq!(m["frames"].as_array().unwrap().len(), 3);
 }
 
@@ -257,10 +338,18 @@ fn ground_comes_from_the_scene_obstacles() {
     );
     let s = Scene::parse(&text, Path::new("g.json")).unwrap();
     let mut w = CacheWriter::create(&dir, &s, false).unwrap();
-    let f = PointFrame { positions: vec![[0.1, 0.1, -0.4]], velocities: vec![[0.0; 3]], ids: vec![0] };
+    let f = PointFrame {
+        positions: vec![[0.1, 0.1, -0.4]],
+        velocities: vec![[0.0; 3]],
+        ids: vec![0],
+    };
     w.write_frame(entry(1, &f), &f).unwrap();
     let out = floodmap(&dir, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let ground = read_asc(&dir.join("flood/ground.asc")).unwrap();
     for j in 0..8 {
         for i in 0..16 {

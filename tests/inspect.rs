@@ -27,7 +27,11 @@ fn block(x_max: f64, v: [f32; 3]) -> PointFrame {
     for k in 0..n(0.5) {
         for j in 0..n(1.0) {
             for i in 0..n(x_max) {
-                let p = [(i as f64 + 0.5) * s, (j as f64 + 0.5) * s, (k as f64 + 0.5) * s];
+                let p = [
+                    (i as f64 + 0.5) * s,
+                    (j as f64 + 0.5) * s,
+                    (k as f64 + 0.5) * s,
+                ];
                 f.ids.push(f.positions.len() as u32);
                 f.positions.push(p.map(|x| x as f32));
                 f.velocities.push(v);
@@ -38,7 +42,10 @@ fn block(x_max: f64, v: [f32; 3]) -> PointFrame {
 }
 
 fn entry(frame: u32, f: &PointFrame) -> FrameEntry {
-    let mut b = Bounds { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
+    let mut b = Bounds {
+        min: [f64::INFINITY; 3],
+        max: [f64::NEG_INFINITY; 3],
+    };
     for p in &f.positions {
         for (a, &x) in p.iter().enumerate() {
             b.min[a] = b.min[a].min(x as f64);
@@ -74,7 +81,12 @@ fn good_cache(t: &tempfile::TempDir) -> PathBuf {
 }
 
 fn inspect(dir: &Path, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flip")).arg("inspect").arg(dir).args(extra).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_flip"))
+        .arg("inspect")
+        .arg(dir)
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 fn frame_path(dir: &Path, n: u32) -> PathBuf {
@@ -94,7 +106,10 @@ fn good_cache_passes_with_its_figures() {
     assert!(out.status.success(), "{}\n{}", text, stderr(&out));
     assert_eq!(text.lines().count(), 1 + 3 + 1, "{text}");
     assert!(text.contains("3 frames (complete)"), "{text}");
-    assert!(text.contains("volume drift from frame 1 +100.00 %"), "{text}");
+    assert!(
+        text.contains("volume drift from frame 1 +100.00 %"),
+        "{text}"
+    );
 
     let out = inspect(&dir, &["--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -106,15 +121,29 @@ fn good_cache_passes_with_its_figures() {
     let n = 4.0 * 8.0 * 4.0 * 8.0;
     assert_eq!(m["particles"].as_f64(), Some(n));
     let mass = 1000.0 * H * H * H / 8.0;
-    assert!((m["kinetic_energy_j"].as_f64().unwrap() - 0.5 * mass * n).abs() < 1e-9, "{m}");
-    assert!((m["volume_m3"].as_f64().unwrap() - 0.25).abs() < 1e-9, "{m}");
-    assert!((m["front_x"].as_f64().unwrap() - (0.5 - H / 4.0)).abs() < 1e-6, "{m}");
+    assert!(
+        (m["kinetic_energy_j"].as_f64().unwrap() - 0.5 * mass * n).abs() < 1e-9,
+        "{m}"
+    );
+    assert!(
+        (m["volume_m3"].as_f64().unwrap() - 0.25).abs() < 1e-9,
+        "{m}"
+    );
+    assert!(
+        (m["front_x"].as_f64().unwrap() - (0.5 - H / 4.0)).abs() < 1e-6,
+        "{m}"
+    );
     assert_eq!(frames[2]["pressure_iterations"].as_u64(), Some(43));
     assert_eq!(r["summary"]["complete"].as_bool(), Some(true));
     assert!((r["summary"]["volume_drift_percent"].as_f64().unwrap() - 100.0).abs() < 1e-6);
     let size = r["summary"]["size_bytes"].as_u64().unwrap();
-    let on_disk: u64 = (1..=3).map(|n| std::fs::metadata(frame_path(&dir, n)).unwrap().len()).sum();
-    assert!(size > on_disk, "size {size} must count the frames ({on_disk}) and the manifest");
+    let on_disk: u64 = (1..=3)
+        .map(|n| std::fs::metadata(frame_path(&dir, n)).unwrap().len())
+        .sum();
+    assert!(
+        size > on_disk,
+        "size {size} must count the frames ({on_disk}) and the manifest"
+    );
     assert_eq!(r["problems"].as_array().map(|a| a.len()), Some(0));
 
     let one = inspect(&dir, &["--frame", "2", "--json"]);
@@ -140,7 +169,12 @@ fn truncated_frame_fails_naming_it() {
     let out = inspect(&dir, &["--json"]);
     assert!(!out.status.success());
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(r["problems"][0]["frame"].as_u64(), Some(2), "{}", r["problems"]);
+    assert_eq!(
+        r["problems"][0]["frame"].as_u64(),
+        Some(2),
+        "{}",
+        r["problems"]
+    );
 }
 
 #[test]
@@ -149,7 +183,11 @@ fn nan_in_a_frame_fails_naming_it() {
     let dir = good_cache(&t);
     let p = frame_path(&dir, 3);
     let mut bytes = std::fs::read(&p).unwrap();
-    let body = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let body = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .unwrap()
+        + 11;
     // Particle 5's vy (5th float of its 28-byte record).
     let at = body + 5 * 28 + 4 * 4;
     bytes[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
@@ -157,7 +195,10 @@ fn nan_in_a_frame_fails_naming_it() {
     let out = inspect(&dir, &[]);
     assert!(!out.status.success());
     let e = stderr(&out);
-    assert!(e.contains("frame 3:") && e.contains("NaN") && e.contains("id 5"), "{e}");
+    assert!(
+        e.contains("frame 3:") && e.contains("NaN") && e.contains("id 5"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -177,7 +218,10 @@ fn missing_file_and_stray_particle_fail() {
     let out = inspect(&dir, &[]);
     assert!(!out.status.success());
     let e = stderr(&out);
-    assert!(e.contains("frame 1:") && e.contains("outside the domain") && e.contains("id 7"), "{e}");
+    assert!(
+        e.contains("frame 1:") && e.contains("outside the domain") && e.contains("id 7"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -188,7 +232,9 @@ fn plot_is_a_png() {
     let out = inspect(&dir, &["--plot", png_path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let file = std::fs::File::open(&png_path).unwrap();
-    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut buf).unwrap();
     assert!(info.width >= 600 && info.height >= 600);
@@ -208,11 +254,18 @@ fn interrupted_bake_is_valid_and_ignores_unlisted_files() {
         w.write_frame(entry(n, &f), &f).unwrap();
     }
     // A frame being written when the process died: on disk, not listed.
-    std::fs::write(frame_path(&dir, 3), b"ply\nformat binary_little_endian 1.0\nelement vertex 99\n").unwrap();
+    std::fs::write(
+        frame_path(&dir, 3),
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 99\n",
+    )
+    .unwrap();
     let out = inspect(&dir, &[]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}\n{}", stderr(&out));
-    assert!(text.contains("2 frames (incomplete, frame_end 5)") && text.contains("+0.00 %"), "{text}");
+    assert!(
+        text.contains("2 frames (incomplete, frame_end 5)") && text.contains("+0.00 %"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -227,7 +280,9 @@ fn double_precision_records_break_the_format() {
     for n in ["x", "y", "z"] {
         b.extend_from_slice(format!("property double {n}\n").as_bytes());
     }
-    b.extend_from_slice(b"property float vx\nproperty float vy\nproperty float vz\nproperty uint id\nend_header\n");
+    b.extend_from_slice(
+        b"property float vx\nproperty float vy\nproperty float vz\nproperty uint id\nend_header\n",
+    );
     for i in 0..f.len() {
         for v in f.positions[i] {
             b.extend_from_slice(&(v as f64).to_le_bytes());
@@ -241,7 +296,10 @@ fn double_precision_records_break_the_format() {
     let out = inspect(&dir, &[]);
     assert!(!out.status.success());
     let e = stderr(&out);
-    assert!(e.contains("frame 2:") && e.contains("records must be 28 bytes"), "{e}");
+    assert!(
+        e.contains("frame 2:") && e.contains("records must be 28 bytes"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -270,6 +328,9 @@ fn listed_meshes_are_checked() {
     let out = inspect(&dir, &[]);
     assert!(!out.status.success());
     let e = stderr(&out);
-    assert!(e.contains("frame 2: mesh holds 1 triangles but the manifest says 5"), "{e}");
+    assert!(
+        e.contains("frame 2: mesh holds 1 triangles but the manifest says 5"),
+        "{e}"
+    );
     assert!(!e.contains("frame 1:"), "{e}");
 }

@@ -21,12 +21,19 @@ fn gpu() -> GpuContext {
 
 #[test]
 fn new_pressure_shaders_validate_with_naga() {
-    for (name, _) in flip::gpu::shaders::KERNELS.iter().filter(|(n, _)| n.starts_with("pressure_") || n.starts_with("mg_")) {
+    for (name, _) in flip::gpu::shaders::KERNELS
+        .iter()
+        .filter(|(n, _)| n.starts_with("pressure_") || n.starts_with("mg_"))
+    {
         let src = flip::gpu::shaders::source(name);
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
     }
 }
 
@@ -43,14 +50,24 @@ fn manufactured(m: u32) -> (Problem, Vec<f64>, f64) {
         for y in 1..n - 1 {
             for x in 1..n - 1 {
                 let i = (x + n * (y + n * z)) as usize;
-                let u = (pi * x as f64 * h).sin() * (pi * y as f64 * h).sin() * (pi * z as f64 * h).sin();
+                let u = (pi * x as f64 * h).sin()
+                    * (pi * y as f64 * h).sin()
+                    * (pi * z as f64 * h).sin();
                 types[i] = FLUID;
                 exact[i] = u;
                 rhs[i] = (h * h * 3.0 * pi * pi * u) as f32;
             }
         }
     }
-    (Problem { dims: [n; 3], types, rhs }, exact, h)
+    (
+        Problem {
+            dims: [n; 3],
+            types,
+            rhs,
+        },
+        exact,
+        h,
+    )
 }
 
 /// Here max|q| / max|b| = 1 / (3 pi^2 h^2), 35 at m = 32: rounding q to f32
@@ -63,19 +80,31 @@ fn manufactured_poisson_error_falls_at_second_order_for_every_solver() {
     let gpu = gpu();
     for solver in SOLVERS {
         // Jacobi needs O(m^2) sweeps: it stops at m = 16 to keep the test quick.
-        let sizes: &[u32] = if solver == Solver::Jacobi { &[8, 16] } else { &[8, 16, 32] };
+        let sizes: &[u32] = if solver == Solver::Jacobi {
+            &[8, 16]
+        } else {
+            &[8, 16, 32]
+        };
         let errors: Vec<f64> = sizes
             .iter()
             .map(|&m| {
                 let (p, exact, h) = manufactured(m);
                 let (report, q) = solve(&gpu, &p, h, solver, MANUFACTURED_TOL, 20_000);
-                assert!(report.residual <= MANUFACTURED_TOL, "{solver:?} at m = {m}: {report:?}");
-                (0..q.len()).map(|i| (q[i] as f64 - exact[i]).abs()).fold(0.0, f64::max)
+                assert!(
+                    report.residual <= MANUFACTURED_TOL,
+                    "{solver:?} at m = {m}: {report:?}"
+                );
+                (0..q.len())
+                    .map(|i| (q[i] as f64 - exact[i]).abs())
+                    .fold(0.0, f64::max)
             })
             .collect();
         let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
         for &o in &orders {
-            assert!(o > 1.8 && o < 2.3, "{solver:?}: errors {errors:?}, orders {orders:?}");
+            assert!(
+                o > 1.8 && o < 2.3,
+                "{solver:?}: errors {errors:?}, orders {orders:?}"
+            );
         }
     }
 }
@@ -84,14 +113,24 @@ fn manufactured_poisson_error_falls_at_second_order_for_every_solver() {
 fn mgpcg_on_dam_break(gpu: &GpuContext, n: u32) -> u32 {
     let types = dam_break_types(n);
     let rhs = hashed_rhs(&types);
-    let p = Problem { dims: [n; 3], types, rhs };
+    let p = Problem {
+        dims: [n; 3],
+        types,
+        rhs,
+    };
     let (report, q) = solve(gpu, &p, 1.0 / n as f64, Solver::Mgpcg, 1e-5, 200);
     assert!(report.residual <= 1e-5, "n = {n}: {report:?}");
     assert!(report.iterations <= 30, "n = {n}: {report:?}");
     // The reported residual is the true one, not CG's recursive estimate.
     let cpu = p.relative_residual(&q);
-    assert!(cpu <= 1.5e-5 && (cpu - report.residual).abs() <= 0.2 * report.residual + 1e-7, "n = {n}: cpu {cpu}, {report:?}");
-    println!("MGPCG on the {n}^3 dam-break frame: {} iterations, residual {:.2e}", report.iterations, report.residual);
+    assert!(
+        cpu <= 1.5e-5 && (cpu - report.residual).abs() <= 0.2 * report.residual + 1e-7,
+        "n = {n}: cpu {cpu}, {report:?}"
+    );
+    println!(
+        "MGPCG on the {n}^3 dam-break frame: {} iterations, residual {:.2e}",
+        report.iterations, report.residual
+    );
     report.iterations
 }
 
@@ -122,7 +161,11 @@ fn jacobi_cg_and_mgpcg_give_the_same_pressure() {
     let n = 12;
     let types = dam_break_types(n);
     let rhs = smooth_rhs([n; 3], &types);
-    let p = Problem { dims: [n; 3], types, rhs };
+    let p = Problem {
+        dims: [n; 3],
+        types,
+        rhs,
+    };
     let h = 1.0 / n as f64;
     let (rj, qj) = solve(&gpu, &p, h, Solver::Jacobi, TIGHT, 30_000);
     let scale = qj.iter().fold(0.0f32, |m, q| m.max(q.abs())) as f64;
@@ -130,8 +173,13 @@ fn jacobi_cg_and_mgpcg_give_the_same_pressure() {
     for solver in [Solver::Cg, Solver::Mgpcg] {
         let (r, q) = solve(&gpu, &p, h, solver, TIGHT, 2000);
         assert!(r.residual <= TIGHT, "{solver:?}: {r:?}");
-        let diff = (0..q.len()).map(|i| (q[i] - qj[i]).abs() as f64).fold(0.0, f64::max);
-        assert!(diff <= 1e-4 * scale, "{solver:?}: max |q - q_jacobi| = {diff}, max q = {scale}");
+        let diff = (0..q.len())
+            .map(|i| (q[i] - qj[i]).abs() as f64)
+            .fold(0.0, f64::max);
+        assert!(
+            diff <= 1e-4 * scale,
+            "{solver:?}: max |q - q_jacobi| = {diff}, max q = {scale}"
+        );
         if solver == Solver::Mgpcg {
             assert!(r.iterations * 10 < rj.iterations, "{r:?} vs Jacobi {rj:?}");
         }
@@ -155,13 +203,23 @@ fn a_dam_break_step_with_mgpcg_is_divergence_free() {
     let dt = 0.01;
     let mut stats = world.step(dt).expect("step");
     // A second step: moving liquid, warm-started pressure.
-    stats = if stats.pressure.residual <= 1e-5 { world.step(dt).expect("step") } else { stats };
-    assert!(stats.pressure.residual <= 1e-5 && stats.pressure.iterations <= 30, "{stats:?}");
+    stats = if stats.pressure.residual <= 1e-5 {
+        world.step(dt).expect("step")
+    } else {
+        stats
+    };
+    assert!(
+        stats.pressure.residual <= 1e-5 && stats.pressure.iterations <= 30,
+        "{stats:?}"
+    );
 
     let [nx, ny, nz] = [32usize; 3];
-    let faces: Vec<f32> = bytemuck::pod_collect_to_vec(&world.read_faces(&world.state.faces).expect("faces"));
-    let types: Vec<u32> = bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.cell_type).expect("types"));
-    let rhs: Vec<f32> = bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.rhs).expect("rhs"));
+    let faces: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&world.read_faces(&world.state.faces).expect("faces"));
+    let types: Vec<u32> =
+        bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.cell_type).expect("types"));
+    let rhs: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&world.read_cells(&world.state.rhs).expect("rhs"));
     let (nu, nv) = ((nx + 1) * ny * nz, nx * (ny + 1) * nz);
     let u = |x: usize, y: usize, z: usize| faces[x + (nx + 1) * (y + ny * z)] as f64;
     let v = |x: usize, y: usize, z: usize| faces[nu + x + nx * (y + (ny + 1) * z)] as f64;
@@ -176,7 +234,10 @@ fn a_dam_break_step_with_mgpcg_is_divergence_free() {
                     continue;
                 }
                 fluid += 1;
-                let div = (u(x + 1, y, z) - u(x, y, z) + v(x, y + 1, z) - v(x, y, z) + w(x, y, z + 1) - w(x, y, z)) / h;
+                let div = (u(x + 1, y, z) - u(x, y, z) + v(x, y + 1, z) - v(x, y, z)
+                    + w(x, y, z + 1)
+                    - w(x, y, z))
+                    / h;
                 div_max = div_max.max(div.abs());
                 b_max = b_max.max(rhs[i].abs() as f64);
             }
@@ -184,8 +245,14 @@ fn a_dam_break_step_with_mgpcg_is_divergence_free() {
     }
     // b = h^2 (-div u*) / dt, so max|div u*| = max|b| dt / h^2.
     let before = b_max * dt / (h * h);
-    assert!(fluid > 1000 && before > 0.1, "fluid cells {fluid}, max div before {before}");
-    assert!(div_max <= 2e-5 * before, "max |div u| = {div_max} after, {before} before");
+    assert!(
+        fluid > 1000 && before > 0.1,
+        "fluid cells {fluid}, max div before {before}"
+    );
+    assert!(
+        div_max <= 2e-5 * before,
+        "max |div u| = {div_max} after, {before} before"
+    );
 }
 
 #[test]

@@ -28,7 +28,12 @@ fn write_scene(dir: &Path, flip_ratio: f64) -> PathBuf {
 
 fn bake(scene: &Path, out: &Path, extra: &[&str], kill_at: Option<&str>) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_flip"));
-    c.arg("bake").arg(scene).arg("-o").arg(out).arg("-q").args(extra);
+    c.arg("bake")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .arg("-q")
+        .args(extra);
     match kill_at {
         Some(k) => c.env("FLIP_TEST_KILL_AT", k),
         None => c.env_remove("FLIP_TEST_KILL_AT"),
@@ -54,14 +59,22 @@ fn reference() -> &'static Vec<Vec<u8>> {
 }
 
 fn frames(out: &Path) -> Vec<Vec<u8>> {
-    (1..=FRAMES).map(|n| std::fs::read(out.join(format!("points/frame_{n:06}.ply"))).unwrap_or_default()).collect()
+    (1..=FRAMES)
+        .map(|n| std::fs::read(out.join(format!("points/frame_{n:06}.ply"))).unwrap_or_default())
+        .collect()
 }
 
 /// The manifest lists frames 1..=FRAMES, each file present, and says complete.
 fn assert_complete(out: &Path) {
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("cache.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("cache.json")).unwrap()).unwrap();
     assert_eq!(m["complete"], true);
-    let listed: Vec<u64> = m["frames"].as_array().unwrap().iter().map(|f| f["frame"].as_u64().unwrap()).collect();
+    let listed: Vec<u64> = m["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["frame"].as_u64().unwrap())
+        .collect();
     assert_eq!(listed, (1..=FRAMES as u64).collect::<Vec<_>>());
 }
 
@@ -69,9 +82,19 @@ fn assert_same_as_reference(out: &Path) {
     assert_complete(out);
     let got = frames(out);
     for (i, (a, b)) in reference().iter().zip(&got).enumerate() {
-        assert!(a == b, "frame {} differs from the uninterrupted bake ({} vs {} bytes)", i + 1, a.len(), b.len());
+        assert!(
+            a == b,
+            "frame {} differs from the uninterrupted bake ({} vs {} bytes)",
+            i + 1,
+            a.len(),
+            b.len()
+        );
     }
-    let stray: Vec<_> = std::fs::read_dir(out.join("points")).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    let stray: Vec<_> = std::fs::read_dir(out.join("points"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
     assert!(stray.is_empty(), "temporary files left: {stray:?}");
 }
 
@@ -84,7 +107,11 @@ fn kill_and_resume(kill_at: &str) -> String {
     assert!(!o.status.success(), "bake was not killed at {kill_at}");
     assert!(stderr(&o).contains("aborting at"), "{}", stderr(&o));
     let r = bake(&scene, &out, &["--resume"], None);
-    assert!(r.status.success(), "resume after {kill_at} failed: {}", stderr(&r));
+    assert!(
+        r.status.success(),
+        "resume after {kill_at} failed: {}",
+        stderr(&r)
+    );
     assert_same_as_reference(&out);
     stderr(&r)
 }
@@ -151,9 +178,16 @@ fn real_sigkill_then_resume() {
     child.kill().unwrap_or(()); // SIGKILL; it may have finished already
     let status = child.wait().unwrap();
     let at_kill = listed();
-    assert!(at_kill >= 5, "only {at_kill} frames were written before the kill");
+    assert!(
+        at_kill >= 5,
+        "only {at_kill} frames were written before the kill"
+    );
     let r = bake(&scene, &out, &["--resume"], None);
-    assert!(r.status.success(), "resume failed after SIGKILL ({status}): {}", stderr(&r));
+    assert!(
+        r.status.success(),
+        "resume failed after SIGKILL ({status}): {}",
+        stderr(&r)
+    );
     assert_same_as_reference(&out);
 }
 
@@ -171,7 +205,10 @@ fn corrupt_newest_checkpoint_falls_back_to_an_older_one() {
     let r = bake(&scene, &out, &["--resume"], None);
     let e = stderr(&r);
     assert!(r.status.success(), "{e}");
-    assert!(e.contains("ckpt_000006.bin") && e.contains("checksum"), "{e}");
+    assert!(
+        e.contains("ckpt_000006.bin") && e.contains("checksum"),
+        "{e}"
+    );
     assert!(e.contains("continuing after frame 3"), "{e}");
     assert_same_as_reference(&out);
 }
@@ -186,13 +223,22 @@ fn checkpoint_of_another_scene_is_refused() {
     let r = bake(&changed, &out, &["--resume"], None);
     let e = stderr(&r);
     assert!(r.status.success(), "{e}");
-    assert!(e.contains("different scene") && e.contains("starting a new bake"), "{e}");
+    assert!(
+        e.contains("different scene") && e.contains("starting a new bake"),
+        "{e}"
+    );
     assert_complete(&out);
     // A fresh bake of the changed scene, not a mix of the two.
     let fresh = t.path().join("fresh");
     assert!(bake(&changed, &fresh, &[], None).status.success());
-    assert!(frames(&fresh) == frames(&out), "resumed bake of a changed scene is not a fresh bake of it");
-    assert!(frames(&out)[FRAMES as usize - 1] != reference()[FRAMES as usize - 1], "flip_ratio had no effect: the test cannot tell scenes apart");
+    assert!(
+        frames(&fresh) == frames(&out),
+        "resumed bake of a changed scene is not a fresh bake of it"
+    );
+    assert!(
+        frames(&out)[FRAMES as usize - 1] != reference()[FRAMES as usize - 1],
+        "flip_ratio had no effect: the test cannot tell scenes apart"
+    );
 }
 
 #[test]
@@ -201,12 +247,29 @@ fn resume_without_a_cache_starts_fresh_and_a_complete_one_is_left_alone() {
     let scene = write_scene(t.path(), 0.97);
     let out = t.path().join("cache");
     let r = bake(&scene, &out, &["--resume"], None);
-    assert!(r.status.success() && stderr(&r).contains("starting a new bake"), "{}", stderr(&r));
+    assert!(
+        r.status.success() && stderr(&r).contains("starting a new bake"),
+        "{}",
+        stderr(&r)
+    );
     assert_same_as_reference(&out);
-    let before = std::fs::metadata(out.join("cache.json")).unwrap().modified().unwrap();
+    let before = std::fs::metadata(out.join("cache.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
     let r = bake(&scene, &out, &["--resume"], None);
-    assert!(String::from_utf8_lossy(&r.stdout).contains("nothing to resume"), "{}", String::from_utf8_lossy(&r.stdout));
-    assert_eq!(std::fs::metadata(out.join("cache.json")).unwrap().modified().unwrap(), before);
+    assert!(
+        String::from_utf8_lossy(&r.stdout).contains("nothing to resume"),
+        "{}",
+        String::from_utf8_lossy(&r.stdout)
+    );
+    assert_eq!(
+        std::fs::metadata(out.join("cache.json"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        before
+    );
 }
 
 #[test]
@@ -214,8 +277,14 @@ fn resume_with_more_frames_extends_the_bake() {
     let t = tempfile::tempdir().unwrap();
     let scene = write_scene(t.path(), 0.97);
     let out = t.path().join("cache");
-    assert!(bake(&scene, &out, &["--frames", "7"], None).status.success());
+    assert!(bake(&scene, &out, &["--frames", "7"], None)
+        .status
+        .success());
     let r = bake(&scene, &out, &["--resume"], None);
-    assert!(r.status.success() && stderr(&r).contains("continuing after frame 6"), "{}", stderr(&r));
+    assert!(
+        r.status.success() && stderr(&r).contains("continuing after frame 6"),
+        "{}",
+        stderr(&r)
+    );
     assert_same_as_reference(&out);
 }

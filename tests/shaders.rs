@@ -4,10 +4,14 @@
 fn every_kernel_validates_with_naga() {
     for (name, _) in flip::gpu::shaders::KERNELS {
         let src = flip::gpu::shaders::source(name);
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(&src)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}.wgsl does not validate: {e:?}"));
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}.wgsl does not validate: {e:?}"));
     }
 }
 
@@ -20,6 +24,9 @@ fn every_wgsl_file_is_listed() {
         if stem == "common" {
             continue;
         }
-        assert!(flip::gpu::shaders::KERNELS.iter().any(|(n, _)| *n == stem), "shaders/{name} is not in gpu::shaders::KERNELS");
+        assert!(
+            flip::gpu::shaders::KERNELS.iter().any(|(n, _)| *n == stem),
+            "shaders/{name} is not in gpu::shaders::KERNELS"
+        );
     }
 }

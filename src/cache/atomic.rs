@@ -8,7 +8,10 @@ use std::path::{Path, PathBuf};
 /// Temporary sibling `.NAME.tmp` in the same folder (rename is atomic only
 /// within one file system).
 pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp"))
 }
 

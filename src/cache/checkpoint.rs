@@ -138,10 +138,13 @@ impl<'a> Reader<'a> {
         Some(s)
     }
     fn u32(&mut self) -> Option<u32> {
-        self.take(4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+        self.take(4)
+            .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
     }
     fn u64(&mut self) -> Option<u64> {
-        self.take(8).and_then(|s| s.try_into().ok()).map(u64::from_le_bytes)
+        self.take(8)
+            .and_then(|s| s.try_into().ok())
+            .map(u64::from_le_bytes)
     }
     fn f64(&mut self) -> Option<f64> {
         self.u64().map(f64::from_bits)
@@ -158,10 +161,14 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
     let mut r = Reader { b: body, at: 8 };
     let version = r.u32().ok_or_else(|| bad("truncated header"))?;
     if version != VERSION {
-        return Err(bad(&format!("checkpoint version {version}, this program reads {VERSION}")));
+        return Err(bad(&format!(
+            "checkpoint version {version}, this program reads {VERSION}"
+        )));
     }
     if fnv1a64(body) != stored {
-        return Err(bad("checksum mismatch: the checkpoint is corrupt or was cut short"));
+        return Err(bad(
+            "checksum mismatch: the checkpoint is corrupt or was cut short",
+        ));
     }
     let trunc = || bad("truncated (the checksum matched a file whose counts are inconsistent)");
     let frame = r.u32().ok_or_else(trunc)?;
@@ -177,7 +184,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
     let mut extra = Vec::new();
     for _ in 0..extras {
         let len = r.u32().ok_or_else(trunc)?;
-        let name = String::from_utf8(r.take(len as u64).ok_or_else(trunc)?.to_vec()).map_err(|_| bad("section name is not UTF-8"))?;
+        let name = String::from_utf8(r.take(len as u64).ok_or_else(trunc)?.to_vec())
+            .map_err(|_| bad("section name is not UTF-8"))?;
         let len = r.u64().ok_or_else(trunc)?;
         extra.push((name, r.take(len).ok_or_else(trunc)?.to_vec()));
     }
@@ -187,7 +195,18 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
     if !(time.is_finite() && max_speed.is_finite()) {
         return Err(bad("non-finite time or speed"));
     }
-    Ok(Checkpoint { frame, scene_hash, snapshot: Snapshot { positions, velocities, pressure, time, max_speed }, extra })
+    Ok(Checkpoint {
+        frame,
+        scene_hash,
+        snapshot: Snapshot {
+            positions,
+            velocities,
+            pressure,
+            time,
+            max_speed,
+        },
+        extra,
+    })
 }
 
 /// Checkpoints in `cache_dir`, newest first (by the frame in their name).
@@ -198,7 +217,11 @@ pub fn list(cache_dir: &Path) -> Vec<(u32, PathBuf)> {
         .flatten()
         .filter_map(|e| {
             let name = e.file_name().into_string().ok()?;
-            let n = name.strip_prefix("ckpt_")?.strip_suffix(".bin")?.parse().ok()?;
+            let n = name
+                .strip_prefix("ckpt_")?
+                .strip_suffix(".bin")?
+                .parse()
+                .ok()?;
             Some((n, e.path()))
         })
         .collect();
@@ -208,7 +231,12 @@ pub fn list(cache_dir: &Path) -> Vec<(u32, PathBuf)> {
 
 /// Writes the checkpoint of `frame` atomically, then deletes all but the
 /// newest `output.checkpoints_kept`.
-pub fn save(cache_dir: &Path, scene: &Scene, frame: u32, snapshot: Snapshot) -> Result<PathBuf, CacheError> {
+pub fn save(
+    cache_dir: &Path,
+    scene: &Scene,
+    frame: u32,
+    snapshot: Snapshot,
+) -> Result<PathBuf, CacheError> {
     save_with(cache_dir, scene, frame, snapshot, Vec::new())
 }
 
@@ -223,7 +251,12 @@ pub fn save_with(
     let dir = cache_dir.join(DIR);
     std::fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
     let path = dir.join(file_name(frame));
-    let bytes = encode(&Checkpoint { frame, scene_hash: scene_hash(scene), snapshot, extra });
+    let bytes = encode(&Checkpoint {
+        frame,
+        scene_hash: scene_hash(scene),
+        snapshot,
+        extra,
+    });
     atomic::write_atomic_with(&path, |w| {
         let half = bytes.len() / 2;
         w.write_all(&bytes[..half])?;
@@ -233,7 +266,10 @@ pub fn save_with(
         }
         w.write_all(&bytes[half..])
     })?;
-    for (_, old) in list(cache_dir).into_iter().skip(scene.output.checkpoints_kept.max(1) as usize) {
+    for (_, old) in list(cache_dir)
+        .into_iter()
+        .skip(scene.output.checkpoints_kept.max(1) as usize)
+    {
         std::fs::remove_file(&old).map_err(|e| CacheError::io(&old, e))?;
     }
     Ok(path)
@@ -272,14 +308,23 @@ pub fn plan(cache_dir: &Path, scene: &Scene, notes: &mut Vec<String>) -> Plan {
     };
     let m = &cache.manifest;
     let hash = scene_hash(scene);
-    let same_scene = serde_json::from_value::<Scene>(m.scene.clone()).is_ok_and(|s| scene_hash(&s) == hash);
-    let listed_through = |k: u32| (1..=k).all(|f| m.frame(f).is_some_and(|e| cache_dir.join(&e.points).is_file()));
+    let same_scene =
+        serde_json::from_value::<Scene>(m.scene.clone()).is_ok_and(|s| scene_hash(&s) == hash);
+    let listed_through = |k: u32| {
+        (1..=k).all(|f| {
+            m.frame(f)
+                .is_some_and(|e| cache_dir.join(&e.points).is_file())
+        })
+    };
     if same_scene && listed_through(scene.output.frames) {
         return Plan::Complete;
     }
     for (frame, path) in list(cache_dir) {
         let name = path.display();
-        let c = match std::fs::read(&path).map_err(|e| CacheError::io(&path, e)).and_then(|b| decode(&b, &path)) {
+        let c = match std::fs::read(&path)
+            .map_err(|e| CacheError::io(&path, e))
+            .and_then(|b| decode(&b, &path))
+        {
             Ok(c) => c,
             Err(e) => {
                 notes.push(format!("checkpoint refused: {e}"));
@@ -289,15 +334,30 @@ pub fn plan(cache_dir: &Path, scene: &Scene, notes: &mut Vec<String>) -> Plan {
         let why = if c.scene_hash != hash {
             Some("it was written for a different scene (the scene file changed since)".to_owned())
         } else if c.frame != frame {
-            Some(format!("it holds frame {} but is named for frame {frame}", c.frame))
+            Some(format!(
+                "it holds frame {} but is named for frame {frame}",
+                c.frame
+            ))
         } else if c.frame >= scene.output.frames {
-            Some(format!("it is at frame {}, not before the last frame {}", c.frame, scene.output.frames))
-        } else if c.snapshot.pressure.len() != scene.domain.grid().iter().map(|&n| n as usize).product::<usize>()
+            Some(format!(
+                "it is at frame {}, not before the last frame {}",
+                c.frame, scene.output.frames
+            ))
+        } else if c.snapshot.pressure.len()
+            != scene
+                .domain
+                .grid()
+                .iter()
+                .map(|&n| n as usize)
+                .product::<usize>()
             || c.snapshot.velocities.len() != c.snapshot.positions.len()
         {
             Some("its grid or particle arrays do not match the scene".to_owned())
         } else if !same_scene || !listed_through(c.frame) {
-            Some(format!("cache.json does not list every frame up to {} with its file", c.frame))
+            Some(format!(
+                "cache.json does not list every frame up to {} with its file",
+                c.frame
+            ))
         } else {
             None
         };
@@ -306,7 +366,10 @@ pub fn plan(cache_dir: &Path, scene: &Scene, notes: &mut Vec<String>) -> Plan {
             None => return Plan::From(Box::new(c)),
         }
     }
-    notes.push(format!("no usable checkpoint in {}; starting a new bake", cache_dir.join(DIR).display()));
+    notes.push(format!(
+        "no usable checkpoint in {}; starting a new bake",
+        cache_dir.join(DIR).display()
+    ));
     Plan::Fresh
 }
 
@@ -338,7 +401,8 @@ pub fn reopen(cache_dir: &Path, scene: &Scene, c: &Checkpoint) -> Result<CacheWr
         }
     }
     manifest.frame_end = scene.output.frames;
-    manifest.scene = serde_json::to_value(scene).map_err(|e| CacheError::format(cache_dir, e.to_string()))?;
+    manifest.scene =
+        serde_json::to_value(scene).map_err(|e| CacheError::format(cache_dir, e.to_string()))?;
     CacheWriter::reopen(cache_dir, manifest, c.frame)
 }
 
@@ -374,10 +438,16 @@ mod tests {
         for i in 0..b.len() {
             let mut d = b.clone();
             d[i] ^= 0x40;
-            assert!(decode(&d, Path::new("c.bin")).is_err(), "byte {i} flipped was accepted");
+            assert!(
+                decode(&d, Path::new("c.bin")).is_err(),
+                "byte {i} flipped was accepted"
+            );
         }
         for n in 0..b.len() {
-            assert!(decode(&b[..n], Path::new("c.bin")).is_err(), "cut at {n} was accepted");
+            assert!(
+                decode(&b[..n], Path::new("c.bin")).is_err(),
+                "cut at {n} was accepted"
+            );
         }
     }
 

@@ -16,7 +16,10 @@ pub struct Generator {
 
 impl Default for Generator {
     fn default() -> Self {
-        Generator { name: "flip".into(), version: env!("CARGO_PKG_VERSION").into() }
+        Generator {
+            name: "flip".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
     }
 }
 

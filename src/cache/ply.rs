@@ -55,7 +55,10 @@ fn points_header(n: usize, comment: &str) -> String {
 /// Serialises a particle frame (28 bytes per point after the header).
 pub fn write_points(w: &mut impl Write, frame: &PointFrame, comment: &str) -> std::io::Result<()> {
     let n = frame.len();
-    assert!(frame.velocities.len() == n && frame.ids.len() == n, "PointFrame arrays differ in length");
+    assert!(
+        frame.velocities.len() == n && frame.ids.len() == n,
+        "PointFrame arrays differ in length"
+    );
     w.write_all(points_header(n, comment).as_bytes())?;
     let mut buf = Vec::with_capacity(28 * 4096);
     for chunk in 0..n.div_ceil(4096) {
@@ -79,7 +82,10 @@ pub fn write_mesh(w: &mut impl Write, mesh: &MeshFrame) -> std::io::Result<()> {
     for p in ["x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz"] {
         h.push_str(&format!("property float {p}\n"));
     }
-    h.push_str(&format!("element face {}\nproperty list uchar uint vertex_indices\nend_header\n", mesh.triangles.len()));
+    h.push_str(&format!(
+        "element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        mesh.triangles.len()
+    ));
     w.write_all(h.as_bytes())?;
     let mut buf = Vec::with_capacity(36 * 4096);
     for i in 0..n {
@@ -171,7 +177,16 @@ struct Element {
 
 impl Element {
     fn fixed_stride(&self) -> Option<usize> {
-        self.props.iter().map(|p| if p.list.is_some() { None } else { Some(p.kind.size()) }).sum()
+        self.props
+            .iter()
+            .map(|p| {
+                if p.list.is_some() {
+                    None
+                } else {
+                    Some(p.kind.size())
+                }
+            })
+            .sum()
     }
     fn offset_of(&self, name: &str) -> Option<(usize, Scalar)> {
         let mut off = 0;
@@ -194,7 +209,8 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<(Vec<Element>, usize), Cach
         .windows(END.len())
         .position(|w| w == END)
         .ok_or_else(|| bad("not a PLY file or header truncated (no end_header)".into()))?;
-    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("PLY header is not text".into()))?;
+    let header =
+        std::str::from_utf8(&bytes[..end]).map_err(|_| bad("PLY header is not text".into()))?;
     let mut lines = header.lines();
     if lines.next().map(str::trim) != Some("ply") {
         return Err(bad("missing 'ply' magic line".into()));
@@ -208,28 +224,57 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<(Vec<Element>, usize), Cach
             ["comment", ..] | ["obj_info", ..] => {}
             ["format", f, v] => {
                 if *f != "binary_little_endian" || *v != "1.0" {
-                    return Err(bad(format!("unsupported PLY format '{f} {v}' (binary_little_endian 1.0 expected)")));
+                    return Err(bad(format!(
+                        "unsupported PLY format '{f} {v}' (binary_little_endian 1.0 expected)"
+                    )));
                 }
                 format_ok = true;
             }
             ["element", name, count] => {
-                let count = count.parse::<u64>().map_err(|_| bad(format!("header line {}: bad element count '{count}'", no + 2)))?;
-                elements.push(Element { name: name.to_string(), count, props: Vec::new() });
+                let count = count.parse::<u64>().map_err(|_| {
+                    bad(format!(
+                        "header line {}: bad element count '{count}'",
+                        no + 2
+                    ))
+                })?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                });
             }
             ["property", "list", ct, it, name] => {
-                let el = elements.last_mut().ok_or_else(|| bad("property before any element".into()))?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| bad("property before any element".into()))?;
                 let (c, i) = (Scalar::parse(ct), Scalar::parse(it));
                 match (c, i) {
-                    (Some(c), Some(i)) => el.props.push(Property { name: name.to_string(), kind: i, list: Some(c) }),
+                    (Some(c), Some(i)) => el.props.push(Property {
+                        name: name.to_string(),
+                        kind: i,
+                        list: Some(c),
+                    }),
                     _ => return Err(bad(format!("header line {}: unknown list type", no + 2))),
                 }
             }
             ["property", ty, name] => {
-                let el = elements.last_mut().ok_or_else(|| bad("property before any element".into()))?;
-                let kind = Scalar::parse(ty).ok_or_else(|| bad(format!("header line {}: unknown type '{ty}'", no + 2)))?;
-                el.props.push(Property { name: name.to_string(), kind, list: None });
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| bad("property before any element".into()))?;
+                let kind = Scalar::parse(ty)
+                    .ok_or_else(|| bad(format!("header line {}: unknown type '{ty}'", no + 2)))?;
+                el.props.push(Property {
+                    name: name.to_string(),
+                    kind,
+                    list: None,
+                });
             }
-            _ => return Err(bad(format!("header line {}: cannot parse '{line}'", no + 2))),
+            _ => {
+                return Err(bad(format!(
+                    "header line {}: cannot parse '{line}'",
+                    no + 2
+                )))
+            }
         }
     }
     if !format_ok {
@@ -251,22 +296,36 @@ pub fn read_points(path: &Path) -> Result<PointFrame, CacheError> {
 pub fn points_from_bytes(bytes: &[u8], path: &Path) -> Result<PointFrame, CacheError> {
     let bad = |m: String| CacheError::format(path, m);
     let (elements, body) = parse_header(bytes, path)?;
-    let el = elements.iter().find(|e| e.name == "vertex").ok_or_else(|| bad("no 'vertex' element".into()))?;
+    let el = elements
+        .iter()
+        .find(|e| e.name == "vertex")
+        .ok_or_else(|| bad("no 'vertex' element".into()))?;
     if elements[0].name != "vertex" {
         return Err(bad("'vertex' must be the first element".into()));
     }
-    let stride = el.fixed_stride().ok_or_else(|| bad("vertex element has list properties".into()))?;
+    let stride = el
+        .fixed_stride()
+        .ok_or_else(|| bad("vertex element has list properties".into()))?;
     let need = (el.count as u128) * stride as u128;
     let have = (bytes.len() - body) as u128;
     if need > have {
-        return Err(bad(format!("truncated: header says {} vertices ({} bytes) but only {} bytes follow", el.count, need, have)));
+        return Err(bad(format!(
+            "truncated: header says {} vertices ({} bytes) but only {} bytes follow",
+            el.count, need, have
+        )));
     }
     if elements.len() == 1 && need != have {
-        return Err(bad(format!("{} bytes of trailing data after {} vertices", have - need, el.count)));
+        return Err(bad(format!(
+            "{} bytes of trailing data after {} vertices",
+            have - need,
+            el.count
+        )));
     }
     let mut offs = Vec::with_capacity(7);
     for name in POINT_PROPS {
-        let o = el.offset_of(name).ok_or_else(|| bad(format!("vertex property '{name}' missing")))?;
+        let o = el
+            .offset_of(name)
+            .ok_or_else(|| bad(format!("vertex property '{name}' missing")))?;
         offs.push(o);
     }
     let n = el.count as usize;
@@ -300,16 +359,25 @@ pub fn mesh_from_bytes(bytes: &[u8], path: &Path) -> Result<MeshFrame, CacheErro
         elements.iter().position(|e| e.name == "face"),
     ) {
         (Some(v), Some(f)) if v < f => (v, f),
-        _ => return Err(bad("a mesh needs a 'vertex' element followed by a 'face' element".into())),
+        _ => {
+            return Err(bad(
+                "a mesh needs a 'vertex' element followed by a 'face' element".into(),
+            ))
+        }
     };
     if vi != 0 {
         return Err(bad("'vertex' must be the first element".into()));
     }
     let ve = &elements[vi];
-    let stride = ve.fixed_stride().ok_or_else(|| bad("vertex element has list properties".into()))?;
+    let stride = ve
+        .fixed_stride()
+        .ok_or_else(|| bad("vertex element has list properties".into()))?;
     let need = (ve.count as u128) * stride as u128;
     if need > (bytes.len() - body) as u128 {
-        return Err(bad(format!("truncated: {} vertices do not fit in the file", ve.count)));
+        return Err(bad(format!(
+            "truncated: {} vertices do not fit in the file",
+            ve.count
+        )));
     }
     let n = ve.count as usize;
     let find = |name: &str| ve.offset_of(name);
@@ -341,28 +409,47 @@ pub fn mesh_from_bytes(bytes: &[u8], path: &Path) -> Result<MeshFrame, CacheErro
     }
     let fe = &elements[fi];
     let (count_ty, idx_ty) = match fe.props.as_slice() {
-        [p] if p.list.is_some() && (p.name == "vertex_indices" || p.name == "vertex_index") => (p.list.unwrap_or(Scalar::U8), p.kind),
-        _ => return Err(bad("face element must hold exactly one list property vertex_indices".into())),
+        [p] if p.list.is_some() && (p.name == "vertex_indices" || p.name == "vertex_index") => {
+            (p.list.unwrap_or(Scalar::U8), p.kind)
+        }
+        _ => {
+            return Err(bad(
+                "face element must hold exactly one list property vertex_indices".into(),
+            ))
+        }
     };
     let mut at = stride * n;
     let remaining = data.len() - at;
-    if (fe.count as u128) * (count_ty.size() as u128 + 3 * idx_ty.size() as u128) > remaining as u128 {
-        return Err(bad(format!("truncated: {} faces do not fit in the file", fe.count)));
+    if (fe.count as u128) * (count_ty.size() as u128 + 3 * idx_ty.size() as u128)
+        > remaining as u128
+    {
+        return Err(bad(format!(
+            "truncated: {} faces do not fit in the file",
+            fe.count
+        )));
     }
     m.triangles.reserve(fe.count as usize);
     for f in 0..fe.count {
-        let c = data.get(at..at + count_ty.size()).ok_or_else(|| bad(format!("truncated at face {f}")))?;
+        let c = data
+            .get(at..at + count_ty.size())
+            .ok_or_else(|| bad(format!("truncated at face {f}")))?;
         let c = count_ty.read(c) as usize;
         at += count_ty.size();
         if c != 3 {
-            return Err(bad(format!("face {f} has {c} vertices (only triangles are allowed)")));
+            return Err(bad(format!(
+                "face {f} has {c} vertices (only triangles are allowed)"
+            )));
         }
         let mut t = [0u32; 3];
         for k in t.iter_mut() {
-            let b = data.get(at..at + idx_ty.size()).ok_or_else(|| bad(format!("truncated at face {f}")))?;
+            let b = data
+                .get(at..at + idx_ty.size())
+                .ok_or_else(|| bad(format!("truncated at face {f}")))?;
             let v = idx_ty.read(b);
             if v < 0.0 || v >= n as f64 {
-                return Err(bad(format!("face {f} refers to vertex {v}, out of range (0..{n})")));
+                return Err(bad(format!(
+                    "face {f} refers to vertex {v}, out of range (0..{n})"
+                )));
             }
             *k = v as u32;
             at += idx_ty.size();
@@ -386,16 +473,23 @@ mod tests {
         let mut b = Vec::new();
         write_points(&mut b, &f, "frame 1").unwrap();
         assert_eq!(points_from_bytes(&b, Path::new("x.ply")).unwrap(), f);
-        let e = points_from_bytes(&b[..b.len() - 3], Path::new("x.ply")).unwrap_err().to_string();
+        let e = points_from_bytes(&b[..b.len() - 3], Path::new("x.ply"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("truncated") && e.contains("x.ply"), "{e}");
     }
 
     #[test]
     fn lying_count_is_refused_without_allocating() {
-        let f = PointFrame { positions: vec![[0.0; 3]], velocities: vec![[0.0; 3]], ids: vec![0] };
+        let f = PointFrame {
+            positions: vec![[0.0; 3]],
+            velocities: vec![[0.0; 3]],
+            ids: vec![0],
+        };
         let mut b = Vec::new();
         write_points(&mut b, &f, "").unwrap();
-        let s = String::from_utf8_lossy(&b).replace("element vertex 1", "element vertex 99999999999");
+        let s =
+            String::from_utf8_lossy(&b).replace("element vertex 1", "element vertex 99999999999");
         assert!(points_from_bytes(s.as_bytes(), Path::new("l.ply")).is_err());
     }
 

@@ -19,21 +19,33 @@ impl Cache {
         if manifest.format != FORMAT || manifest.version != VERSION {
             return Err(CacheError::format(
                 &path,
-                format!("format '{}' version {} is not {FORMAT} {VERSION}", manifest.format, manifest.version),
+                format!(
+                    "format '{}' version {} is not {FORMAT} {VERSION}",
+                    manifest.format, manifest.version
+                ),
             ));
         }
-        Ok(Cache { dir: dir.to_owned(), manifest })
+        Ok(Cache {
+            dir: dir.to_owned(),
+            manifest,
+        })
     }
 
     /// Particles of a listed frame.
     pub fn points(&self, frame: u32) -> Result<PointFrame, CacheError> {
         let e = self.manifest.frame(frame).ok_or_else(|| {
-            CacheError::format(self.dir.join("cache.json"), format!("frame {frame} is not in the cache"))
+            CacheError::format(
+                self.dir.join("cache.json"),
+                format!("frame {frame} is not in the cache"),
+            )
         })?;
         let path = self.dir.join(&e.points);
         let f = ply::read_points(&path)?;
         if f.len() as u64 != e.count {
-            return Err(CacheError::format(&path, format!("holds {} points but the manifest says {}", f.len(), e.count)));
+            return Err(CacheError::format(
+                &path,
+                format!("holds {} points but the manifest says {}", f.len(), e.count),
+            ));
         }
         Ok(f)
     }

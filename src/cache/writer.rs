@@ -18,7 +18,11 @@ pub fn is_cache(dir: &Path) -> bool {
     std::fs::read(dir.join("cache.json"))
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
-        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(|f| f == FORMAT))
+        .and_then(|v| {
+            v.get("format")
+                .and_then(|f| f.as_str())
+                .map(|f| f == FORMAT)
+        })
         .unwrap_or(false)
 }
 
@@ -27,14 +31,22 @@ impl CacheWriter {
     /// non-empty folder is refused unless `force`.
     pub fn create(dir: &Path, scene: &Scene, force: bool) -> Result<CacheWriter, CacheError> {
         if dir.exists() && !dir.is_dir() {
-            return Err(CacheError::Refused { path: dir.into(), message: "output path exists and is not a folder".into() });
+            return Err(CacheError::Refused {
+                path: dir.into(),
+                message: "output path exists and is not a folder".into(),
+            });
         }
         if dir.is_dir() {
-            let non_empty = std::fs::read_dir(dir).map_err(|e| CacheError::io(dir, e))?.next().is_some();
+            let non_empty = std::fs::read_dir(dir)
+                .map_err(|e| CacheError::io(dir, e))?
+                .next()
+                .is_some();
             if non_empty && !force && !is_cache(dir) {
                 return Err(CacheError::Refused {
                     path: dir.into(),
-                    message: "folder is not empty and is not a flip cache; pass --force to write into it".into(),
+                    message:
+                        "folder is not empty and is not a flip cache; pass --force to write into it"
+                            .into(),
                 });
             }
             for sub in ["points", "mesh", "flood", super::checkpoint::DIR] {
@@ -50,31 +62,45 @@ impl CacheWriter {
             format: FORMAT.into(),
             version: VERSION,
             generator: Generator::default(),
-            scene: serde_json::to_value(scene).map_err(|e| CacheError::format(dir, e.to_string()))?,
+            scene: serde_json::to_value(scene)
+                .map_err(|e| CacheError::format(dir, e.to_string()))?,
             fps: scene.output.fps,
             frame_start: 1,
             frame_end: scene.output.frames,
             cell_size: scene.domain.cell_size,
             grid: scene.domain.grid(),
             particle_radius: scene.particle_radius(),
-            domain: Bounds { min: scene.domain.min, max: scene.domain.max },
+            domain: Bounds {
+                min: scene.domain.min,
+                max: scene.domain.max,
+            },
             up_axis: "Z".into(),
             units: "m".into(),
             complete: false,
             frames: Vec::new(),
             extra: Default::default(),
         };
-        let w = CacheWriter { dir: dir.to_owned(), manifest };
+        let w = CacheWriter {
+            dir: dir.to_owned(),
+            manifest,
+        };
         w.write_manifest()?;
         Ok(w)
     }
 
     /// Continues an existing cache (resume): keeps frames up to `keep_until`.
-    pub fn reopen(dir: &Path, manifest: Manifest, keep_until: u32) -> Result<CacheWriter, CacheError> {
+    pub fn reopen(
+        dir: &Path,
+        manifest: Manifest,
+        keep_until: u32,
+    ) -> Result<CacheWriter, CacheError> {
         let mut manifest = manifest;
         manifest.frames.retain(|f| f.frame <= keep_until);
         manifest.complete = false;
-        let w = CacheWriter { dir: dir.to_owned(), manifest };
+        let w = CacheWriter {
+            dir: dir.to_owned(),
+            manifest,
+        };
         w.write_manifest()?;
         Ok(w)
     }
@@ -89,12 +115,17 @@ impl CacheWriter {
 
     pub fn write_manifest(&self) -> Result<(), CacheError> {
         let path = self.dir.join("cache.json");
-        let text = serde_json::to_vec_pretty(&self.manifest).map_err(|e| CacheError::format(&path, e.to_string()))?;
+        let text = serde_json::to_vec_pretty(&self.manifest)
+            .map_err(|e| CacheError::format(&path, e.to_string()))?;
         write_atomic_with(&path, |w| std::io::Write::write_all(w, &text))
     }
 
     /// Writes the particle file of `entry.frame`, then lists it in the manifest.
-    pub fn write_frame(&mut self, mut entry: FrameEntry, points: &PointFrame) -> Result<(), CacheError> {
+    pub fn write_frame(
+        &mut self,
+        mut entry: FrameEntry,
+        points: &PointFrame,
+    ) -> Result<(), CacheError> {
         let rel = format!("points/{}", frame_file_name(entry.frame));
         let path = self.dir.join(&rel);
         let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);

@@ -51,11 +51,17 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         }
         match plan {
             crate::cache::checkpoint::Plan::Complete => {
-                println!("{} already holds all {frames} frames of this scene; nothing to resume", a.out.display());
+                println!(
+                    "{} already holds all {frames} frames of this scene; nothing to resume",
+                    a.out.display()
+                );
                 return Ok(());
             }
             crate::cache::checkpoint::Plan::From(c) => {
-                eprintln!("resume: continuing after frame {} (t = {:.4} s)", c.frame, c.snapshot.time);
+                eprintln!(
+                    "resume: continuing after frame {} (t = {:.4} s)",
+                    c.frame, c.snapshot.time
+                );
                 Some(Arc::new(*c))
             }
             crate::cache::checkpoint::Plan::Fresh => None,
@@ -78,9 +84,11 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
     } else {
         let b = ProgressBar::new(frames as u64);
         b.set_style(
-            ProgressStyle::with_template("{spinner} frame {pos}/{len} [{bar:30}] {elapsed} ETA {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{spinner} frame {pos}/{len} [{bar:30}] {elapsed} ETA {eta} {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
         );
         b
     };
@@ -88,7 +96,10 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         println!("adapter: {}", gpu.describe());
         println!(
             "grid {}x{}x{} cells, cell {} m, solid cells {}",
-            prep.solids.grid.dims[0], prep.solids.grid.dims[1], prep.solids.grid.dims[2], prep.solids.grid.cell_size,
+            prep.solids.grid.dims[0],
+            prep.solids.grid.dims[1],
+            prep.solids.grid.dims[2],
+            prep.solids.grid.cell_size,
             prep.solids.solid_count()
         );
         let mut scene = prep.scene.clone();
@@ -96,15 +107,30 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         println!("{}", crate::budget::estimate(&scene).describe(&gpu.limits));
         println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
     }
-    let opts = BakeOptions { out: a.out.clone(), frames: a.frames, force: a.force, profile: a.stats, resume };
+    let opts = BakeOptions {
+        out: a.out.clone(),
+        frames: a.frames,
+        force: a.force,
+        profile: a.stats,
+        resume,
+    };
     let result = bake::bake(&gpu, &prep, &opts, &stop, |r| {
         let e = &r.entry;
         bar.set_position(e.frame as u64);
-        bar.set_message(format!("{} substeps, {} pressure its", e.substeps, r.pressure_iterations_total));
+        bar.set_message(format!(
+            "{} substeps, {} pressure its",
+            e.substeps, r.pressure_iterations_total
+        ));
         if a.stats {
             println!(
                 "{:5} {:9.4} {:9} {:8} {:11.3e} {:10.4} {:10.6} {:9.1}",
-                e.frame, e.time, e.substeps, e.pressure_iterations, e.pressure_residual, e.max_speed, e.fluid_volume,
+                e.frame,
+                e.time,
+                e.substeps,
+                e.pressure_iterations,
+                e.pressure_residual,
+                e.max_speed,
+                e.fluid_volume,
                 r.wall_seconds * 1000.0
             );
         }
@@ -134,11 +160,18 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
                     println!("per-pass GPU time: the adapter has no timestamp queries");
                 } else {
                     let total: f64 = s.passes.iter().map(|p| p.1).sum();
-                    println!("{:28} {:>10} {:>8} {:>10} {:>6}", "pass", "total_ms", "count", "mean_us", "share");
+                    println!(
+                        "{:28} {:>10} {:>8} {:>10} {:>6}",
+                        "pass", "total_ms", "count", "mean_us", "share"
+                    );
                     for (name, secs, n) in &s.passes {
                         println!(
                             "{:28} {:10.1} {:8} {:10.1} {:5.1}%",
-                            name, secs * 1e3, n, secs * 1e6 / (*n).max(1) as f64, 100.0 * secs / total.max(1e-12)
+                            name,
+                            secs * 1e3,
+                            n,
+                            secs * 1e6 / (*n).max(1) as f64,
+                            100.0 * secs / total.max(1e-12)
                         );
                     }
                 }

@@ -7,7 +7,11 @@ mod gpu;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
-#[command(name = "flip", version, about = "GPU FLIP fluid engine: bake JSON scenes into a Blender-ready cache")]
+#[command(
+    name = "flip",
+    version,
+    about = "GPU FLIP fluid engine: bake JSON scenes into a Blender-ready cache"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

@@ -48,7 +48,13 @@ impl ColumnBins {
             start[c + 1] += start[c];
         }
         let tris = pairs.into_iter().map(|(_, t)| t).collect();
-        ColumnBins { axis, nu, nv, start, tris }
+        ColumnBins {
+            axis,
+            nu,
+            nv,
+            start,
+            tris,
+        }
     }
 
     pub fn column(&self, ju: usize, jv: usize) -> &[u32] {
@@ -73,7 +79,9 @@ fn centre_range(grid: &Grid, tri: &Triangle, a: usize) -> std::ops::Range<usize>
     let hi = tri[0][a].max(tri[1][a]).max(tri[2][a]);
     let h = grid.cell_size;
     let first = ((lo - grid.origin[a]) / h - 0.5).ceil().max(0.0);
-    let last = ((hi - grid.origin[a]) / h - 0.5).floor().min(grid.dims[a] as f64 - 1.0);
+    let last = ((hi - grid.origin[a]) / h - 0.5)
+        .floor()
+        .min(grid.dims[a] as f64 - 1.0);
     if last < first {
         0..0
     } else {
@@ -87,12 +95,18 @@ mod tests {
 
     #[test]
     fn a_triangle_lands_in_the_columns_its_bounds_cover() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [4, 4, 4] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [4, 4, 4],
+        };
         // Spans centres 0.5 and 1.5 along x, 2.5 along y.
         let t: Triangle = [[0.2, 2.1, 0.0], [1.7, 2.9, 0.0], [0.9, 2.4, 3.0]];
         let b = ColumnBins::build(&g, &[t], 2);
-        let hit: Vec<(usize, usize)> =
-            (0..4).flat_map(|j| (0..4).map(move |i| (i, j))).filter(|&(i, j)| !b.column(i, j).is_empty()).collect();
+        let hit: Vec<(usize, usize)> = (0..4)
+            .flat_map(|j| (0..4).map(move |i| (i, j)))
+            .filter(|&(i, j)| !b.column(i, j).is_empty())
+            .collect();
         // Axis z: u = x, v = y.
         assert_eq!(hit, vec![(0, 2), (1, 2)]);
         assert_eq!(b.len(), 2);

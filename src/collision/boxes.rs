@@ -57,8 +57,15 @@ mod tests {
 
     #[test]
     fn box_cells_and_distance_agree() {
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 10, 10] };
-        let b = Aabb { min: [0.2, 0.2, 0.0], max: [0.5, 0.4, 0.3] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [10, 10, 10],
+        };
+        let b = Aabb {
+            min: [0.2, 0.2, 0.0],
+            max: [0.5, 0.4, 0.3],
+        };
         let (solid, sdf) = voxelize_box(&g, &b);
         assert_eq!(solid.iter().filter(|&&s| s == 1).count(), 3 * 2 * 3);
         for (s, d) in solid.iter().zip(&sdf) {

@@ -4,8 +4,8 @@
 //! triangle scan in a 256^3 grid); a best-first descent that prunes boxes
 //! farther than the best hit so far needs a few dozen.
 
-use super::stl::{dot, sub, Triangle};
 use super::sdf::closest_point;
+use super::stl::{dot, sub, Triangle};
 use rayon::prelude::*;
 
 /// Triangles per leaf: small enough that leaves are tight, large enough
@@ -48,12 +48,25 @@ impl<'a> Bvh<'a> {
             .map(|(i, t)| {
                 let lo = [0, 1, 2].map(|a| t[0][a].min(t[1][a]).min(t[2][a]));
                 let hi = [0, 1, 2].map(|a| t[0][a].max(t[1][a]).max(t[2][a]));
-                Aabb { lo, hi, centre: [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a])), index: i as u32 }
+                Aabb {
+                    lo,
+                    hi,
+                    centre: [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a])),
+                    index: i as u32,
+                }
             })
             .collect();
-        let nodes = if triangles.is_empty() { Vec::new() } else { build_subtree(&mut boxes, 0) };
+        let nodes = if triangles.is_empty() {
+            Vec::new()
+        } else {
+            build_subtree(&mut boxes, 0)
+        };
         let order = boxes.iter().map(|b| b.index).collect();
-        Bvh { triangles, nodes, order }
+        Bvh {
+            triangles,
+            nodes,
+            order,
+        }
     }
 
     /// The nearest triangle within `max_distance` of `p`, if any.
@@ -63,7 +76,12 @@ impl<'a> Bvh<'a> {
 
     /// Like [`Bvh::nearest`], starting from a guess (typically the previous
     /// cell's triangle): a close first bound prunes most of the descent.
-    pub fn nearest_from(&self, p: [f64; 3], max_distance: f64, hint: Option<u32>) -> Option<Nearest> {
+    pub fn nearest_from(
+        &self,
+        p: [f64; 3],
+        max_distance: f64,
+        hint: Option<u32>,
+    ) -> Option<Nearest> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -108,7 +126,11 @@ impl<'a> Bvh<'a> {
                 }
             }
         }
-        best.map(|(triangle, point)| Nearest { triangle, point, distance: best2.sqrt() })
+        best.map(|(triangle, point)| Nearest {
+            triangle,
+            point,
+            distance: best2.sqrt(),
+        })
     }
 }
 
@@ -137,28 +159,48 @@ fn build_subtree(boxes: &mut [Aabb], offset: usize) -> Vec<Node> {
             chi[a] = chi[a].max(b.centre[a]);
         }
     }
-    let leaf = Node { lo, hi, first: offset as u32, count: boxes.len() as u32, right: 0 };
+    let leaf = Node {
+        lo,
+        hi,
+        first: offset as u32,
+        count: boxes.len() as u32,
+        right: 0,
+    };
     if boxes.len() <= LEAF {
         return vec![leaf];
     }
     // Median split along the centres' longest extent.
-    let axis = (0..3).max_by(|&a, &b| (chi[a] - clo[a]).total_cmp(&(chi[b] - clo[b]))).unwrap_or(0);
+    let axis = (0..3)
+        .max_by(|&a, &b| (chi[a] - clo[a]).total_cmp(&(chi[b] - clo[b])))
+        .unwrap_or(0);
     let n = boxes.len();
     let mid = n / 2;
     boxes.select_nth_unstable_by(mid, |x, y| x.centre[axis].total_cmp(&y.centre[axis]));
     let (left, right) = boxes.split_at_mut(mid);
     let (l, r) = if n >= PARALLEL_BUILD {
-        rayon::join(|| build_subtree(left, offset), || build_subtree(right, offset + mid))
+        rayon::join(
+            || build_subtree(left, offset),
+            || build_subtree(right, offset + mid),
+        )
     } else {
-        (build_subtree(left, offset), build_subtree(right, offset + mid))
+        (
+            build_subtree(left, offset),
+            build_subtree(right, offset + mid),
+        )
     };
     let mut nodes = Vec::with_capacity(1 + l.len() + r.len());
-    nodes.push(Node { count: 0, right: 1 + l.len() as u32, ..leaf });
-    let shift = |base: u32| move |mut node: Node| {
-        if node.count == 0 {
-            node.right += base;
+    nodes.push(Node {
+        count: 0,
+        right: 1 + l.len() as u32,
+        ..leaf
+    });
+    let shift = |base: u32| {
+        move |mut node: Node| {
+            if node.count == 0 {
+                node.right += base;
+            }
+            node
         }
-        node
     };
     nodes.extend(l.into_iter().map(shift(1)));
     let base = nodes.len() as u32;
@@ -187,18 +229,34 @@ mod tests {
             .map(|i| {
                 let f = i as f64;
                 let c = [(f * 0.37).sin(), (f * 0.73).cos(), (f * 0.11).sin() * 0.5];
-                [c, [c[0] + 0.05, c[1] + 0.01 * (f * 1.3).sin(), c[2]], [c[0], c[1] + 0.04, c[2] + 0.03 * (f * 2.1).cos()]]
+                [
+                    c,
+                    [c[0] + 0.05, c[1] + 0.01 * (f * 1.3).sin(), c[2]],
+                    [c[0], c[1] + 0.04, c[2] + 0.03 * (f * 2.1).cos()],
+                ]
             })
             .collect();
         let bvh = Bvh::build(&tris);
         for k in 0..200 {
             let g = k as f64;
-            let p = [(g * 0.19).cos() * 1.2, (g * 0.31).sin() * 1.1, (g * 0.07).cos()];
-            let brute = tris.iter().map(|t| point_triangle_distance2(p, t)).fold(f64::INFINITY, f64::min).sqrt();
+            let p = [
+                (g * 0.19).cos() * 1.2,
+                (g * 0.31).sin() * 1.1,
+                (g * 0.07).cos(),
+            ];
+            let brute = tris
+                .iter()
+                .map(|t| point_triangle_distance2(p, t))
+                .fold(f64::INFINITY, f64::min)
+                .sqrt();
             let hit = bvh.nearest(p, 10.0).unwrap();
             let hinted = bvh.nearest_from(p, 10.0, Some(k % 300)).unwrap();
             assert_eq!(hinted.distance, hit.distance);
-            assert!((hit.distance - brute).abs() < 1e-12, "{p:?}: {} vs {brute}", hit.distance);
+            assert!(
+                (hit.distance - brute).abs() < 1e-12,
+                "{p:?}: {} vs {brute}",
+                hit.distance
+            );
             assert_eq!(bvh.nearest(p, brute * 0.99), None);
         }
     }

@@ -19,7 +19,8 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
     let scene = crate::scene::Scene::load(&args.scene)?;
     let dir = args.scene.parent().map(PathBuf::from).unwrap_or_default();
     let start = std::time::Instant::now();
-    let field = super::build(&scene, &dir).with_context(|| format!("voxelising the obstacles of {}", args.scene.display()))?;
+    let field = super::build(&scene, &dir)
+        .with_context(|| format!("voxelising the obstacles of {}", args.scene.display()))?;
     let seconds = start.elapsed().as_secs_f64();
     for w in &field.warnings {
         eprintln!("warning: {w}");
@@ -38,7 +39,11 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         field.solid_count(),
         seconds
     );
-    println!("wrote {} points to {}", field.solid_count(), args.output.display());
+    println!(
+        "wrote {} points to {}",
+        field.solid_count(),
+        args.output.display()
+    );
     Ok(())
 }
 

@@ -37,7 +37,12 @@ pub struct SolidField {
 impl SolidField {
     pub fn empty(grid: Grid) -> SolidField {
         let n = grid.cell_count();
-        SolidField { grid, solid: vec![0; n], sdf: vec![FAR; n], warnings: Vec::new() }
+        SolidField {
+            grid,
+            solid: vec![0; n],
+            sdf: vec![FAR; n],
+            warnings: Vec::new(),
+        }
     }
 
     pub fn solid_count(&self) -> usize {
@@ -70,7 +75,10 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
             let mesh = load_obstacle(o, &path)?;
             let name = format!("obstacles[{i}] ({})", path.display());
             if mesh.degenerate > 0 {
-                field.warnings.push(format!("{name}: skipped {} degenerate (zero-area) triangles", mesh.degenerate));
+                field.warnings.push(format!(
+                    "{name}: skipped {} degenerate (zero-area) triangles",
+                    mesh.degenerate
+                ));
             }
             let (lo, hi) = mesh.bounds();
             let (dlo, dhi) = (grid.origin, grid.max());
@@ -94,10 +102,19 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
 pub fn load_obstacle(o: &Obstacle, path: &Path) -> Result<stl::Mesh> {
     let mut mesh = stl::Mesh::load(path)?;
     mesh.transform(o.scale, o.rotate_deg, o.translate);
-    if mesh.triangles.iter().flatten().flatten().any(|c| !c.is_finite()) {
+    if mesh
+        .triangles
+        .iter()
+        .flatten()
+        .flatten()
+        .any(|c| !c.is_finite())
+    {
         return Err(crate::error::StlError::Invalid {
             path: path.to_owned(),
-            message: format!("coordinates overflow after scale {} / rotate / translate", o.scale),
+            message: format!(
+                "coordinates overflow after scale {} / rotate / translate",
+                o.scale
+            ),
         }
         .into());
     }

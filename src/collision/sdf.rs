@@ -8,11 +8,11 @@
 //! even where fronts converge (the inside of a sphere), and each pass runs
 //! in parallel over rows, slabs or planes.
 
+use super::bvh::Bvh;
 use super::stl::{cross, dot, sub, Triangle};
 use super::FAR;
 use crate::grid::Grid;
 use rayon::prelude::*;
-use super::bvh::Bvh;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Half-width, in cells, of the band of exact distances.
@@ -35,7 +35,10 @@ pub fn surface_distance(grid: &Grid, triangles: &[Triangle]) -> Vec<f32> {
 /// a tiny negative value so that `solid == (sdf < 0)` holds everywhere.
 pub fn signed(dist: &[f32], solid: &[u8], cell_size: f64) -> Vec<f32> {
     let tiny = (1e-6 * cell_size) as f32;
-    dist.par_iter().zip(solid).map(|(&d, &s)| if s != 0 { -d.max(tiny) } else { d }).collect()
+    dist.par_iter()
+        .zip(solid)
+        .map(|(&d, &s)| if s != 0 { -d.max(tiny) } else { d })
+        .collect()
 }
 
 /// Exact distances within the band, the closest surface points, and which
@@ -46,13 +49,17 @@ fn exact_band(grid: &Grid, triangles: &[Triangle]) -> (Vec<f32>, Vec<[f32; 3]>, 
     let h = grid.cell_size;
     let band = EXACT_BAND_CELLS * h;
     let d = grid.dims.map(|n| n as usize);
-    let marks: Vec<AtomicBool> = (0..grid.cell_count()).map(|_| AtomicBool::new(false)).collect();
+    let marks: Vec<AtomicBool> = (0..grid.cell_count())
+        .map(|_| AtomicBool::new(false))
+        .collect();
     triangles.par_iter().for_each(|t| {
         let ranges = [0, 1, 2].map(|a| {
             let lo = t[0][a].min(t[1][a]).min(t[2][a]) - band;
             let hi = t[0][a].max(t[1][a]).max(t[2][a]) + band;
             let first = ((lo - grid.origin[a]) / h - 0.5).ceil().max(0.0);
-            let last = ((hi - grid.origin[a]) / h - 0.5).floor().min(d[a] as f64 - 1.0);
+            let last = ((hi - grid.origin[a]) / h - 0.5)
+                .floor()
+                .min(d[a] as f64 - 1.0);
             (first as usize, last as usize, last >= first)
         });
         if ranges.iter().any(|r| !r.2) {
@@ -87,7 +94,9 @@ fn exact_band(grid: &Grid, triangles: &[Triangle]) -> (Vec<f32>, Vec<[f32; 3]>, 
                 if !marks[i + d[0] * row].load(Ordering::Relaxed) {
                     continue;
                 }
-                if let Some(hit) = bvh.nearest_from(grid.center(i as u32, j as u32, k as u32), band, hint) {
+                if let Some(hit) =
+                    bvh.nearest_from(grid.center(i as u32, j as u32, k as u32), band, hint)
+                {
                     hint = Some(hit.triangle);
                     dist[i] = hit.distance as f32;
                     closest[i] = hit.point.map(|x| x as f32);
@@ -128,14 +137,19 @@ fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool
     let [nx, ny, nz] = grid.dims.map(|n| n as usize);
     let plane = nx * ny;
     let axis = |a: usize| -> Vec<f32> {
-        (0..grid.dims[a]).map(|i| (grid.origin[a] + (i as f64 + 0.5) * grid.cell_size) as f32).collect()
+        (0..grid.dims[a])
+            .map(|i| (grid.origin[a] + (i as f64 + 0.5) * grid.cell_size) as f32)
+            .collect()
     };
     let (xs, ys, zs) = (axis(0), axis(1), axis(2));
     let centre = |i: usize, j: usize, k: usize| [xs[i], ys[j], zs[k]];
     dist.par_iter_mut().for_each(|d| *d *= *d);
     for _ in 0..SWEEP_ROUNDS {
-        dist.par_chunks_mut(nx).zip(closest.par_chunks_mut(nx)).zip(frozen.par_chunks(nx)).enumerate().for_each(
-            |(row, ((d, c), f))| {
+        dist.par_chunks_mut(nx)
+            .zip(closest.par_chunks_mut(nx))
+            .zip(frozen.par_chunks(nx))
+            .enumerate()
+            .for_each(|(row, ((d, c), f))| {
                 let (j, k) = (row % ny, row / ny);
                 for i in 1..nx {
                     if !f[i] {
@@ -147,14 +161,20 @@ fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool
                         offer(centre(i, j, k), (d[i + 1], c[i + 1]), &mut d[i], &mut c[i]);
                     }
                 }
-            },
-        );
-        dist.par_chunks_mut(plane).zip(closest.par_chunks_mut(plane)).zip(frozen.par_chunks(plane)).enumerate().for_each(
-            |(k, ((d, c), f))| {
+            });
+        dist.par_chunks_mut(plane)
+            .zip(closest.par_chunks_mut(plane))
+            .zip(frozen.par_chunks(plane))
+            .enumerate()
+            .for_each(|(k, ((d, c), f))| {
                 let rows = (1..ny).chain((0..ny.saturating_sub(1)).rev().map(|j| j + ny));
                 for r in rows {
                     // r < ny: forward pass over j = r; else backward over j = r - ny.
-                    let (j, from) = if r < ny { (r, r - 1) } else { (r - ny, r - ny + 1) };
+                    let (j, from) = if r < ny {
+                        (r, r - 1)
+                    } else {
+                        (r - ny, r - ny + 1)
+                    };
                     for i in 0..nx {
                         let a = i + nx * j;
                         if f[a] {
@@ -170,27 +190,34 @@ fn sweep(grid: &Grid, dist: &mut [f32], closest: &mut [[f32; 3]], frozen: &[bool
                         }
                     }
                 }
-            },
-        );
-        let layers: Vec<(usize, usize)> = (1..nz).map(|k| (k, k - 1)).chain((0..nz.saturating_sub(1)).rev().map(|k| (k, k + 1))).collect();
+            });
+        let layers: Vec<(usize, usize)> = (1..nz)
+            .map(|k| (k, k - 1))
+            .chain((0..nz.saturating_sub(1)).rev().map(|k| (k, k + 1)))
+            .collect();
         for (k, from) in layers {
             let (cur_d, prev_d, cur_c, prev_c) = two_planes(dist, closest, k, from, plane);
             let f = &frozen[k * plane..(k + 1) * plane];
-            cur_d.par_chunks_mut(nx).zip(cur_c.par_chunks_mut(nx)).enumerate().with_min_len(8).for_each(|(j, (d, c))| {
-                for i in 0..nx {
-                    if f[i + nx * j] {
-                        continue;
-                    }
-                    let p = centre(i, j, k);
-                    // The nine cells of the previous plane around this one.
-                    for jj in j.saturating_sub(1)..(j + 2).min(ny) {
-                        for ii in i.saturating_sub(1)..(i + 2).min(nx) {
-                            let b = ii + nx * jj;
-                            offer(p, (prev_d[b], prev_c[b]), &mut d[i], &mut c[i]);
+            cur_d
+                .par_chunks_mut(nx)
+                .zip(cur_c.par_chunks_mut(nx))
+                .enumerate()
+                .with_min_len(8)
+                .for_each(|(j, (d, c))| {
+                    for i in 0..nx {
+                        if f[i + nx * j] {
+                            continue;
+                        }
+                        let p = centre(i, j, k);
+                        // The nine cells of the previous plane around this one.
+                        for jj in j.saturating_sub(1)..(j + 2).min(ny) {
+                            for ii in i.saturating_sub(1)..(i + 2).min(nx) {
+                                let b = ii + nx * jj;
+                                offer(p, (prev_d[b], prev_c[b]), &mut d[i], &mut c[i]);
+                            }
                         }
                     }
-                }
-            });
+                });
         }
     }
     // Exact band values come back within an ulp of what they were.
@@ -209,11 +236,21 @@ fn two_planes<'a>(
     if from < k {
         let (lo_d, hi_d) = dist.split_at_mut(k * plane);
         let (lo_c, hi_c) = closest.split_at_mut(k * plane);
-        (&mut hi_d[..plane], &lo_d[from * plane..], &mut hi_c[..plane], &lo_c[from * plane..])
+        (
+            &mut hi_d[..plane],
+            &lo_d[from * plane..],
+            &mut hi_c[..plane],
+            &lo_c[from * plane..],
+        )
     } else {
         let (lo_d, hi_d) = dist.split_at_mut(from * plane);
         let (lo_c, hi_c) = closest.split_at_mut(from * plane);
-        (&mut lo_d[k * plane..], &hi_d[..plane], &mut lo_c[k * plane..], &hi_c[..plane])
+        (
+            &mut lo_d[k * plane..],
+            &hi_d[..plane],
+            &mut lo_c[k * plane..],
+            &hi_c[..plane],
+        )
     }
 }
 
@@ -260,7 +297,11 @@ pub fn closest_point(p: [f64; 3], t: &Triangle) -> [f64; 3] {
                         let va = d3 * d6 - d5 * d4;
                         if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
                             let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-                            [b[0] + w * (c[0] - b[0]), b[1] + w * (c[1] - b[1]), b[2] + w * (c[2] - b[2])]
+                            [
+                                b[0] + w * (c[0] - b[0]),
+                                b[1] + w * (c[1] - b[1]),
+                                b[2] + w * (c[2] - b[2]),
+                            ]
                         } else {
                             let denom = 1.0 / (va + vb + vc);
                             let v = vb * denom;
@@ -293,8 +334,15 @@ mod tests {
     #[test]
     fn sweeping_reaches_far_cells_of_a_plane() {
         // A plane z = 0.05 under a 1 x 1 x 2 column: distance is z - 0.05.
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [4, 4, 20] };
-        let plane = [[[-1.0, -1.0, 0.05], [3.0, -1.0, 0.05], [-1.0, 3.0, 0.05]], [[3.0, -1.0, 0.05], [3.0, 3.0, 0.05], [-1.0, 3.0, 0.05]]];
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [4, 4, 20],
+        };
+        let plane = [
+            [[-1.0, -1.0, 0.05], [3.0, -1.0, 0.05], [-1.0, 3.0, 0.05]],
+            [[3.0, -1.0, 0.05], [3.0, 3.0, 0.05], [-1.0, 3.0, 0.05]],
+        ];
         let d = surface_distance(&g, &plane);
         for k in 0..20 {
             let want = (k as f64 + 0.5) * 0.1 - 0.05;

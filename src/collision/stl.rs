@@ -26,24 +26,36 @@ const BINARY_TRIANGLE: usize = 50;
 impl Mesh {
     /// Reads an ASCII or binary STL file.
     pub fn load(path: &Path) -> Result<Mesh, StlError> {
-        let bytes = std::fs::read(path).map_err(|e| StlError::Read { path: path.to_owned(), message: e.to_string() })?;
+        let bytes = std::fs::read(path).map_err(|e| StlError::Read {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
         Mesh::from_bytes(&bytes, path)
     }
 
     /// Parses STL bytes; `path` only names the file in errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Mesh, StlError> {
-        let invalid = |message: String| StlError::Invalid { path: path.to_owned(), message };
+        let invalid = |message: String| StlError::Invalid {
+            path: path.to_owned(),
+            message,
+        };
         if bytes.is_empty() {
             return Err(invalid("the file is empty".into()));
         }
         let raw = match binary_count(bytes) {
             Some(n) => read_binary(bytes, n).map_err(|e| invalid(format!("binary STL: {e}")))?,
-            None if bytes.starts_with(b"solid") => read_ascii(bytes).map_err(|e| invalid(format!("ASCII STL: {e}")))?,
+            None if bytes.starts_with(b"solid") => {
+                read_ascii(bytes).map_err(|e| invalid(format!("ASCII STL: {e}")))?
+            }
             None => {
                 return Err(invalid(if bytes.len() < BINARY_HEADER {
-                    format!("truncated: {} bytes is shorter than a binary STL header (84 bytes)", bytes.len())
+                    format!(
+                        "truncated: {} bytes is shorter than a binary STL header (84 bytes)",
+                        bytes.len()
+                    )
                 } else {
-                    let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+                    let n =
+                        u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
                     format!(
                         "truncated or corrupt binary STL: the header announces {n} triangles ({} bytes) but the file has {} bytes",
                         BINARY_HEADER as u64 + BINARY_TRIANGLE as u64 * n as u64,
@@ -57,7 +69,10 @@ impl Mesh {
 
     /// Checks coordinates and drops zero-area triangles.
     pub fn from_triangles(raw: Vec<[[f32; 3]; 3]>, path: &Path) -> Result<Mesh, StlError> {
-        let invalid = |message: String| StlError::Invalid { path: path.to_owned(), message };
+        let invalid = |message: String| StlError::Invalid {
+            path: path.to_owned(),
+            message,
+        };
         if raw.is_empty() {
             return Err(invalid("the file holds no triangles".into()));
         }
@@ -65,7 +80,9 @@ impl Mesh {
         let mut degenerate = 0;
         for (i, t) in raw.iter().enumerate() {
             if t.iter().flatten().any(|c| !c.is_finite()) {
-                return Err(invalid(format!("triangle {i} has a NaN or infinite coordinate")));
+                return Err(invalid(format!(
+                    "triangle {i} has a NaN or infinite coordinate"
+                )));
             }
             let t: Triangle = t.map(|v| v.map(f64::from));
             if is_degenerate(&t) {
@@ -75,9 +92,14 @@ impl Mesh {
             }
         }
         if triangles.is_empty() {
-            return Err(invalid(format!("all {degenerate} triangles have zero area")));
+            return Err(invalid(format!(
+                "all {degenerate} triangles have zero area"
+            )));
         }
-        Ok(Mesh { triangles, degenerate })
+        Ok(Mesh {
+            triangles,
+            degenerate,
+        })
     }
 
     /// Scales, then rotates (degrees, about x, then y, then z, around the
@@ -87,7 +109,8 @@ impl Mesh {
         for t in &mut self.triangles {
             for v in t.iter_mut() {
                 let s = v.map(|c| c * scale);
-                *v = [0, 1, 2].map(|a| r[a][0] * s[0] + r[a][1] * s[1] + r[a][2] * s[2] + translate[a]);
+                *v = [0, 1, 2]
+                    .map(|a| r[a][0] * s[0] + r[a][1] * s[1] + r[a][2] * s[2] + translate[a]);
             }
         }
     }
@@ -172,7 +195,11 @@ pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// Binary STL bytes of a triangle soup, for the samples and the tests.
@@ -229,14 +256,29 @@ mod tests {
 
     #[test]
     fn transform_scales_then_rotates_then_translates() {
-        let mut m = Mesh { triangles: vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]], degenerate: 0 };
+        let mut m = Mesh {
+            triangles: vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]],
+            degenerate: 0,
+        };
         // x then z: (1,0,0) -> scale 2 -> (2,0,0) -> rot x 90: (2,0,0) -> rot z 90: (0,2,0) -> +t.
         m.transform(2.0, [90.0, 0.0, 90.0], [10.0, 0.0, 0.0]);
         let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12);
-        assert!(close(m.triangles[0][0], [10.0, 2.0, 0.0]), "{:?}", m.triangles[0][0]);
+        assert!(
+            close(m.triangles[0][0], [10.0, 2.0, 0.0]),
+            "{:?}",
+            m.triangles[0][0]
+        );
         // (0,1,0) -> (0,2,0) -> rot x 90 -> (0,0,2) -> rot z 90 -> (0,0,2).
-        assert!(close(m.triangles[0][1], [10.0, 0.0, 2.0]), "{:?}", m.triangles[0][1]);
+        assert!(
+            close(m.triangles[0][1], [10.0, 0.0, 2.0]),
+            "{:?}",
+            m.triangles[0][1]
+        );
         // (0,0,1) -> (0,0,2) -> rot x 90 -> (0,-2,0) -> rot z 90 -> (2,0,0).
-        assert!(close(m.triangles[0][2], [12.0, 0.0, 0.0]), "{:?}", m.triangles[0][2]);
+        assert!(
+            close(m.triangles[0][2], [12.0, 0.0, 0.0]),
+            "{:?}",
+            m.triangles[0][2]
+        );
     }
 }

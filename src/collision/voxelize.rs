@@ -34,12 +34,24 @@ pub fn voxelize(grid: &Grid, triangles: &[Triangle], fill: Fill) -> Voxels {
     let solid = match fill {
         Fill::Solid => classify_solid(grid, triangles),
         Fill::Below => classify_below(grid, triangles),
-        Fill::Shell => dist.par_iter().map(|&d| u8::from(f64::from(d) <= SHELL_BAND_CELLS * h)).collect(),
+        Fill::Shell => dist
+            .par_iter()
+            .map(|&d| u8::from(f64::from(d) <= SHELL_BAND_CELLS * h))
+            .collect(),
     };
     let sdf = match fill {
         // The shell's surface is the band's edge, so the field is negative
         // exactly on the solid cells and particles are pushed out of it.
-        Fill::Shell => dist.iter().map(|&d| if d >= super::FAR { d } else { d - (SHELL_BAND_CELLS * h) as f32 }).collect(),
+        Fill::Shell => dist
+            .iter()
+            .map(|&d| {
+                if d >= super::FAR {
+                    d
+                } else {
+                    d - (SHELL_BAND_CELLS * h) as f32
+                }
+            })
+            .collect(),
         Fill::Solid | Fill::Below => sdf::signed(&dist, &solid, h),
     };
     Voxels { solid, sdf }
@@ -53,13 +65,22 @@ type Crossing = (f64, i8);
 /// coincident crossings of the same facing merged: a ray through a shared
 /// edge or vertex, or through duplicated triangles, crosses the surface once,
 /// while a ray grazing a silhouette edge (opposite facings) crosses twice.
-fn column_crossings(triangles: &[Triangle], ids: &[u32], w: usize, pu: f64, pv: f64, eps: f64, out: &mut Vec<Crossing>) {
+fn column_crossings(
+    triangles: &[Triangle],
+    ids: &[u32],
+    w: usize,
+    pu: f64,
+    pv: f64,
+    eps: f64,
+    out: &mut Vec<Crossing>,
+) {
     let (u, v) = cross_axes(w);
     out.clear();
     for &t in ids {
         let t = &triangles[t as usize];
         let (a, b, c) = (t[0], t[1], t[2]);
-        let orient = |p: [f64; 3], q: [f64; 3]| (q[u] - p[u]) * (pv - p[v]) - (q[v] - p[v]) * (pu - p[u]);
+        let orient =
+            |p: [f64; 3], q: [f64; 3]| (q[u] - p[u]) * (pv - p[v]) - (q[v] - p[v]) * (pu - p[u]);
         // Barycentric weights of a, b, c (twice the sub-areas).
         let (ea, eb, ec) = (orient(b, c), orient(c, a), orient(a, b));
         let area = ea + eb + ec;
@@ -121,17 +142,21 @@ fn cast_columns(
     let nw = grid.dims[w] as usize;
     let h = grid.cell_size;
     let eps = 1e-7 * h;
-    let centres: Vec<f64> = (0..nw).map(|k| grid.origin[w] + (k as f64 + 0.5) * h).collect();
+    let centres: Vec<f64> = (0..nw)
+        .map(|k| grid.origin[w] + (k as f64 + 0.5) * h)
+        .collect();
     let mut out = vec![0u8; grid.cell_count()];
-    out.par_chunks_mut(nw).enumerate().for_each_init(Vec::new, |xs, (col, cells)| {
-        let (ju, jv) = (col % bins.nu, col / bins.nu);
-        let pu = grid.origin[u] + (ju as f64 + 0.5) * h;
-        let pv = grid.origin[v] + (jv as f64 + 0.5) * h;
-        column_crossings(triangles, bins.column(ju, jv), w, pu, pv, eps, xs);
-        if !xs.is_empty() {
-            fill(xs, &centres, cells);
-        }
-    });
+    out.par_chunks_mut(nw)
+        .enumerate()
+        .for_each_init(Vec::new, |xs, (col, cells)| {
+            let (ju, jv) = (col % bins.nu, col / bins.nu);
+            let pu = grid.origin[u] + (ju as f64 + 0.5) * h;
+            let pv = grid.origin[v] + (jv as f64 + 0.5) * h;
+            column_crossings(triangles, bins.column(ju, jv), w, pu, pv, eps, xs);
+            if !xs.is_empty() {
+                fill(xs, &centres, cells);
+            }
+        });
     out
 }
 
@@ -161,31 +186,37 @@ fn axis_index(grid: &Grid, w: usize, ijk: [usize; 3]) -> usize {
 /// Inside test for closed meshes: majority of the reliable axes; a cell with
 /// no majority takes the majority of its decided neighbours.
 pub fn classify_solid(grid: &Grid, triangles: &[Triangle]) -> Vec<u8> {
-    let verdicts: Vec<Vec<u8>> = (0..3).into_par_iter().map(|w| axis_verdicts(grid, triangles, w)).collect();
+    let verdicts: Vec<Vec<u8>> = (0..3)
+        .into_par_iter()
+        .map(|w| axis_verdicts(grid, triangles, w))
+        .collect();
     let [nx, ny, _] = grid.dims.map(|n| n as usize);
     const UNDECIDED: u8 = 2;
     let mut solid = vec![0u8; grid.cell_count()];
-    solid.par_chunks_mut(nx).enumerate().for_each(|(row, cells)| {
-        let (j, k) = (row % ny, row / ny);
-        for (i, cell) in cells.iter_mut().enumerate() {
-            let (mut reliable, mut inside) = (0, 0);
-            for (w, v) in verdicts.iter().enumerate() {
-                let code = v[axis_index(grid, w, [i, j, k])];
-                // No crossing at all (code 0) is an even count too.
-                if code & RELIABLE != 0 || code == 0 {
-                    reliable += 1;
-                    inside += (code & INSIDE_FROM_LOW) as u32;
+    solid
+        .par_chunks_mut(nx)
+        .enumerate()
+        .for_each(|(row, cells)| {
+            let (j, k) = (row % ny, row / ny);
+            for (i, cell) in cells.iter_mut().enumerate() {
+                let (mut reliable, mut inside) = (0, 0);
+                for (w, v) in verdicts.iter().enumerate() {
+                    let code = v[axis_index(grid, w, [i, j, k])];
+                    // No crossing at all (code 0) is an even count too.
+                    if code & RELIABLE != 0 || code == 0 {
+                        reliable += 1;
+                        inside += (code & INSIDE_FROM_LOW) as u32;
+                    }
                 }
+                *cell = if 2 * inside > reliable {
+                    1
+                } else if 2 * inside < reliable {
+                    0
+                } else {
+                    UNDECIDED
+                };
             }
-            *cell = if 2 * inside > reliable {
-                1
-            } else if 2 * inside < reliable {
-                0
-            } else {
-                UNDECIDED
-            };
-        }
-    });
+        });
     resolve_undecided(grid, &mut solid, UNDECIDED);
     solid
 }
@@ -194,7 +225,9 @@ pub fn classify_solid(grid: &Grid, triangles: &[Triangle]) -> Vec<u8> {
 /// repeatedly; whatever stays cut off is outside.
 fn resolve_undecided(grid: &Grid, solid: &mut [u8], undecided: u8) {
     let d = grid.dims.map(|n| n as i64);
-    let mut open: Vec<usize> = (0..solid.len()).filter(|&c| solid[c] == undecided).collect();
+    let mut open: Vec<usize> = (0..solid.len())
+        .filter(|&c| solid[c] == undecided)
+        .collect();
     while !open.is_empty() {
         let mut next = Vec::new();
         let mut decided = Vec::new();
@@ -203,7 +236,14 @@ fn resolve_undecided(grid: &Grid, solid: &mut [u8], undecided: u8) {
             let j = (c as i64 / d[0]) % d[1];
             let k = c as i64 / (d[0] * d[1]);
             let (mut ins, mut outs) = (0, 0);
-            for (di, dj, dk) in [(-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)] {
+            for (di, dj, dk) in [
+                (-1, 0, 0),
+                (1, 0, 0),
+                (0, -1, 0),
+                (0, 1, 0),
+                (0, 0, -1),
+                (0, 0, 1),
+            ] {
                 let (a, b, e) = (i + di, j + dj, k + dk);
                 if a < 0 || b < 0 || e < 0 || a >= d[0] || b >= d[1] || e >= d[2] {
                     continue;
@@ -255,13 +295,16 @@ pub fn classify_below(grid: &Grid, triangles: &[Triangle]) -> Vec<u8> {
     // Back to x-fastest order.
     let [nx, ny, nz] = grid.dims.map(|n| n as usize);
     let mut solid = vec![0u8; grid.cell_count()];
-    solid.par_chunks_mut(nx * ny).enumerate().for_each(|(k, slab)| {
-        for j in 0..ny {
-            for i in 0..nx {
-                slab[i + nx * j] = by_column[k + nz * (i + nx * j)];
+    solid
+        .par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(k, slab)| {
+            for j in 0..ny {
+                for i in 0..nx {
+                    slab[i + nx * j] = by_column[k + nz * (i + nx * j)];
+                }
             }
-        }
-    });
+        });
     solid
 }
 
@@ -308,11 +351,31 @@ mod tests {
 
     #[test]
     fn solid_fill_of_a_cube_is_exact() {
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 10, 10] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [10, 10, 10],
+        };
         let (lo, hi) = ([0.2, 0.3, 0.1], [0.6, 0.5, 0.8]);
-        let c = |i: usize| [if i & 1 != 0 { hi[0] } else { lo[0] }, if i & 2 != 0 { hi[1] } else { lo[1] }, if i & 4 != 0 { hi[2] } else { lo[2] }];
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let tris: Vec<Triangle> = quads.iter().flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]]).collect();
+        let c = |i: usize| {
+            [
+                if i & 1 != 0 { hi[0] } else { lo[0] },
+                if i & 2 != 0 { hi[1] } else { lo[1] },
+                if i & 4 != 0 { hi[2] } else { lo[2] },
+            ]
+        };
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let tris: Vec<Triangle> = quads
+            .iter()
+            .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+            .collect();
         let v = voxelize(&g, &tris, Fill::Solid);
         assert_eq!(v.solid.iter().filter(|&&s| s == 1).count(), 4 * 2 * 7);
         for (s, d) in v.solid.iter().zip(&v.sdf) {

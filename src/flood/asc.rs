@@ -26,7 +26,9 @@ impl AscGrid {
         if i >= self.ncols || j >= self.nrows {
             return None;
         }
-        self.values.get((self.nrows - 1 - j) * self.ncols + i).copied()
+        self.values
+            .get((self.nrows - 1 - j) * self.ncols + i)
+            .copied()
     }
 }
 
@@ -77,8 +79,12 @@ pub fn parse_asc(text: &str) -> Result<AscGrid, String> {
         }
         let key = t.to_ascii_lowercase();
         tokens.next();
-        let v = tokens.next().ok_or(format!("header key {key} has no value"))?;
-        let v: f64 = v.parse().map_err(|_| format!("header {key}: '{v}' is not a number"))?;
+        let v = tokens
+            .next()
+            .ok_or(format!("header key {key} has no value"))?;
+        let v: f64 = v
+            .parse()
+            .map_err(|_| format!("header {key}: '{v}' is not a number"))?;
         header.insert(key, v);
     }
     let get = |k: &str| header.get(k).copied().ok_or(format!("header lacks {k}"));
@@ -86,11 +92,27 @@ pub fn parse_asc(text: &str) -> Result<AscGrid, String> {
     let nrows = get("nrows")? as usize;
     let (xllcorner, yllcorner, cellsize) = (get("xllcorner")?, get("yllcorner")?, get("cellsize")?);
     let nodata = get("nodata_value")?;
-    let values: Vec<f64> = tokens.map(|t| t.parse::<f64>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    let values: Vec<f64> = tokens
+        .map(|t| {
+            t.parse::<f64>()
+                .map_err(|_| format!("'{t}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
     if values.len() != ncols * nrows {
-        return Err(format!("{} values for {ncols} x {nrows} cells", values.len()));
+        return Err(format!(
+            "{} values for {ncols} x {nrows} cells",
+            values.len()
+        ));
     }
-    Ok(AscGrid { ncols, nrows, xllcorner, yllcorner, cellsize, nodata, values })
+    Ok(AscGrid {
+        ncols,
+        nrows,
+        xllcorner,
+        yllcorner,
+        cellsize,
+        nodata,
+        values,
+    })
 }
 
 #[cfg(test)]
@@ -99,13 +121,20 @@ mod tests {
 
     #[test]
     fn north_row_first_and_round_trip() {
-        let g = Grid { origin: [1.0, 2.0, 0.0], cell_size: 0.5, dims: [2, 2, 1] };
+        let g = Grid {
+            origin: [1.0, 2.0, 0.0],
+            cell_size: 0.5,
+            dims: [2, 2, 1],
+        };
         let mut b = Vec::new();
         write_asc(&mut b, &g, &[1.0, 2.0, 3.0, NODATA]).unwrap();
         let text = String::from_utf8(b).unwrap();
         assert!(text.starts_with("ncols 2\nnrows 2\nxllcorner 1\nyllcorner 2\ncellsize 0.5\nNODATA_value -9999\n3 -9999\n1 2\n"), "{text}");
         let a = parse_asc(&text).unwrap();
-        assert_eq!((a.at(0, 0), a.at(1, 1), a.at(2, 0)), (Some(1.0), Some(-9999.0), None));
+        assert_eq!(
+            (a.at(0, 0), a.at(1, 1), a.at(2, 0)),
+            (Some(1.0), Some(-9999.0), None)
+        );
         assert!(parse_asc(&text.replace("1 2\n", "1\n")).is_err());
     }
 }

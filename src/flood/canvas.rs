@@ -58,7 +58,11 @@ impl Canvas {
         for _ in 0..width as usize * height as usize {
             data.extend_from_slice(&background);
         }
-        Canvas { width, height, data }
+        Canvas {
+            width,
+            height,
+            data,
+        }
     }
 
     pub fn width(&self) -> u32 {
@@ -92,12 +96,16 @@ impl Canvas {
 
     pub fn stroke_rect(&mut self, x: i32, y: i32, w: u32, h: u32, c: Rgb) {
         let style = PrimitiveStyle::with_stroke(rgb(c), 1);
-        let Ok(()) = Rectangle::new(Point::new(x, y), Size::new(w, h)).into_styled(style).draw(self);
+        let Ok(()) = Rectangle::new(Point::new(x, y), Size::new(w, h))
+            .into_styled(style)
+            .draw(self);
     }
 
     pub fn line(&mut self, from: (i32, i32), to: (i32, i32), c: Rgb, width: u32) {
         let style = PrimitiveStyle::with_stroke(rgb(c), width);
-        let Ok(()) = Line::new(Point::new(from.0, from.1), Point::new(to.0, to.1)).into_styled(style).draw(self);
+        let Ok(()) = Line::new(Point::new(from.0, from.1), Point::new(to.0, to.1))
+            .into_styled(style)
+            .draw(self);
     }
 
     /// Draws `s` with its vertical middle at `y`.
@@ -108,7 +116,10 @@ impl Canvas {
             Anchor::Center => Alignment::Center,
             Anchor::Right => Alignment::Right,
         };
-        let layout = TextStyleBuilder::new().alignment(alignment).baseline(Baseline::Middle).build();
+        let layout = TextStyleBuilder::new()
+            .alignment(alignment)
+            .baseline(Baseline::Middle)
+            .build();
         let _ = Text::with_text_style(s, Point::new(x, y), style, layout).draw(self);
     }
 
@@ -124,7 +135,9 @@ impl Canvas {
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(&self.data).map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&self.data)
+            .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     }
 
@@ -171,7 +184,10 @@ mod tests {
         c.text("42", 20, 10, Anchor::Center, TextSize::Normal, BLACK);
         assert_eq!(c.get(2, 2), BLACK);
         assert_eq!(c.get(30, 19), [255, 0, 0]);
-        let inked = (14..26).flat_map(|x| (4..16).map(move |y| (x, y))).filter(|&(x, y)| c.get(x, y) == BLACK).count();
+        let inked = (14..26)
+            .flat_map(|x| (4..16).map(move |y| (x, y)))
+            .filter(|&(x, y)| c.get(x, y) == BLACK)
+            .count();
         assert!(inked > 5, "the text left {inked} dark pixels");
         let mut b = Vec::new();
         c.write_png(&mut b).unwrap();

@@ -36,7 +36,10 @@ pub fn run(a: FloodmapArgs) -> anyhow::Result<()> {
         s.last_arrival_s.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "never".into()),
     );
     for g in &s.gauges {
-        println!("gauge {} at ({}, {}): max depth {:.3} m -> {}", g.name, g.x, g.y, g.max_depth_m, g.file);
+        println!(
+            "gauge {} at ({}, {}): max depth {:.3} m -> {}",
+            g.name, g.x, g.y, g.max_depth_m, g.file
+        );
     }
     println!("wrote {}", a.cache_dir.join("flood").display());
     Ok(())

@@ -19,7 +19,11 @@ const VIRIDIS: [Rgb; 10] = [
 
 /// Colour of `t` in [0, 1] (clamped).
 pub fn viridis(t: f64) -> Rgb {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (VIRIDIS.len() - 1) as f64;
     let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
     let f = x - i as f64;
@@ -30,7 +34,11 @@ pub fn viridis(t: f64) -> Rgb {
 /// Grey of a dry cell, lighter for higher ground, so the terrain shows
 /// through where no water went.
 pub fn ground_grey(t: f64) -> Rgb {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let g = (150.0 + 80.0 * t).round() as u8;
     [g, g, g]
 }

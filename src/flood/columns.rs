@@ -21,7 +21,11 @@ pub fn column_count(grid: &Grid) -> usize {
 /// none): the magnitude of the mean velocity, as a flood model's depth-averaged
 /// velocity. Particles with a non-finite position or velocity are left out.
 pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f32>, Vec<f32>) {
-    let (nx, ny, nz) = (grid.dims[0] as usize, grid.dims[1] as usize, grid.dims[2] as usize);
+    let (nx, ny, nz) = (
+        grid.dims[0] as usize,
+        grid.dims[1] as usize,
+        grid.dims[2] as usize,
+    );
     let cols = nx * ny;
     // Counts saturate at 255: ppc is at most 64, so min(1, n / ppc) is exact,
     // and a byte per cell keeps a 512^3 grid at 128 MiB.
@@ -46,7 +50,9 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
     let mut depth = vec![0f32; cols];
     let mut speed = vec![0f32; cols];
     for col in 0..cols {
-        let fill: f64 = (0..nz).map(|k| (count[col + cols * k] as f64 / ppc).min(1.0)).sum();
+        let fill: f64 = (0..nz)
+            .map(|k| (count[col + cols * k] as f64 / ppc).min(1.0))
+            .sum();
         depth[col] = (h * fill) as f32;
         if vcount[col] > 0 {
             let s = vsum[col].iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -64,7 +70,9 @@ pub fn ground_from_solid(field: &SolidField) -> Vec<f32> {
     let mut ground = Vec::with_capacity(column_count(g));
     for j in 0..g.dims[1] {
         for i in 0..g.dims[0] {
-            let run = (0..g.dims[2]).take_while(|&k| field.solid.get(g.index(i, j, k)).copied().unwrap_or(0) != 0).count();
+            let run = (0..g.dims[2])
+                .take_while(|&k| field.solid.get(g.index(i, j, k)).copied().unwrap_or(0) != 0)
+                .count();
             ground.push((g.origin[2] + run as f64 * g.cell_size) as f32);
         }
     }
@@ -77,12 +85,28 @@ mod tests {
 
     #[test]
     fn depth_counts_partial_cells_and_speed_is_of_the_mean() {
-        let g = Grid { origin: [0.0; 3], cell_size: 0.5, dims: [2, 1, 3] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.5,
+            dims: [2, 1, 3],
+        };
         // Column 0: a full bottom cell (2 of ppc 2) and a half cell above;
         // velocities +1 and -1 in x cancel, leaving the z components.
         let frame = PointFrame {
-            positions: vec![[0.1, 0.1, 0.1], [0.2, 0.2, 0.2], [0.1, 0.1, 0.7], [0.7, 0.1, 0.1], [f32::NAN, 0.1, 0.1]],
-            velocities: vec![[1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 1.0], [3.0, 4.0, 0.0], [0.0; 3]],
+            positions: vec![
+                [0.1, 0.1, 0.1],
+                [0.2, 0.2, 0.2],
+                [0.1, 0.1, 0.7],
+                [0.7, 0.1, 0.1],
+                [f32::NAN, 0.1, 0.1],
+            ],
+            velocities: vec![
+                [1.0, 0.0, 1.0],
+                [-1.0, 0.0, 1.0],
+                [0.0, 0.0, 1.0],
+                [3.0, 4.0, 0.0],
+                [0.0; 3],
+            ],
             ids: vec![0, 1, 2, 3, 4],
         };
         let (d, s) = columns_from_points(&frame, &g, 2);
@@ -92,7 +116,11 @@ mod tests {
 
     #[test]
     fn ground_is_the_bottom_run_only() {
-        let g = Grid { origin: [0.0, 0.0, -1.0], cell_size: 0.5, dims: [2, 1, 4] };
+        let g = Grid {
+            origin: [0.0, 0.0, -1.0],
+            cell_size: 0.5,
+            dims: [2, 1, 4],
+        };
         let mut f = SolidField::empty(g);
         f.solid[g.index(0, 0, 0)] = 1;
         f.solid[g.index(0, 0, 1)] = 1;

@@ -26,7 +26,12 @@ pub fn scene_dir(cache: &Cache, explicit: Option<&Path>) -> PathBuf {
     if let Some(d) = explicit {
         return d.to_owned();
     }
-    if let Some(d) = cache.manifest.extra.get(SCENE_DIR_KEY).and_then(|v| v.as_str()) {
+    if let Some(d) = cache
+        .manifest
+        .extra
+        .get(SCENE_DIR_KEY)
+        .and_then(|v| v.as_str())
+    {
         return PathBuf::from(d);
     }
     let abs = std::fs::canonicalize(&cache.dir).unwrap_or_else(|_| cache.dir.clone());
@@ -36,12 +41,20 @@ pub fn scene_dir(cache: &Cache, explicit: Option<&Path>) -> PathBuf {
 /// The grid the manifest describes (what the frames were simulated on).
 pub fn manifest_grid(cache: &Cache) -> Grid {
     let m = &cache.manifest;
-    Grid { origin: m.domain.min, cell_size: m.cell_size, dims: m.grid }
+    Grid {
+        origin: m.domain.min,
+        cell_size: m.cell_size,
+        dims: m.grid,
+    }
 }
 
 /// Computes and writes the flood products of the cache in `dir`.
 /// `threshold` overrides the scene's `flood.threshold`.
-pub fn floodmap(dir: &Path, threshold: Option<f64>, explicit_scene_dir: Option<&Path>) -> Result<FloodSummary> {
+pub fn floodmap(
+    dir: &Path,
+    threshold: Option<f64>,
+    explicit_scene_dir: Option<&Path>,
+) -> Result<FloodSummary> {
     let cache = Cache::open(dir)?;
     let manifest_path = dir.join("cache.json");
     let scene: Scene = serde_json::from_value(cache.manifest.scene.clone())
@@ -53,7 +66,10 @@ pub fn floodmap(dir: &Path, threshold: Option<f64>, explicit_scene_dir: Option<&
     if field.grid.dims != grid.dims {
         return Err(CacheError::format(
             &manifest_path,
-            format!("the scene's grid {:?} differs from the manifest's {:?}", field.grid.dims, grid.dims),
+            format!(
+                "the scene's grid {:?} differs from the manifest's {:?}",
+                field.grid.dims, grid.dims
+            ),
         )
         .into());
     }
@@ -62,7 +78,12 @@ pub fn floodmap(dir: &Path, threshold: Option<f64>, explicit_scene_dir: Option<&
     let dt = 1.0 / cache.manifest.fps;
     let mut acc = FloodAccumulator::new(grid, ground_from_solid(&field), threshold);
     let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
-    let frames: Vec<(u32, f64)> = cache.manifest.frames.iter().map(|f| (f.frame, f.time)).collect();
+    let frames: Vec<(u32, f64)> = cache
+        .manifest
+        .frames
+        .iter()
+        .map(|f| (f.frame, f.time))
+        .collect();
     for batch in frames.chunks(BATCH) {
         let columns: Vec<_> = batch
             .par_iter()

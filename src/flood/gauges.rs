@@ -36,7 +36,11 @@ impl GaugeRecorder {
             .iter()
             .map(|g| {
                 let [i, j, _] = grid.cell_of([g.x, g.y, grid.origin[2]]);
-                GaugeSeries { gauge: g.clone(), column: i as usize + grid.dims[0] as usize * j as usize, samples: Vec::new() }
+                GaugeSeries {
+                    gauge: g.clone(),
+                    column: i as usize + grid.dims[0] as usize * j as usize,
+                    samples: Vec::new(),
+                }
             })
             .collect();
         GaugeRecorder { series }
@@ -86,14 +90,36 @@ mod tests {
 
     #[test]
     fn reads_its_own_column() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [3, 2, 1] };
-        let gauges = [Gauge { name: "a".into(), x: 2.5, y: 1.5 }, Gauge { name: "b".into(), x: 0.2, y: 0.2 }];
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [3, 2, 1],
+        };
+        let gauges = [
+            Gauge {
+                name: "a".into(),
+                x: 2.5,
+                y: 1.5,
+            },
+            Gauge {
+                name: "b".into(),
+                x: 0.2,
+                y: 0.2,
+            },
+        ];
         let mut r = GaugeRecorder::new(&gauges, &g);
-        r.add_sample(0.5, &[1.0, 0.0, 0.0, 0.0, 0.0, 6.0], &[0.1, 0.0, 0.0, 0.0, 0.0, 0.6]);
+        r.add_sample(
+            0.5,
+            &[1.0, 0.0, 0.0, 0.0, 0.0, 6.0],
+            &[0.1, 0.0, 0.0, 0.0, 0.0, 0.6],
+        );
         assert_eq!(r.series()[0].samples, vec![(0.5, 6.0, 0.6)]);
         assert_eq!(r.series()[1].samples, vec![(0.5, 1.0, 0.1)]);
         let mut b = Vec::new();
         write_csv(&mut b, &r.series()[0]).unwrap();
-        assert_eq!(String::from_utf8(b).unwrap(), "t_s,depth_m,speed_m_s\n0.5,6,0.6\n");
+        assert_eq!(
+            String::from_utf8(b).unwrap(),
+            "t_s,depth_m,speed_m_s\n0.5,6,0.6\n"
+        );
     }
 }

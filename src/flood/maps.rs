@@ -18,8 +18,14 @@ const MIN_MAP_H: u32 = 160;
 /// Colour range of the layer's coloured cells: from 0 for magnitudes, from
 /// the smallest value for times of arrival and elevations.
 fn range(layer: Layer, values: &[f32], shown: &[bool]) -> (f64, f64) {
-    let vals = values.iter().zip(shown).filter(|(_, s)| **s).map(|(v, _)| *v as f64);
-    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let vals = values
+        .iter()
+        .zip(shown)
+        .filter(|(_, s)| **s)
+        .map(|(v, _)| *v as f64);
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -47,7 +53,11 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
         .collect();
     let (lo, hi) = range(layer, &values, &shown);
     let ground = acc.ground();
-    let (glo, ghi) = ground.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (glo, ghi) = ground
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let gspan = if ghi > glo { (ghi - glo) as f64 } else { 1.0 };
 
     let px = (480 / nx.max(ny).max(1)).clamp(1, 16);
@@ -58,9 +68,21 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
     let mut c = Canvas::new(width, height, WHITE);
 
     let title = format!("{} ({})", layer.title(), layer.unit());
-    c.text(&title, LEFT as i32, 12, Anchor::Left, TextSize::Title, BLACK);
+    c.text(
+        &title,
+        LEFT as i32,
+        12,
+        Anchor::Left,
+        TextSize::Title,
+        BLACK,
+    );
     let sub = match acc.span() {
-        Some((t0, t1)) => format!("threshold {} m, t = {} .. {} s", label(acc.threshold()), label(t0), label(t1)),
+        Some((t0, t1)) => format!(
+            "threshold {} m, t = {} .. {} s",
+            label(acc.threshold()),
+            label(t0),
+            label(t1)
+        ),
         None => format!("threshold {} m, no samples", label(acc.threshold())),
     };
     c.text(&sub, LEFT as i32, 29, Anchor::Left, TextSize::Small, BLACK);
@@ -74,13 +96,33 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
                 ground_grey((ground[col] - glo) as f64 / gspan)
             };
             // Row j = 0 is the south edge: drawn at the bottom.
-            c.fill_rect((LEFT + i * px) as i32, (TOP + (ny - 1 - j) * px) as i32, px, px, colour);
+            c.fill_rect(
+                (LEFT + i * px) as i32,
+                (TOP + (ny - 1 - j) * px) as i32,
+                px,
+                px,
+                colour,
+            );
         }
     }
     c.stroke_rect(LEFT as i32 - 1, TOP as i32 - 1, map_w + 2, map_h + 2, BLACK);
     draw_north(&mut c, (LEFT + map_w) as i32 - 12, TOP as i32 + 24);
-    draw_colour_bar(&mut c, (LEFT + map_w.max(120) + 14) as i32, TOP as i32, body_h, lo, hi, layer.unit());
-    draw_scale_bar(&mut c, LEFT as i32, (TOP + map_h + 18) as i32, map_w, g.cell_size / px as f64);
+    draw_colour_bar(
+        &mut c,
+        (LEFT + map_w.max(120) + 14) as i32,
+        TOP as i32,
+        body_h,
+        lo,
+        hi,
+        layer.unit(),
+    );
+    draw_scale_bar(
+        &mut c,
+        LEFT as i32,
+        (TOP + map_h + 18) as i32,
+        map_w,
+        g.cell_size / px as f64,
+    );
     c
 }
 
@@ -102,9 +144,23 @@ fn draw_colour_bar(c: &mut Canvas, x: i32, y: i32, h: u32, lo: f64, hi: f64, uni
     for v in nice_ticks(lo, hi, 5) {
         let ty = y + ((1.0 - (v - lo) / (hi - lo)) * (h - 1) as f64).round() as i32;
         c.line((x + bar_w as i32, ty), (x + bar_w as i32 + 4, ty), BLACK, 1);
-        c.text(&label(v), x + bar_w as i32 + 7, ty, Anchor::Left, TextSize::Small, BLACK);
+        c.text(
+            &label(v),
+            x + bar_w as i32 + 7,
+            ty,
+            Anchor::Left,
+            TextSize::Small,
+            BLACK,
+        );
     }
-    c.text(unit, x + bar_w as i32 / 2, y + h as i32 + 12, Anchor::Center, TextSize::Small, BLACK);
+    c.text(
+        unit,
+        x + bar_w as i32 / 2,
+        y + h as i32 + 12,
+        Anchor::Center,
+        TextSize::Small,
+        BLACK,
+    );
 }
 
 /// A bar of a round length near a quarter of the map width.
@@ -114,12 +170,23 @@ fn draw_scale_bar(c: &mut Canvas, x: i32, y: i32, map_w: u32, metres_per_px: f64
         return;
     }
     let mag = 10f64.powf(want.log10().floor());
-    let len = [5.0, 2.0, 1.0].iter().map(|m| m * mag).find(|l| *l <= want).unwrap_or(mag);
+    let len = [5.0, 2.0, 1.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|l| *l <= want)
+        .unwrap_or(mag);
     let px = (len / metres_per_px).round().max(1.0) as i32;
     c.fill_rect(x, y, px as u32, 4, BLACK);
     c.line((x, y - 3), (x, y + 6), BLACK, 1);
     c.line((x + px, y - 3), (x + px, y + 6), BLACK, 1);
-    c.text(&format!("{} m", label(len)), x + px + 6, y + 2, Anchor::Left, TextSize::Small, BLACK);
+    c.text(
+        &format!("{} m", label(len)),
+        x + px + 6,
+        y + 2,
+        Anchor::Left,
+        TextSize::Small,
+        BLACK,
+    );
 }
 
 pub fn save_map(path: &Path, acc: &FloodAccumulator, layer: Layer) -> Result<(), CacheError> {
@@ -133,7 +200,11 @@ mod tests {
 
     #[test]
     fn wet_cells_are_coloured_dry_cells_grey_and_north_is_up() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [4, 4, 2] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [4, 4, 2],
+        };
         let mut acc = FloodAccumulator::new(g, vec![0.0; 16], 0.01);
         let mut depth = vec![0.0f32; 16];
         depth[4 * 3] = 1.0; // column (0, 3): the north-west corner

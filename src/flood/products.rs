@@ -57,17 +57,30 @@ pub fn summarize(acc: &FloodAccumulator, gauges: &GaugeRecorder) -> FloodSummary
     let g = acc.grid();
     let n = acc.max_depth().len();
     let flooded: Vec<usize> = (0..n).filter(|&c| acc.is_flooded(c)).collect();
-    let fmax = |v: Vec<f32>| v.into_iter().filter(|x| x.is_finite()).fold(0f64, |a, b| a.max(b as f64));
+    let fmax = |v: Vec<f32>| {
+        v.into_iter()
+            .filter(|x| x.is_finite())
+            .fold(0f64, |a, b| a.max(b as f64))
+    };
     let mut files = BTreeMap::new();
     files.insert("summary".to_string(), "flood/flood.json".to_string());
     for l in Layer::ALL {
         files.insert(l.name().to_string(), format!("flood/{}.asc", l.name()));
-        files.insert(format!("{}_png", l.name()), format!("flood/{}.png", l.name()));
+        files.insert(
+            format!("{}_png", l.name()),
+            format!("flood/{}.png", l.name()),
+        );
     }
-    let units = [("length", "m"), ("time", "s"), ("speed", "m/s"), ("hazard", "m2/s"), ("area", "m2")]
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
+    let units = [
+        ("length", "m"),
+        ("time", "s"),
+        ("speed", "m/s"),
+        ("hazard", "m2/s"),
+        ("area", "m2"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
     FloodSummary {
         units,
         threshold_m: acc.threshold(),
@@ -76,7 +89,10 @@ pub fn summarize(acc: &FloodAccumulator, gauges: &GaugeRecorder) -> FloodSummary
         max_depth_m: fmax(acc.layer(Layer::MaxDepth)),
         max_speed_m_s: fmax(acc.layer(Layer::MaxSpeed)),
         max_hazard_m2_s: fmax(acc.layer(Layer::MaxHazard)),
-        last_arrival_s: flooded.iter().filter_map(|&c| acc.arrival(c)).reduce(f64::max),
+        last_arrival_s: flooded
+            .iter()
+            .filter_map(|&c| acc.arrival(c))
+            .reduce(f64::max),
         samples: acc.samples(),
         time_span_s: acc.span().map(|(a, b)| [a, b]),
         ncols: g.dims[0],
@@ -105,8 +121,11 @@ pub fn manifest_entry(summary: &FloodSummary) -> serde_json::Value {
     for (k, v) in &summary.files {
         m.insert(k.clone(), v.clone().into());
     }
-    let gauges: serde_json::Map<String, serde_json::Value> =
-        summary.gauges.iter().map(|g| (g.name.clone(), g.file.clone().into())).collect();
+    let gauges: serde_json::Map<String, serde_json::Value> = summary
+        .gauges
+        .iter()
+        .map(|g| (g.name.clone(), g.file.clone().into()))
+        .collect();
     m.insert("gauges".into(), gauges.into());
     m.into()
 }
@@ -114,12 +133,20 @@ pub fn manifest_entry(summary: &FloodSummary) -> serde_json::Value {
 /// Writes `flood/` in `cache_dir` and lists it in the manifest, keeping every
 /// other manifest field. Gauge CSVs of an earlier run are removed first so
 /// the folder holds only what the manifest lists.
-pub fn write_products(cache_dir: &Path, acc: &FloodAccumulator, gauges: &GaugeRecorder) -> Result<FloodSummary> {
+pub fn write_products(
+    cache_dir: &Path,
+    acc: &FloodAccumulator,
+    gauges: &GaugeRecorder,
+) -> Result<FloodSummary> {
     let dir = cache_dir.join("flood");
     std::fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
     let summary = summarize(acc, gauges);
     for l in Layer::ALL {
-        save_asc(&dir.join(format!("{}.asc", l.name())), acc.grid(), &acc.layer(l))?;
+        save_asc(
+            &dir.join(format!("{}.asc", l.name())),
+            acc.grid(),
+            &acc.layer(l),
+        )?;
         save_map(&dir.join(format!("{}.png", l.name())), acc, l)?;
     }
     let gdir = dir.join("gauges");
@@ -133,7 +160,8 @@ pub fn write_products(cache_dir: &Path, acc: &FloodAccumulator, gauges: &GaugeRe
         }
     }
     let path = dir.join("flood.json");
-    let text = serde_json::to_vec_pretty(&summary).map_err(|e| CacheError::format(&path, e.to_string()))?;
+    let text = serde_json::to_vec_pretty(&summary)
+        .map_err(|e| CacheError::format(&path, e.to_string()))?;
     write_atomic(&path, &text)?;
     list_in_manifest(cache_dir, manifest_entry(&summary))?;
     Ok(summary)
@@ -145,9 +173,10 @@ pub fn write_products(cache_dir: &Path, acc: &FloodAccumulator, gauges: &GaugeRe
 fn list_in_manifest(cache_dir: &Path, entry: serde_json::Value) -> Result<(), CacheError> {
     let path = cache_dir.join("cache.json");
     let bytes = std::fs::read(&path).map_err(|e| CacheError::io(&path, e))?;
-    let mut m: Manifest =
-        serde_json::from_slice(&bytes).map_err(|e| CacheError::format(&path, format!("not a valid manifest: {e}")))?;
+    let mut m: Manifest = serde_json::from_slice(&bytes)
+        .map_err(|e| CacheError::format(&path, format!("not a valid manifest: {e}")))?;
     m.extra.insert(MANIFEST_KEY.into(), entry);
-    let text = serde_json::to_vec_pretty(&m).map_err(|e| CacheError::format(&path, e.to_string()))?;
+    let text =
+        serde_json::to_vec_pretty(&m).map_err(|e| CacheError::format(&path, e.to_string()))?;
     write_atomic(&path, &text)
 }

@@ -21,8 +21,14 @@ pub enum Layer {
 }
 
 impl Layer {
-    pub const ALL: [Layer; 6] =
-        [Layer::MaxDepth, Layer::ArrivalTime, Layer::MaxSpeed, Layer::MaxHazard, Layer::TimeWet, Layer::Ground];
+    pub const ALL: [Layer; 6] = [
+        Layer::MaxDepth,
+        Layer::ArrivalTime,
+        Layer::MaxSpeed,
+        Layer::MaxHazard,
+        Layer::TimeWet,
+        Layer::Ground,
+    ];
 
     /// File stem in `flood/` and key in the manifest.
     pub fn name(self) -> &'static str {
@@ -101,15 +107,29 @@ impl FloodAccumulator {
     /// dry so that one bad sample cannot poison a map.
     pub fn add_sample(&mut self, t: f64, dt: f64, depth: &[f32], speed: &[f32]) {
         for c in 0..self.max_depth.len() {
-            let d = depth.get(c).copied().filter(|x| x.is_finite()).unwrap_or(0.0).max(0.0);
-            let s = speed.get(c).copied().filter(|x| x.is_finite()).unwrap_or(0.0).max(0.0);
+            let d = depth
+                .get(c)
+                .copied()
+                .filter(|x| x.is_finite())
+                .unwrap_or(0.0)
+                .max(0.0);
+            let s = speed
+                .get(c)
+                .copied()
+                .filter(|x| x.is_finite())
+                .unwrap_or(0.0)
+                .max(0.0);
             self.max_depth[c] = self.max_depth[c].max(d);
             self.max_hazard[c] = self.max_hazard[c].max(d * s);
             if d as f64 > self.threshold {
                 if self.arrival[c].is_nan() {
                     self.arrival[c] = t;
                 }
-                self.max_speed[c] = if self.max_speed[c].is_nan() { s } else { self.max_speed[c].max(s) };
+                self.max_speed[c] = if self.max_speed[c].is_nan() {
+                    s
+                } else {
+                    self.max_speed[c].max(s)
+                };
                 self.time_wet[c] += dt;
             }
         }
@@ -122,8 +142,26 @@ impl FloodAccumulator {
 
     /// The accumulated state, for checkpoints (flood::state).
     #[allow(clippy::type_complexity)]
-    pub fn parts(&self) -> (&[f32], &[f64], &[f32], &[f32], &[f64], u64, Option<(f64, f64)>) {
-        (&self.max_depth, &self.arrival, &self.max_speed, &self.max_hazard, &self.time_wet, self.samples, self.span)
+    pub fn parts(
+        &self,
+    ) -> (
+        &[f32],
+        &[f64],
+        &[f32],
+        &[f32],
+        &[f64],
+        u64,
+        Option<(f64, f64)>,
+    ) {
+        (
+            &self.max_depth,
+            &self.arrival,
+            &self.max_speed,
+            &self.max_hazard,
+            &self.time_wet,
+            self.samples,
+            self.span,
+        )
     }
 
     /// Puts back state from [`FloodAccumulator::parts`]; `None` (nothing
@@ -140,7 +178,16 @@ impl FloodAccumulator {
         span: Option<(f64, f64)>,
     ) -> Option<()> {
         let n = self.max_depth.len();
-        if [arrival.len(), max_speed.len(), max_hazard.len(), time_wet.len(), max_depth.len()].iter().any(|&l| l != n) {
+        if [
+            arrival.len(),
+            max_speed.len(),
+            max_hazard.len(),
+            time_wet.len(),
+            max_depth.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+        {
             return None;
         }
         self.max_depth = max_depth;
@@ -184,7 +231,9 @@ impl FloodAccumulator {
     }
 
     pub fn is_flooded(&self, col: usize) -> bool {
-        self.max_depth.get(col).is_some_and(|&d| d as f64 > self.threshold)
+        self.max_depth
+            .get(col)
+            .is_some_and(|&d| d as f64 > self.threshold)
     }
 
     /// A layer as written to disk: [`NODATA`] where it is undefined (arrival
@@ -193,7 +242,11 @@ impl FloodAccumulator {
         let nodata_if_nan = |v: f32| if v.is_nan() { NODATA } else { v };
         match layer {
             Layer::MaxDepth => self.max_depth.clone(),
-            Layer::ArrivalTime => self.arrival.iter().map(|&t| nodata_if_nan(t as f32)).collect(),
+            Layer::ArrivalTime => self
+                .arrival
+                .iter()
+                .map(|&t| nodata_if_nan(t as f32))
+                .collect(),
             Layer::MaxSpeed => self.max_speed.iter().map(|&v| nodata_if_nan(v)).collect(),
             Layer::MaxHazard => self.max_hazard.clone(),
             Layer::TimeWet => self.time_wet.iter().map(|&t| t as f32).collect(),
@@ -208,7 +261,11 @@ mod tests {
 
     #[test]
     fn accumulates_extremes_arrival_and_wet_time() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [3, 1, 2] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [3, 1, 2],
+        };
         let mut a = FloodAccumulator::new(g, vec![0.0; 3], 0.01);
         a.add_sample(0.0, 0.5, &[0.5, 0.005, 0.0], &[2.0, 9.0, 0.0]);
         a.add_sample(0.5, 0.5, &[0.2, 0.3, 0.0], &[4.0, 1.0, 0.0]);
@@ -224,7 +281,11 @@ mod tests {
 
     #[test]
     fn bad_values_count_as_dry() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [2, 1, 1] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [2, 1, 1],
+        };
         let mut a = FloodAccumulator::new(g, Vec::new(), 0.01);
         a.add_sample(0.0, 1.0, &[f32::NAN], &[]);
         assert_eq!(a.layer(Layer::MaxDepth), vec![0.0, 0.0]);

@@ -30,7 +30,9 @@ impl Reader<'_> {
         Some(a)
     }
     fn u64(&mut self) -> Option<u64> {
-        self.take(8).and_then(|b| b.try_into().ok()).map(u64::from_le_bytes)
+        self.take(8)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
     }
     fn f64(&mut self) -> Option<f64> {
         self.u64().map(f64::from_bits)
@@ -43,12 +45,20 @@ impl Reader<'_> {
     fn f32s(&mut self) -> Option<Vec<f32>> {
         let n = self.len(4)?;
         let raw = self.take(n * 4)?;
-        Some(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+        Some(
+            raw.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+        )
     }
     fn f64s(&mut self) -> Option<Vec<f64>> {
         let n = self.len(8)?;
         let raw = self.take(n * 8)?;
-        Some(raw.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
+        Some(
+            raw.chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+                .collect(),
+        )
     }
 }
 
@@ -111,7 +121,9 @@ pub fn decode(bytes: &[u8], acc: &mut FloodAccumulator, gauges: &mut GaugeRecord
         }
         series.push(v);
     }
-    acc.restore_parts(max_depth, arrival, max_speed, max_hazard, time_wet, samples, span)?;
+    acc.restore_parts(
+        max_depth, arrival, max_speed, max_hazard, time_wet, samples, span,
+    )?;
     gauges.restore_samples(series);
     Some(())
 }

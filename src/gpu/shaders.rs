@@ -5,31 +5,91 @@ pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
 /// (name, source) of every kernel file, for pipelines and for validation.
 pub const KERNELS: &[(&str, &str)] = &[
-    ("p2g_scatter", include_str!("../../shaders/p2g_scatter.wgsl")),
-    ("p2g_normalize", include_str!("../../shaders/p2g_normalize.wgsl")),
-    ("cells_classify", include_str!("../../shaders/cells_classify.wgsl")),
-    ("faces_extrapolate", include_str!("../../shaders/faces_extrapolate.wgsl")),
-    ("forces_apply", include_str!("../../shaders/forces_apply.wgsl")),
-    ("boundary_enforce", include_str!("../../shaders/boundary_enforce.wgsl")),
-    ("pressure_rhs", include_str!("../../shaders/pressure_rhs.wgsl")),
-    ("pressure_jacobi", include_str!("../../shaders/pressure_jacobi.wgsl")),
-    ("pressure_residual", include_str!("../../shaders/pressure_residual.wgsl")),
-    ("pressure_cg_dot", include_str!("../../shaders/pressure_cg_dot.wgsl")),
-    ("pressure_cg_scalars", include_str!("../../shaders/pressure_cg_scalars.wgsl")),
-    ("pressure_cg_laplacian", include_str!("../../shaders/pressure_cg_laplacian.wgsl")),
-    ("pressure_cg_update", include_str!("../../shaders/pressure_cg_update.wgsl")),
-    ("pressure_cg_direction", include_str!("../../shaders/pressure_cg_direction.wgsl")),
+    (
+        "p2g_scatter",
+        include_str!("../../shaders/p2g_scatter.wgsl"),
+    ),
+    (
+        "p2g_normalize",
+        include_str!("../../shaders/p2g_normalize.wgsl"),
+    ),
+    (
+        "cells_classify",
+        include_str!("../../shaders/cells_classify.wgsl"),
+    ),
+    (
+        "faces_extrapolate",
+        include_str!("../../shaders/faces_extrapolate.wgsl"),
+    ),
+    (
+        "forces_apply",
+        include_str!("../../shaders/forces_apply.wgsl"),
+    ),
+    (
+        "boundary_enforce",
+        include_str!("../../shaders/boundary_enforce.wgsl"),
+    ),
+    (
+        "pressure_rhs",
+        include_str!("../../shaders/pressure_rhs.wgsl"),
+    ),
+    (
+        "pressure_jacobi",
+        include_str!("../../shaders/pressure_jacobi.wgsl"),
+    ),
+    (
+        "pressure_residual",
+        include_str!("../../shaders/pressure_residual.wgsl"),
+    ),
+    (
+        "pressure_cg_dot",
+        include_str!("../../shaders/pressure_cg_dot.wgsl"),
+    ),
+    (
+        "pressure_cg_scalars",
+        include_str!("../../shaders/pressure_cg_scalars.wgsl"),
+    ),
+    (
+        "pressure_cg_laplacian",
+        include_str!("../../shaders/pressure_cg_laplacian.wgsl"),
+    ),
+    (
+        "pressure_cg_update",
+        include_str!("../../shaders/pressure_cg_update.wgsl"),
+    ),
+    (
+        "pressure_cg_direction",
+        include_str!("../../shaders/pressure_cg_direction.wgsl"),
+    ),
     ("mg_coarsen", include_str!("../../shaders/mg_coarsen.wgsl")),
     ("mg_weights", include_str!("../../shaders/mg_weights.wgsl")),
     ("mg_smooth", include_str!("../../shaders/mg_smooth.wgsl")),
-    ("mg_residual", include_str!("../../shaders/mg_residual.wgsl")),
-    ("mg_restrict", include_str!("../../shaders/mg_restrict.wgsl")),
+    (
+        "mg_residual",
+        include_str!("../../shaders/mg_residual.wgsl"),
+    ),
+    (
+        "mg_restrict",
+        include_str!("../../shaders/mg_restrict.wgsl"),
+    ),
     ("mg_prolong", include_str!("../../shaders/mg_prolong.wgsl")),
-    ("pressure_apply", include_str!("../../shaders/pressure_apply.wgsl")),
+    (
+        "pressure_apply",
+        include_str!("../../shaders/pressure_apply.wgsl"),
+    ),
     ("g2p_gather", include_str!("../../shaders/g2p_gather.wgsl")),
-    ("particles_advect", include_str!("../../shaders/particles_advect.wgsl")),
-    ("flood_scatter", include_str!("../../shaders/flood_scatter.wgsl")),
-    ("flood_columns", include_str!("../../shaders/flood_columns.wgsl")),
+    (
+        "particles_advect",
+        include_str!("../../shaders/particles_advect.wgsl"),
+    ),
+    (
+        "flood_scatter",
+        include_str!("../../shaders/flood_scatter.wgsl"),
+    ),
+    (
+        "flood_columns",
+        include_str!("../../shaders/flood_columns.wgsl"),
+    ),
 ];
 
 /// Full source of kernel `name` (common prelude included).

@@ -21,21 +21,28 @@ pub struct InspectArgs {
 /// Prints the report; any problem makes the command fail (exit code 1) with
 /// the first problem in the error, every problem in the report.
 pub fn run(a: InspectArgs) -> anyhow::Result<()> {
-    let r = super::inspect(&a.cache_dir, a.frame).with_context(|| format!("inspecting {}", a.cache_dir.display()))?;
+    let r = super::inspect(&a.cache_dir, a.frame)
+        .with_context(|| format!("inspecting {}", a.cache_dir.display()))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         print!("{}", super::table(&r));
     }
     if let Some(out) = &a.plot {
-        super::plot::render(&r).save_png(out).with_context(|| format!("writing the plot {}", out.display()))?;
+        super::plot::render(&r)
+            .save_png(out)
+            .with_context(|| format!("writing the plot {}", out.display()))?;
         eprintln!("plot written to {}", out.display());
     }
     if let Some(first) = r.problems.first() {
         for p in &r.problems {
             eprintln!("problem: {p}");
         }
-        bail!("{} problem(s) in {}; first: {first}", r.problems.len(), a.cache_dir.display());
+        bail!(
+            "{} problem(s) in {}; first: {first}",
+            r.problems.len(),
+            a.cache_dir.display()
+        );
     }
     Ok(())
 }

@@ -19,12 +19,18 @@ pub use report::table;
 
 /// particles_per_cell of the manifest's scene; 8 (the default) if absent.
 fn particles_per_cell(m: &crate::cache::Manifest) -> u32 {
-    m.scene.pointer("/physics/particles_per_cell").and_then(|v| v.as_u64()).map(|v| v as u32).unwrap_or(8)
+    m.scene
+        .pointer("/physics/particles_per_cell")
+        .and_then(|v| v.as_u64())
+        .map(|v| v as u32)
+        .unwrap_or(8)
 }
 
 /// Total bytes of the files under `dir`.
 fn disk_size(dir: &Path) -> u64 {
-    let Ok(rd) = std::fs::read_dir(dir) else { return 0 };
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return 0;
+    };
     rd.flatten()
         .map(|e| match e.file_type() {
             Ok(t) if t.is_dir() => disk_size(&e.path()),
@@ -64,17 +70,27 @@ fn row(dir: &Path, e: &FrameEntry, grid: &Grid, ppc: u32) -> (FrameRow, Vec<Prob
 pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
     let cache = Cache::open(dir)?;
     let m = &cache.manifest;
-    let grid = Grid { origin: m.domain.min, cell_size: m.cell_size, dims: m.grid };
+    let grid = Grid {
+        origin: m.domain.min,
+        cell_size: m.cell_size,
+        dims: m.grid,
+    };
     let ppc = particles_per_cell(m);
     let entries: Vec<&FrameEntry> = match only {
         Some(n) => vec![m.frame(n).ok_or_else(|| {
-            CacheError::format(dir.join("cache.json"), format!("frame {n} is not in the cache"))
+            CacheError::format(
+                dir.join("cache.json"),
+                format!("frame {n} is not in the cache"),
+            )
         })?],
         None => m.frames.iter().collect(),
     };
     let mut problems = validate::check_manifest(m);
     problems.extend(validate::check_listed_files(dir, m));
-    let results: Vec<(FrameRow, Vec<Problem>)> = entries.par_iter().map(|e| row(dir, e, &grid, ppc)).collect();
+    let results: Vec<(FrameRow, Vec<Problem>)> = entries
+        .par_iter()
+        .map(|e| row(dir, e, &grid, ppc))
+        .collect();
     let mut frames = Vec::with_capacity(results.len());
     for (r, p) in results {
         frames.push(r);
@@ -86,16 +102,26 @@ pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
     // Drift is against frame 1, measured again when it is not among the rows.
     let reference = match frames.iter().find(|f| f.frame == 1) {
         Some(f) => f.measured.as_ref().map(|x| x.volume_m3),
-        None => m.frame(1).and_then(|e| validate::read_frame(dir, e).0).map(|f| stats::measure(&f, &grid, ppc).volume_m3),
+        None => m
+            .frame(1)
+            .and_then(|e| validate::read_frame(dir, e).0)
+            .map(|f| stats::measure(&f, &grid, ppc).volume_m3),
     };
     let drift = |v: f64| reference.filter(|r| *r > 0.0).map(|r| 100.0 * (v - r) / r);
-    let drifts: Vec<f64> = frames.iter().filter_map(|f| f.measured.as_ref()).filter_map(|x| drift(x.volume_m3)).collect();
+    let drifts: Vec<f64> = frames
+        .iter()
+        .filter_map(|f| f.measured.as_ref())
+        .filter_map(|x| drift(x.volume_m3))
+        .collect();
     let summary = Summary {
         frames: m.frames.len(),
         frame_end: m.frame_end,
         complete: m.complete,
         size_bytes: disk_size(dir),
-        volume_drift_percent: frames.last().and_then(|f| f.measured.as_ref()).and_then(|x| drift(x.volume_m3)),
+        volume_drift_percent: frames
+            .last()
+            .and_then(|f| f.measured.as_ref())
+            .and_then(|x| drift(x.volume_m3)),
         max_volume_drift_percent: drifts.iter().map(|d| d.abs()).reduce(f64::max),
         problems: problems.len(),
     };

@@ -22,17 +22,34 @@ struct Series {
 
 fn series(r: &Report) -> [Series; 3] {
     let get = |f: &dyn Fn(&super::stats::Measured) -> Option<f64>| -> Vec<(f64, f64)> {
-        r.frames.iter().filter_map(|row| row.measured.as_ref().and_then(f).map(|v| (row.time, v))).collect()
+        r.frames
+            .iter()
+            .filter_map(|row| row.measured.as_ref().and_then(f).map(|v| (row.time, v)))
+            .collect()
     };
     [
-        Series { title: "fluid volume (m^3)", colour: [31, 119, 180], points: get(&|m| Some(m.volume_m3)) },
-        Series { title: "kinetic energy (J)", colour: [214, 39, 40], points: get(&|m| Some(m.kinetic_energy_j)) },
-        Series { title: "front position, max x (m)", colour: [44, 160, 44], points: get(&|m| m.front_x) },
+        Series {
+            title: "fluid volume (m^3)",
+            colour: [31, 119, 180],
+            points: get(&|m| Some(m.volume_m3)),
+        },
+        Series {
+            title: "kinetic energy (J)",
+            colour: [214, 39, 40],
+            points: get(&|m| Some(m.kinetic_energy_j)),
+        },
+        Series {
+            title: "front position, max x (m)",
+            colour: [44, 160, 44],
+            points: get(&|m| m.front_x),
+        },
     ]
 }
 
 fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
     if !lo.is_finite() {
         (0.0, 1.0)
     } else if hi > lo {
@@ -48,7 +65,14 @@ pub fn render(r: &Report) -> Canvas {
     let all = series(r);
     let height = (TOP + 3 * (PANEL_H as i32 + GAP) + 10) as u32;
     let mut c = Canvas::new(WIDTH, height, WHITE);
-    c.text(&format!("flip inspect: {}", r.cache), LEFT, 14, Anchor::Left, TextSize::Title, BLACK);
+    c.text(
+        &format!("flip inspect: {}", r.cache),
+        LEFT,
+        14,
+        Anchor::Left,
+        TextSize::Title,
+        BLACK,
+    );
     let (t0, t1) = span(r.frames.iter().map(|f| f.time));
     let (t0, t1) = (t0.max(0.0).min(t1), t1);
     let pw = WIDTH as i32 - LEFT - RIGHT;
@@ -61,21 +85,54 @@ pub fn render(r: &Report) -> Canvas {
         for v in nice_ticks(v0, v1, 4) {
             c.line((LEFT, py(v)), (LEFT + pw, py(v)), LIGHT, 1);
             c.line((LEFT - 4, py(v)), (LEFT, py(v)), BLACK, 1);
-            c.text(&label(v), LEFT - 7, py(v), Anchor::Right, TextSize::Small, BLACK);
+            c.text(
+                &label(v),
+                LEFT - 7,
+                py(v),
+                Anchor::Right,
+                TextSize::Small,
+                BLACK,
+            );
         }
         for t in nice_ticks(t0, t1, 8) {
             c.line((px(t), y0 + ph), (px(t), y0 + ph + 4), BLACK, 1);
-            c.text(&label(t), px(t), y0 + ph + 11, Anchor::Center, TextSize::Small, BLACK);
+            c.text(
+                &label(t),
+                px(t),
+                y0 + ph + 11,
+                Anchor::Center,
+                TextSize::Small,
+                BLACK,
+            );
         }
         c.stroke_rect(LEFT, y0, pw as u32 + 1, ph as u32 + 1, BLACK);
-        c.text(s.title, LEFT + 6, y0 + 9, Anchor::Left, TextSize::Normal, BLACK);
+        c.text(
+            s.title,
+            LEFT + 6,
+            y0 + 9,
+            Anchor::Left,
+            TextSize::Normal,
+            BLACK,
+        );
         for w in s.points.windows(2) {
-            c.line((px(w[0].0), py(w[0].1)), (px(w[1].0), py(w[1].1)), s.colour, 2);
+            c.line(
+                (px(w[0].0), py(w[0].1)),
+                (px(w[1].0), py(w[1].1)),
+                s.colour,
+                2,
+            );
         }
         for &(t, v) in &s.points {
             c.fill_rect(px(t) - 1, py(v) - 1, 3, 3, s.colour);
         }
     }
-    c.text("time (s)", LEFT + pw / 2, height as i32 - 8, Anchor::Center, TextSize::Normal, BLACK);
+    c.text(
+        "time (s)",
+        LEFT + pw / 2,
+        height as i32 - 8,
+        Anchor::Center,
+        TextSize::Normal,
+        BLACK,
+    );
     c
 }

@@ -77,7 +77,17 @@ pub fn table(r: &Report) -> String {
     let _ = writeln!(
         s,
         "{:>6} {:>9} {:>10} {:>47} {:>11} {:>11} {:>8} {:>8} {:>11} {:>6} {:>9}",
-        "frame", "time_s", "particles", "bbox (min .. max, m)", "volume_m3", "engine_m3", "max_v", "mean_v", "kinetic_J", "p_iter", "residual"
+        "frame",
+        "time_s",
+        "particles",
+        "bbox (min .. max, m)",
+        "volume_m3",
+        "engine_m3",
+        "max_v",
+        "mean_v",
+        "kinetic_J",
+        "p_iter",
+        "residual"
     );
     for f in &r.frames {
         match &f.measured {
@@ -100,17 +110,31 @@ pub fn table(r: &Report) -> String {
                 );
             }
             None => {
-                let _ = writeln!(s, "{:>6} {:>9.4} {:>10} {:>47}", f.frame, f.time, "-", "(unreadable)");
+                let _ = writeln!(
+                    s,
+                    "{:>6} {:>9.4} {:>10} {:>47}",
+                    f.frame, f.time, "-", "(unreadable)"
+                );
             }
         }
     }
     let su = &r.summary;
-    let state = if su.complete { "complete".to_string() } else { format!("incomplete, frame_end {}", su.frame_end) };
+    let state = if su.complete {
+        "complete".to_string()
+    } else {
+        format!("incomplete, frame_end {}", su.frame_end)
+    };
     let drift = match (su.volume_drift_percent, su.max_volume_drift_percent) {
         (Some(d), Some(m)) => format!("volume drift from frame 1 {d:+.2} % (largest {m:.2} %)"),
         _ => "volume drift from frame 1 unknown".into(),
     };
-    let _ = writeln!(s, "{} frames ({state}), {} on disk, {drift}, {} problems", su.frames, size(su.size_bytes), su.problems);
+    let _ = writeln!(
+        s,
+        "{} frames ({state}), {} on disk, {drift}, {} problems",
+        su.frames,
+        size(su.size_bytes),
+        su.problems
+    );
     for p in &r.problems {
         let _ = writeln!(s, "problem: {p}");
     }

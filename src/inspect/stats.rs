@@ -51,7 +51,13 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         good += 1;
     }
     let finite = PointFrame {
-        positions: f.positions.iter().zip(&f.velocities).filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite())).map(|(p, _)| *p).collect(),
+        positions: f
+            .positions
+            .iter()
+            .zip(&f.velocities)
+            .filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite()))
+            .map(|(p, _)| *p)
+            .collect(),
         velocities: Vec::new(),
         ids: Vec::new(),
     };
@@ -75,9 +81,18 @@ mod tests {
 
     #[test]
     fn energy_volume_and_front() {
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 10, 10] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [10, 10, 10],
+        };
         let f = PointFrame {
-            positions: vec![[0.05, 0.05, 0.05], [0.06, 0.05, 0.05], [0.55, 0.05, 0.05], [f32::NAN, 0.0, 0.0]],
+            positions: vec![
+                [0.05, 0.05, 0.05],
+                [0.06, 0.05, 0.05],
+                [0.55, 0.05, 0.05],
+                [f32::NAN, 0.0, 0.0],
+            ],
             velocities: vec![[0.0; 3], [3.0, 4.0, 0.0], [0.0, 0.0, 1.0], [0.0; 3]],
             ids: vec![0, 1, 2, 3],
         };

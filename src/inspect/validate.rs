@@ -24,7 +24,10 @@ impl std::fmt::Display for Problem {
 }
 
 fn cache_problem(message: String) -> Problem {
-    Problem { frame: None, message }
+    Problem {
+        frame: None,
+        message,
+    }
 }
 
 /// Frame numbering, times and the `complete` flag.
@@ -32,17 +35,29 @@ pub fn check_manifest(m: &Manifest) -> Vec<Problem> {
     let mut out = Vec::new();
     for w in m.frames.windows(2) {
         if w[1].frame <= w[0].frame {
-            out.push(cache_problem(format!("frames are not ascending: {} follows {}", w[1].frame, w[0].frame)));
+            out.push(cache_problem(format!(
+                "frames are not ascending: {} follows {}",
+                w[1].frame, w[0].frame
+            )));
         }
     }
     for f in &m.frames {
-        let p = |message: String| Problem { frame: Some(f.frame), message };
+        let p = |message: String| Problem {
+            frame: Some(f.frame),
+            message,
+        };
         if f.frame < 1 || f.frame > m.frame_end {
             out.push(p(format!("frame number outside 1..={}", m.frame_end)));
         }
         let expected = (f.frame as f64 - 1.0) / m.fps;
-        if !(f.time - expected).abs().le(&(1e-6 * expected.abs().max(1.0))) {
-            out.push(p(format!("time {} s is not (frame - 1) / fps = {expected} s", f.time)));
+        if !(f.time - expected)
+            .abs()
+            .le(&(1e-6 * expected.abs().max(1.0)))
+        {
+            out.push(p(format!(
+                "time {} s is not (frame - 1) / fps = {expected} s",
+                f.time
+            )));
         }
     }
     if m.complete && (m.frames.len() as u32) < m.frame_end {
@@ -58,14 +73,24 @@ pub fn check_manifest(m: &Manifest) -> Vec<Problem> {
 /// Reads the frame's particle file: the frame's problems, and the particles
 /// when the file could be read at all.
 pub fn read_frame(dir: &Path, e: &FrameEntry) -> (Option<PointFrame>, Vec<Problem>) {
-    let p = |message: String| Problem { frame: Some(e.frame), message };
+    let p = |message: String| Problem {
+        frame: Some(e.frame),
+        message,
+    };
     let path = dir.join(&e.points);
     if !path.is_file() {
-        return (None, vec![p(format!("listed file {} is missing", e.points))]);
+        return (
+            None,
+            vec![p(format!("listed file {} is missing", e.points))],
+        );
     }
     match crate::cache::ply::read_points(&path) {
         Ok(f) => {
-            let problems = record_size(&path, f.len()).err().map(p).into_iter().collect();
+            let problems = record_size(&path, f.len())
+                .err()
+                .map(p)
+                .into_iter()
+                .collect();
             (Some(f), problems)
         }
         Err(err) => (None, vec![p(format!("unreadable: {err}"))]),
@@ -81,9 +106,17 @@ fn record_size(path: &Path, count: usize) -> Result<(), String> {
     use std::io::Read;
     let mut head = Vec::with_capacity(4096);
     let file = std::fs::File::open(path).map_err(|e| format!("cannot reopen: {e}"))?;
-    file.take(64 * 1024).read_to_end(&mut head).map_err(|e| format!("cannot reopen: {e}"))?;
-    let end = head.windows(11).position(|w| w == b"end_header\n").map(|i| i + 11).ok_or("no end_header line")?;
-    let len = std::fs::metadata(path).map_err(|e| format!("cannot stat: {e}"))?.len();
+    file.take(64 * 1024)
+        .read_to_end(&mut head)
+        .map_err(|e| format!("cannot reopen: {e}"))?;
+    let end = head
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .map(|i| i + 11)
+        .ok_or("no end_header line")?;
+    let len = std::fs::metadata(path)
+        .map_err(|e| format!("cannot stat: {e}"))?
+        .len();
     let body = len.saturating_sub(end as u64);
     if count > 0 && body != RECORD_BYTES * count as u64 {
         return Err(format!(
@@ -96,19 +129,38 @@ fn record_size(path: &Path, count: usize) -> Result<(), String> {
 /// Checks readable particles against the manifest entry and the domain.
 pub fn check_points(f: &PointFrame, e: &FrameEntry, grid: &Grid) -> Vec<Problem> {
     let mut out = Vec::new();
-    let mut p = |message: String| out.push(Problem { frame: Some(e.frame), message });
+    let mut p = |message: String| {
+        out.push(Problem {
+            frame: Some(e.frame),
+            message,
+        })
+    };
     if f.len() as u64 != e.count {
-        p(format!("file holds {} particles but the manifest says {}", f.len(), e.count));
+        p(format!(
+            "file holds {} particles but the manifest says {}",
+            f.len(),
+            e.count
+        ));
     }
     let bad: Vec<usize> = (0..f.len())
-        .filter(|&i| !f.positions[i].iter().chain(f.velocities[i].iter()).all(|x| x.is_finite()))
+        .filter(|&i| {
+            !f.positions[i]
+                .iter()
+                .chain(f.velocities[i].iter())
+                .all(|x| x.is_finite())
+        })
         .collect();
     if let Some(&i) = bad.first() {
-        p(format!("{} particles have NaN or infinite values (first: id {})", bad.len(), f.ids[i]));
+        p(format!(
+            "{} particles have NaN or infinite values (first: id {})",
+            bad.len(),
+            f.ids[i]
+        ));
     }
     // Positions are f32: allow their rounding at the walls.
     let (lo, hi) = (grid.origin, grid.max());
-    let tol: [f64; 3] = [0, 1, 2].map(|a| 1e-4 * grid.cell_size + 1e-6 * lo[a].abs().max(hi[a].abs()));
+    let tol: [f64; 3] =
+        [0, 1, 2].map(|a| 1e-4 * grid.cell_size + 1e-6 * lo[a].abs().max(hi[a].abs()));
     let outside: Vec<usize> = (0..f.len())
         .filter(|&i| {
             let q = f.positions[i];
@@ -126,8 +178,16 @@ pub fn check_points(f: &PointFrame, e: &FrameEntry, grid: &Grid) -> Vec<Problem>
             q[2]
         ));
     }
-    if let Some(i) = f.ids.iter().enumerate().position(|(i, &id)| id as usize != i) {
-        p(format!("particle ids must run 0..count in order; position {i} holds id {}", f.ids[i]));
+    if let Some(i) = f
+        .ids
+        .iter()
+        .enumerate()
+        .position(|(i, &id)| id as usize != i)
+    {
+        p(format!(
+            "particle ids must run 0..count in order; position {i} holds id {}",
+            f.ids[i]
+        ));
     }
     out
 }
@@ -136,11 +196,15 @@ pub fn check_points(f: &PointFrame, e: &FrameEntry, grid: &Grid) -> Vec<Problem>
 pub fn check_summary(m: &Measured, e: &FrameEntry) -> Vec<Problem> {
     let mut out = Vec::new();
     if let (Some(lo), Some(hi)) = (m.bbox_min, m.bbox_max) {
-        let off = (0..3).any(|a| (lo[a] - e.bbox.min[a]).abs() > 1e-4 || (hi[a] - e.bbox.max[a]).abs() > 1e-4);
+        let off = (0..3)
+            .any(|a| (lo[a] - e.bbox.min[a]).abs() > 1e-4 || (hi[a] - e.bbox.max[a]).abs() > 1e-4);
         if off {
             out.push(Problem {
                 frame: Some(e.frame),
-                message: format!("manifest bbox {:?}..{:?} differs from the particles' {lo:?}..{hi:?}", e.bbox.min, e.bbox.max),
+                message: format!(
+                    "manifest bbox {:?}..{:?} differs from the particles' {lo:?}..{hi:?}",
+                    e.bbox.min, e.bbox.max
+                ),
             });
         }
     }
@@ -150,8 +214,15 @@ pub fn check_summary(m: &Measured, e: &FrameEntry) -> Vec<Problem> {
 /// The frame's surface mesh, when the manifest lists one: it must exist,
 /// parse, hold the listed number of triangles and finite vertices.
 pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
-    let Some(rel) = &e.mesh else { return Vec::new() };
-    let p = |message: String| vec![Problem { frame: Some(e.frame), message }];
+    let Some(rel) = &e.mesh else {
+        return Vec::new();
+    };
+    let p = |message: String| {
+        vec![Problem {
+            frame: Some(e.frame),
+            message,
+        }]
+    };
     let path = dir.join(rel);
     if !path.is_file() {
         return p(format!("listed mesh {rel} is missing"));
@@ -160,10 +231,23 @@ pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
         Err(err) => p(format!("mesh unreadable: {err}")),
         Ok(mesh) => {
             if let Some(t) = e.triangles.filter(|&t| t != mesh.triangles.len() as u64) {
-                return p(format!("mesh holds {} triangles but the manifest says {t}", mesh.triangles.len()));
+                return p(format!(
+                    "mesh holds {} triangles but the manifest says {t}",
+                    mesh.triangles.len()
+                ));
             }
-            let finite = mesh.positions.iter().chain(&mesh.normals).chain(&mesh.velocities).flatten().all(|x| x.is_finite());
-            if finite { Vec::new() } else { p(format!("mesh {rel} has NaN or infinite values")) }
+            let finite = mesh
+                .positions
+                .iter()
+                .chain(&mesh.normals)
+                .chain(&mesh.velocities)
+                .flatten()
+                .all(|x| x.is_finite());
+            if finite {
+                Vec::new()
+            } else {
+                p(format!("mesh {rel} has NaN or infinite values"))
+            }
         }
     }
 }
@@ -176,7 +260,9 @@ pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
         collect_strings(flood, &mut rels);
         for rel in rels {
             if !dir.join(&rel).is_file() {
-                out.push(cache_problem(format!("listed flood product {rel} is missing")));
+                out.push(cache_problem(format!(
+                    "listed flood product {rel} is missing"
+                )));
             }
         }
     }
@@ -217,20 +303,35 @@ mod tests {
 
     #[test]
     fn point_problems_are_named() {
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [4, 4, 4] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [4, 4, 4],
+        };
         let f = PointFrame {
             positions: vec![[0.1, 0.1, 0.1], [0.1, f32::INFINITY, 0.1], [0.1, 0.1, 0.5]],
             velocities: vec![[0.0; 3]; 3],
             ids: vec![0, 1, 5],
         };
-        let msgs: Vec<String> = check_points(&f, &entry(3, 4), &g).iter().map(|p| p.to_string()).collect();
+        let msgs: Vec<String> = check_points(&f, &entry(3, 4), &g)
+            .iter()
+            .map(|p| p.to_string())
+            .collect();
         assert_eq!(msgs.len(), 4, "{msgs:?}");
         assert!(msgs.iter().all(|m| m.starts_with("frame 3: ")), "{msgs:?}");
         assert!(msgs[0].contains("3 particles but the manifest says 4"));
         assert!(msgs[1].contains("NaN or infinite") && msgs[1].contains("id 1"));
-        assert!(msgs[2].contains("outside the domain") && msgs[2].contains("id 1"), "{}", msgs[2]);
+        assert!(
+            msgs[2].contains("outside the domain") && msgs[2].contains("id 1"),
+            "{}",
+            msgs[2]
+        );
         assert!(msgs[3].contains("position 2 holds id 5"));
-        let ok = PointFrame { positions: vec![[0.4, 0.0, 0.2]], velocities: vec![[1.0; 3]], ids: vec![0] };
+        let ok = PointFrame {
+            positions: vec![[0.4, 0.0, 0.2]],
+            velocities: vec![[1.0; 3]],
+            ids: vec![0],
+        };
         assert!(check_points(&ok, &entry(1, 1), &g).is_empty());
     }
 }

@@ -26,7 +26,8 @@ pub struct MeshArgs {
 
 pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     let dir = &args.cache_dir;
-    let cache = crate::cache::Cache::open(dir).with_context(|| format!("cannot open cache {}", dir.display()))?;
+    let cache = crate::cache::Cache::open(dir)
+        .with_context(|| format!("cannot open cache {}", dir.display()))?;
     let mut s = cache_settings(&cache.manifest);
     drop(cache);
     if let Some(r) = args.resolution {
@@ -39,9 +40,14 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         s.radius = r;
     }
     let t = Instant::now();
-    let report = remesh_cache_with(dir, &s, args.frames.unwrap_or(FrameRange::ALL), |frame, tris| {
-        println!("frame {frame}: {tris} triangles");
-    })
+    let report = remesh_cache_with(
+        dir,
+        &s,
+        args.frames.unwrap_or(FrameRange::ALL),
+        |frame, tris| {
+            println!("frame {frame}: {tris} triangles");
+        },
+    )
     .with_context(|| format!("cannot re-mesh {}", dir.display()))?;
     if let Some(w) = &report.obstacle_warning {
         eprintln!("warning: {w}");

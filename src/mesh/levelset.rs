@@ -50,7 +50,11 @@ pub struct Lattice {
 impl Lattice {
     pub fn over(grid: &Grid, resolution: f64) -> Lattice {
         let target = grid.cell_size / resolution;
-        let cells = [0, 1, 2].map(|a| (grid.dims[a] as f64 * grid.cell_size / target).round().max(1.0));
+        let cells = [0, 1, 2].map(|a| {
+            (grid.dims[a] as f64 * grid.cell_size / target)
+                .round()
+                .max(1.0)
+        });
         let spacing = [0, 1, 2].map(|a| grid.dims[a] as f64 * grid.cell_size / cells[a]);
         Lattice {
             origin: [0, 1, 2].map(|a| grid.origin[a] - 0.5 * spacing[a]),
@@ -108,7 +112,11 @@ impl Sources {
             if near {
                 pos.push(*p);
                 let v = points.velocities.get(i).copied().unwrap_or(zero);
-                vel.push(if v.iter().all(|x| x.is_finite()) { v } else { zero });
+                vel.push(if v.iter().all(|x| x.is_finite()) {
+                    v
+                } else {
+                    zero
+                });
             }
         }
         let real = pos.len();
@@ -135,7 +143,8 @@ impl Sources {
                             continue;
                         }
                         let pick = [ox, oy, oz];
-                        if let (Some(x), Some(y), Some(z)) = (opts[0][ox], opts[1][oy], opts[2][oz]) {
+                        if let (Some(x), Some(y), Some(z)) = (opts[0][ox], opts[1][oy], opts[2][oz])
+                        {
                             let mut v = vel[i];
                             for a in 0..3 {
                                 if pick[a] != 0 {
@@ -165,7 +174,10 @@ pub struct Kernel {
 impl Kernel {
     pub fn new(support: f64, particle_radius: f64) -> Kernel {
         let volume = (2.0 * particle_radius).powi(3);
-        Kernel { support, scale: volume * 315.0 / (64.0 * std::f64::consts::PI * support.powi(3)) }
+        Kernel {
+            support,
+            scale: volume * 315.0 / (64.0 * std::f64::consts::PI * support.powi(3)),
+        }
     }
 }
 
@@ -308,7 +320,15 @@ impl BlockField {
 
 /// Scatters the block's particles into its nodes, then turns density into a
 /// pseudo-distance `(iso - density) * support` and applies the clip.
-pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, k: &Kernel, iso: f64, clip: &Clip) -> BlockField {
+pub fn block_field(
+    lat: &Lattice,
+    block: [u32; 3],
+    list: &[u32],
+    src: &Sources,
+    k: &Kernel,
+    iso: f64,
+    clip: &Clip,
+) -> BlockField {
     let (n0, size) = lat.block_nodes(block);
     let [sx, sy, sz] = size.map(|s| s as usize);
     let mut rho = vec![0f32; sx * sy * sz];
@@ -325,7 +345,10 @@ pub fn block_field(lat: &Lattice, block: [u32; 3], list: &[u32], src: &Sources, 
         for a in 0..3 {
             let u = (p[a] as f64 - lat.origin[a]) / lat.spacing[a] - n0[a] as f64;
             let l = (u - rn[a]).ceil().max(0.0);
-            let h = (u + rn[a]).floor().min((size[a] - 1) as f64).min(l + (span - 1) as f64);
+            let h = (u + rn[a])
+                .floor()
+                .min((size[a] - 1) as f64)
+                .min(l + (span - 1) as f64);
             if h < l {
                 empty = true;
                 break;
@@ -386,7 +409,11 @@ mod tests {
     use super::*;
 
     fn grid() -> Grid {
-        Grid { origin: [0.0; 3], cell_size: 0.1, dims: [10, 6, 4] }
+        Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [10, 6, 4],
+        }
     }
 
     #[test]
@@ -405,27 +432,42 @@ mod tests {
     fn mirrors_appear_only_near_walls() {
         let g = grid();
         let f = PointFrame {
-            positions: vec![[0.5, 0.3, 0.2], [0.01, 0.3, 0.01], [f32::NAN, 0.0, 0.0], [1e30, 0.3, 0.2]],
+            positions: vec![
+                [0.5, 0.3, 0.2],
+                [0.01, 0.3, 0.01],
+                [f32::NAN, 0.0, 0.0],
+                [1e30, 0.3, 0.2],
+            ],
             velocities: vec![[1.0, 2.0, 3.0]; 4],
             ids: vec![0, 1, 2, 3],
         };
         let s = Sources::with_mirrors(&f, &g, 0.05);
         // The corner particle has an image across x, across z, and across both.
         assert_eq!(s.pos.len(), 2 + 3);
-        assert!(s.pos.iter().any(|p| (p[0] + 0.01).abs() < 1e-6 && (p[2] + 0.01).abs() < 1e-6));
-        assert!(s.vel[2..].iter().all(|v| v[1] == 2.0 && (v[0] == -1.0 || v[2] == -3.0)));
+        assert!(s
+            .pos
+            .iter()
+            .any(|p| (p[0] + 0.01).abs() < 1e-6 && (p[2] + 0.01).abs() < 1e-6));
+        assert!(s.vel[2..]
+            .iter()
+            .all(|v| v[1] == 2.0 && (v[0] == -1.0 || v[2] == -3.0)));
     }
 
     #[test]
     fn interior_density_is_the_rest_density() {
         // Particles on a lattice of spacing 2r fill space: density 1 inside.
-        let g = Grid { origin: [0.0; 3], cell_size: 0.1, dims: [8, 8, 8] };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [8, 8, 8],
+        };
         let r = 0.025;
         let mut f = PointFrame::default();
         for k in 0..32 {
             for j in 0..32 {
                 for i in 0..32 {
-                    f.positions.push([i, j, k].map(|n| (2.0 * r * (n as f64 + 0.5)) as f32));
+                    f.positions
+                        .push([i, j, k].map(|n| (2.0 * r * (n as f64 + 0.5)) as f32));
                     f.velocities.push([0.0; 3]);
                     f.ids.push(f.ids.len() as u32);
                 }
@@ -434,7 +476,11 @@ mod tests {
         let support = 4.0 * r;
         let src = Sources::with_mirrors(&f, &g, support);
         let lat = Lattice::over(&g, 2.0);
-        let clip = Clip { domain_min: [-1.0; 3], domain_max: [2.0; 3], solid: None };
+        let clip = Clip {
+            domain_min: [-1.0; 3],
+            domain_max: [2.0; 3],
+            solid: None,
+        };
         let k = Kernel::new(support, r);
         let groups = bin_into_blocks(&lat, &src, support);
         assert_eq!(groups.len(), 1);
@@ -446,8 +492,17 @@ mod tests {
 
     #[test]
     fn solid_distance_interpolates_between_centres() {
-        let g = Grid { origin: [0.0; 3], cell_size: 1.0, dims: [2, 1, 1] };
-        let s = SolidField { grid: g, solid: vec![1, 0], sdf: vec![-0.5, 0.5], warnings: Vec::new() };
+        let g = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [2, 1, 1],
+        };
+        let s = SolidField {
+            grid: g,
+            solid: vec![1, 0],
+            sdf: vec![-0.5, 0.5],
+            warnings: Vec::new(),
+        };
         assert!((solid_sdf_at(&s, [1.0, 0.5, 0.5])).abs() < 1e-12);
         assert!((solid_sdf_at(&s, [1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);
         assert!((solid_sdf_at(&s, [9.0, 0.5, 0.5]) - 0.5).abs() < 1e-12);

@@ -105,7 +105,10 @@ pub const CENTRE: u8 = 12;
 /// twice), the loop is fanned around a centre vertex instead.
 pub fn triangulate(ring: &[u8], mut emit: impl FnMut([u8; 3])) {
     let n = ring.len();
-    let start = (0..n).find(|&s| (2..n - 1).all(|i| EDGE_FACES[ring[s] as usize] & EDGE_FACES[ring[(s + i) % n] as usize] == 0));
+    let start = (0..n).find(|&s| {
+        (2..n - 1)
+            .all(|i| EDGE_FACES[ring[s] as usize] & EDGE_FACES[ring[(s + i) % n] as usize] == 0)
+    });
     match start {
         Some(s) => {
             for i in 1..n - 1 {
@@ -143,7 +146,11 @@ pub fn rings(v: &[f32; 8]) -> Rings {
         }
         match n {
             2 => {
-                let (s, e) = if xs[0].1 { (xs[0].0, xs[1].0) } else { (xs[1].0, xs[0].0) };
+                let (s, e) = if xs[0].1 {
+                    (xs[0].0, xs[1].0)
+                } else {
+                    (xs[1].0, xs[0].0)
+                };
                 next[s as usize] = e;
             }
             4 => {
@@ -233,8 +240,15 @@ pub fn march_block(lat: &Lattice, f: &BlockField, clip: &Clip) -> BlockMesh {
                     for &e in ring {
                         let c = edge_corner(e) as u32;
                         let axis = (e / 4) as usize;
-                        let node = [base[0] + (c & 1), base[1] + (c >> 1 & 1), base[2] + (c >> 2 & 1)];
-                        let (va, vb) = (f64::from(vals[c as usize]), f64::from(vals[(c | 1 << axis) as usize]));
+                        let node = [
+                            base[0] + (c & 1),
+                            base[1] + (c >> 1 & 1),
+                            base[2] + (c >> 2 & 1),
+                        ];
+                        let (va, vb) = (
+                            f64::from(vals[c as usize]),
+                            f64::from(vals[(c | 1 << axis) as usize]),
+                        );
                         let mut p = lat.node_pos(node);
                         let len = lat.spacing[axis];
                         let (lo, hi) = (p[axis] + T_MIN * len, p[axis] + (1.0 - T_MIN) * len);
@@ -261,7 +275,8 @@ pub fn march_block(lat: &Lattice, f: &BlockField, clip: &Clip) -> BlockMesh {
                             }
                             out.verts.push((centre, c.map(|x| x as f32)));
                         }
-                        out.tris.push(tri.map(|e| if e == CENTRE { centre } else { key[e as usize] }));
+                        out.tris
+                            .push(tri.map(|e| if e == CENTRE { centre } else { key[e as usize] }));
                     });
                 }
             }
@@ -285,7 +300,11 @@ mod tests {
             let p: Vec<[i32; 3]> = f.iter().map(|&c| corner(c)).collect();
             let u: [i32; 3] = [0, 1, 2].map(|a| p[1][a] - p[0][a]);
             let w: [i32; 3] = [0, 1, 2].map(|a| p[2][a] - p[1][a]);
-            let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+            let n = [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ];
             let centre: [i32; 3] = [0, 1, 2].map(|a| p.iter().map(|q| q[a]).sum::<i32>());
             // Outward: the normal points from the cube centre (2,2,2)/4 to the face.
             let out: i32 = (0..3).map(|a| n[a] * (2 * centre[a] - 4)).sum();
@@ -304,7 +323,13 @@ mod tests {
     fn every_case_closes_within_the_cube() {
         for case in 1..255u32 {
             for bias in [0.5f32, 2.0] {
-                let v: [f32; 8] = std::array::from_fn(|c| if case >> c & 1 == 1 { -bias.powi(c as i32 % 3) } else { 1.0 });
+                let v: [f32; 8] = std::array::from_fn(|c| {
+                    if case >> c & 1 == 1 {
+                        -bias.powi(c as i32 % 3)
+                    } else {
+                        1.0
+                    }
+                });
                 let mut edges: HashMap<(u8, u8), i32> = HashMap::new();
                 let mut n = 0;
                 let rs = rings(&v);
@@ -318,7 +343,8 @@ mod tests {
                     for k in 0..3 {
                         let (a, b) = (t[k], t[(k + 1) % 3]);
                         assert_ne!(a, b);
-                        *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+                        *edges.entry((a.min(b), a.max(b))).or_default() +=
+                            if a < b { 1 } else { -1 };
                     }
                 }
                 assert!(n > 0, "case {case}");
@@ -328,16 +354,25 @@ mod tests {
                     if c == 0 {
                         // An inner edge joining two edges of one face could be
                         // drawn by the neighbouring cube too.
-                        let shared = a != CENTRE && b != CENTRE && EDGE_FACES[a as usize] & EDGE_FACES[b as usize] != 0;
+                        let shared = a != CENTRE
+                            && b != CENTRE
+                            && EDGE_FACES[a as usize] & EDGE_FACES[b as usize] != 0;
                         assert!(!shared, "case {case}: inner edge {a}-{b} lies on a face");
                         continue;
                     }
                     assert_eq!(c.abs(), 1, "case {case}: edge {a}-{b} used {c}");
                     let on_face = |e: u8| {
                         let (p, q) = (edge_corner(e), edge_corner(e) | 1 << (e / 4));
-                        FACES.iter().enumerate().filter(move |(_, f)| f.contains(&p) && f.contains(&q)).map(|(i, _)| i)
+                        FACES
+                            .iter()
+                            .enumerate()
+                            .filter(move |(_, f)| f.contains(&p) && f.contains(&q))
+                            .map(|(i, _)| i)
                     };
-                    assert!(on_face(a).any(|fa| on_face(b).any(|fb| fa == fb)), "case {case}: {a}-{b}");
+                    assert!(
+                        on_face(a).any(|fa| on_face(b).any(|fb| fa == fb)),
+                        "case {case}: {a}-{b}"
+                    );
                 }
             }
         }

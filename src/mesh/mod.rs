@@ -65,14 +65,29 @@ pub fn mesh_points(points: &PointFrame, settings: &MeshSettings, ctx: &MeshConte
     mesh_points_with_stats(points, settings, ctx).0
 }
 
-pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx: &MeshContext) -> (MeshFrame, MeshStats) {
+pub fn mesh_points_with_stats(
+    points: &PointFrame,
+    settings: &MeshSettings,
+    ctx: &MeshContext,
+) -> (MeshFrame, MeshStats) {
     let s = sanitized(settings);
     let grid = ctx.grid;
-    let mut stats = MeshStats { particles: points.len(), ..MeshStats::default() };
-    if points.is_empty() || grid.cell_count() == 0 || grid.cell_size.is_nan() || grid.cell_size <= 0.0 {
+    let mut stats = MeshStats {
+        particles: points.len(),
+        ..MeshStats::default()
+    };
+    if points.is_empty()
+        || grid.cell_count() == 0
+        || grid.cell_size.is_nan()
+        || grid.cell_size <= 0.0
+    {
         return (MeshFrame::default(), stats);
     }
-    let r = if ctx.particle_radius.is_finite() && ctx.particle_radius > 0.0 { ctx.particle_radius } else { 0.25 * grid.cell_size };
+    let r = if ctx.particle_radius.is_finite() && ctx.particle_radius > 0.0 {
+        ctx.particle_radius
+    } else {
+        0.25 * grid.cell_size
+    };
     let support = s.radius * r;
     let lat = Lattice::over(&grid, s.resolution);
     stats.lattice = lat.count;
@@ -81,7 +96,13 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
     let src = Sources::with_mirrors(points, &grid, support);
     stats.mirrored = src.pos.len().saturating_sub(points.len());
     let kernel = Kernel::new(support, r);
-    let clip = Clip { domain_min: grid.origin, domain_max: grid.max(), solid: ctx.solid.filter(|f| f.solid_count() > 0 || f.sdf.iter().any(|&d| d < 0.0)) };
+    let clip = Clip {
+        domain_min: grid.origin,
+        domain_max: grid.max(),
+        solid: ctx
+            .solid
+            .filter(|f| f.solid_count() > 0 || f.sdf.iter().any(|&d| d < 0.0)),
+    };
     let groups = levelset::bin_into_blocks(&lat, &src, support);
     stats.blocks = groups.len();
     let (field_ns, march_ns) = (AtomicU64::new(0), AtomicU64::new(0));
@@ -124,12 +145,21 @@ pub fn mesh_points_with_stats(points: &PointFrame, settings: &MeshSettings, ctx:
     let t = Instant::now();
     let velocities = velocity::interpolate(&src, &positions, support);
     stats.velocity_s = t.elapsed().as_secs_f64();
-    (MeshFrame { positions, normals, velocities, triangles }, stats)
+    (
+        MeshFrame {
+            positions,
+            normals,
+            velocities,
+            triangles,
+        },
+        stats,
+    )
 }
 
 fn sanitized(s: &MeshSettings) -> MeshSettings {
     let d = MeshSettings::default();
-    let pick = |v: f64, lo: f64, hi: f64, def: f64| if v.is_finite() { v.clamp(lo, hi) } else { def };
+    let pick =
+        |v: f64, lo: f64, hi: f64, def: f64| if v.is_finite() { v.clamp(lo, hi) } else { def };
     MeshSettings {
         resolution: pick(s.resolution, 0.25, 16.0, d.resolution),
         smoothing: s.smoothing.min(100),
@@ -140,7 +170,8 @@ fn sanitized(s: &MeshSettings) -> MeshSettings {
 
 /// Merges the blocks' vertices by lattice-edge name and renumbers triangles.
 fn assemble(parts: Vec<marching_cubes::BlockMesh>) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
-    let mut verts: Vec<(u64, [f32; 3])> = Vec::with_capacity(parts.iter().map(|p| p.verts.len()).sum());
+    let mut verts: Vec<(u64, [f32; 3])> =
+        Vec::with_capacity(parts.iter().map(|p| p.verts.len()).sum());
     let mut tris: Vec<[u64; 3]> = Vec::with_capacity(parts.iter().map(|p| p.tris.len()).sum());
     for mut p in parts {
         verts.append(&mut p.verts);

@@ -3,9 +3,9 @@
 //! atomically and list it in `cache.json` (rewritten atomically after every
 //! frame, unknown fields kept), so an interrupted re-mesh leaves a valid cache.
 
-use super::{mesh_points, MeshContext, MeshSettings};
 /// Also here, where the bake first found it.
 pub use super::output::write_mesh_file;
+use super::{mesh_points, MeshContext, MeshSettings};
 use crate::cache::atomic::write_atomic;
 use crate::cache::{Cache, Manifest};
 use crate::collision::SolidField;
@@ -23,7 +23,10 @@ pub struct FrameRange {
 }
 
 impl FrameRange {
-    pub const ALL: FrameRange = FrameRange { first: 0, last: u32::MAX };
+    pub const ALL: FrameRange = FrameRange {
+        first: 0,
+        last: u32::MAX,
+    };
 
     pub fn contains(&self, frame: u32) -> bool {
         (self.first..=self.last).contains(&frame)
@@ -33,9 +36,16 @@ impl FrameRange {
 impl FromStr for FrameRange {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        let num = |t: &str| t.trim().parse::<u32>().map_err(|_| format!("'{t}' is not a frame number"));
+        let num = |t: &str| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("'{t}' is not a frame number"))
+        };
         let r = match s.split_once('-') {
-            Some((a, b)) => FrameRange { first: num(a)?, last: num(b)? },
+            Some((a, b)) => FrameRange {
+                first: num(a)?,
+                last: num(b)?,
+            },
             None => {
                 let n = num(s)?;
                 FrameRange { first: n, last: n }
@@ -69,18 +79,30 @@ pub fn cache_settings(manifest: &Manifest) -> MeshSettings {
 
 /// The grid a cache was baked on.
 pub fn cache_grid(manifest: &Manifest) -> Grid {
-    Grid { origin: manifest.domain.min, cell_size: manifest.cell_size, dims: manifest.grid }
+    Grid {
+        origin: manifest.domain.min,
+        cell_size: manifest.cell_size,
+        dims: manifest.grid,
+    }
 }
 
 /// Rebuilds the obstacles from the cache's scene; `Err` says why they are
 /// left out. STL paths are taken relative to the manifest's `scene_dir` when
 /// the bake recorded one, else to the cache folder.
-fn cache_obstacles(manifest: &Manifest, dir: &Path) -> std::result::Result<Option<SolidField>, String> {
-    let has_obstacles = manifest.scene.get("obstacles").and_then(|o| o.as_array()).is_some_and(|o| !o.is_empty());
+fn cache_obstacles(
+    manifest: &Manifest,
+    dir: &Path,
+) -> std::result::Result<Option<SolidField>, String> {
+    let has_obstacles = manifest
+        .scene
+        .get("obstacles")
+        .and_then(|o| o.as_array())
+        .is_some_and(|o| !o.is_empty());
     if !has_obstacles {
         return Ok(None);
     }
-    let scene: Scene = serde_json::from_value(manifest.scene.clone()).map_err(|e| format!("the scene in cache.json cannot be read ({e})"))?;
+    let scene: Scene = serde_json::from_value(manifest.scene.clone())
+        .map_err(|e| format!("the scene in cache.json cannot be read ({e})"))?;
     let base = match manifest.extra.get("scene_dir").and_then(|v| v.as_str()) {
         Some(d) => dir.join(d),
         None => dir.to_owned(),
@@ -92,23 +114,43 @@ fn cache_obstacles(manifest: &Manifest, dir: &Path) -> std::result::Result<Optio
     Ok(Some(field))
 }
 
-pub fn remesh_cache(dir: &Path, settings: &MeshSettings, frames: FrameRange) -> Result<RemeshReport> {
+pub fn remesh_cache(
+    dir: &Path,
+    settings: &MeshSettings,
+    frames: FrameRange,
+) -> Result<RemeshReport> {
     remesh_cache_with(dir, settings, frames, |_, _| {})
 }
 
 /// Like [`remesh_cache`], calling `done(frame, triangles)` after each frame.
-pub fn remesh_cache_with(dir: &Path, settings: &MeshSettings, frames: FrameRange, mut done: impl FnMut(u32, u64)) -> Result<RemeshReport> {
+pub fn remesh_cache_with(
+    dir: &Path,
+    settings: &MeshSettings,
+    frames: FrameRange,
+    mut done: impl FnMut(u32, u64),
+) -> Result<RemeshReport> {
     if let Err((field, message)) = settings.check() {
-        return Err(Error::MeshSettings { field: field.into(), message });
+        return Err(Error::MeshSettings {
+            field: field.into(),
+            message,
+        });
     }
     let cache = Cache::open(dir)?;
     let mut manifest = cache.manifest.clone();
     let manifest_path = dir.join("cache.json");
-    let todo: Vec<u32> = manifest.frames.iter().map(|f| f.frame).filter(|&f| frames.contains(f)).collect();
+    let todo: Vec<u32> = manifest
+        .frames
+        .iter()
+        .map(|f| f.frame)
+        .filter(|&f| frames.contains(f))
+        .collect();
     if todo.is_empty() {
         return Err(CacheError::Refused {
             path: manifest_path,
-            message: format!("no frame of the cache lies in {}-{}", frames.first, frames.last),
+            message: format!(
+                "no frame of the cache lies in {}-{}",
+                frames.first, frames.last
+            ),
         }
         .into());
     }
@@ -120,7 +162,11 @@ pub fn remesh_cache_with(dir: &Path, settings: &MeshSettings, frames: FrameRange
             None
         }
     };
-    let ctx = MeshContext { grid: cache_grid(&manifest), solid: solid.as_ref(), particle_radius: manifest.particle_radius };
+    let ctx = MeshContext {
+        grid: cache_grid(&manifest),
+        solid: solid.as_ref(),
+        particle_radius: manifest.particle_radius,
+    };
     for frame in todo {
         let points = cache.points(frame)?;
         let mesh = mesh_points(&points, settings, &ctx);
@@ -129,7 +175,8 @@ pub fn remesh_cache_with(dir: &Path, settings: &MeshSettings, frames: FrameRange
             e.mesh = Some(rel);
             e.triangles = Some(triangles);
         }
-        let text = serde_json::to_vec_pretty(&manifest).map_err(|e| CacheError::format(&manifest_path, e.to_string()))?;
+        let text = serde_json::to_vec_pretty(&manifest)
+            .map_err(|e| CacheError::format(&manifest_path, e.to_string()))?;
         write_atomic(&manifest_path, &text)?;
         report.frames.push((frame, triangles));
         done(frame, triangles);
@@ -143,8 +190,14 @@ mod tests {
 
     #[test]
     fn frame_ranges_parse() {
-        assert_eq!("3-7".parse::<FrameRange>(), Ok(FrameRange { first: 3, last: 7 }));
-        assert_eq!("4".parse::<FrameRange>(), Ok(FrameRange { first: 4, last: 4 }));
+        assert_eq!(
+            "3-7".parse::<FrameRange>(),
+            Ok(FrameRange { first: 3, last: 7 })
+        );
+        assert_eq!(
+            "4".parse::<FrameRange>(),
+            Ok(FrameRange { first: 4, last: 4 })
+        );
         assert!("7-3".parse::<FrameRange>().is_err());
         assert!("a-3".parse::<FrameRange>().is_err());
         assert!(FrameRange::ALL.contains(1) && !FrameRange { first: 2, last: 3 }.contains(4));

@@ -25,7 +25,12 @@ pub struct MeshSettings {
 
 impl Default for MeshSettings {
     fn default() -> Self {
-        MeshSettings { resolution: 2.0, smoothing: 2, radius: 4.0, iso: 0.5 }
+        MeshSettings {
+            resolution: 2.0,
+            smoothing: 2,
+            radius: 4.0,
+            iso: 0.5,
+        }
     }
 }
 
@@ -33,13 +38,22 @@ impl MeshSettings {
     /// Checks the ranges; on failure names the field (relative to `mesh`).
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         if !(self.resolution.is_finite() && (0.25..=16.0).contains(&self.resolution)) {
-            return Err(("resolution", format!("must be in [0.25, 16], got {}", self.resolution)));
+            return Err((
+                "resolution",
+                format!("must be in [0.25, 16], got {}", self.resolution),
+            ));
         }
         if self.smoothing > 100 {
-            return Err(("smoothing", format!("must be at most 100, got {}", self.smoothing)));
+            return Err((
+                "smoothing",
+                format!("must be at most 100, got {}", self.smoothing),
+            ));
         }
         if !(self.radius.is_finite() && (1.0..=16.0).contains(&self.radius)) {
-            return Err(("radius", format!("must be in [1, 16] particle radii, got {}", self.radius)));
+            return Err((
+                "radius",
+                format!("must be in [1, 16] particle radii, got {}", self.radius),
+            ));
         }
         if !(self.iso.is_finite() && self.iso > 0.0 && self.iso < 1.0) {
             return Err(("iso", format!("must be in (0, 1), got {}", self.iso)));
@@ -55,12 +69,24 @@ mod tests {
     #[test]
     fn defaults_fill_in_and_unknown_fields_are_refused() {
         let s: MeshSettings = serde_json::from_str(r#"{"smoothing": 0}"#).unwrap();
-        assert_eq!(s, MeshSettings { smoothing: 0, ..MeshSettings::default() });
+        assert_eq!(
+            s,
+            MeshSettings {
+                smoothing: 0,
+                ..MeshSettings::default()
+            }
+        );
         assert!(serde_json::from_str::<MeshSettings>(r#"{"resolutoin": 2}"#).is_err());
         assert!(MeshSettings::default().check().is_ok());
-        let bad = MeshSettings { resolution: 0.0, ..MeshSettings::default() };
+        let bad = MeshSettings {
+            resolution: 0.0,
+            ..MeshSettings::default()
+        };
         assert_eq!(bad.check().unwrap_err().0, "resolution");
-        let bad = MeshSettings { iso: 1.0, ..MeshSettings::default() };
+        let bad = MeshSettings {
+            iso: 1.0,
+            ..MeshSettings::default()
+        };
         assert_eq!(bad.check().unwrap_err().0, "iso");
     }
 }

@@ -39,7 +39,10 @@ impl Adjacency {
         for i in 0..n_verts {
             start[i + 1] += start[i];
         }
-        Adjacency { start, nbr: pairs.iter().map(|&p| p as u32).collect() }
+        Adjacency {
+            start,
+            nbr: pairs.iter().map(|&p| p as u32).collect(),
+        }
     }
 }
 
@@ -105,7 +108,11 @@ pub fn face_normal(pos: &[[f32; 3]], t: &[u32; 3]) -> [f64; 3] {
     let p = t.map(|i| pos[i as usize].map(f64::from));
     let u = [0, 1, 2].map(|a| p[1][a] - p[0][a]);
     let w = [0, 1, 2].map(|a| p[2][a] - p[0][a]);
-    [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
+    [
+        u[1] * w[2] - u[2] * w[1],
+        u[2] * w[0] - u[0] * w[2],
+        u[0] * w[1] - u[1] * w[0],
+    ]
 }
 
 #[cfg(test)]
@@ -117,7 +124,9 @@ mod tests {
     #[test]
     fn taubin_removes_noise_keeps_the_level_and_respects_locks() {
         let n = 9u32;
-        let mut pos: Vec<[f32; 3]> = (0..n * n).map(|i| [(i % n) as f32, (i / n) as f32, 0.0]).collect();
+        let mut pos: Vec<[f32; 3]> = (0..n * n)
+            .map(|i| [(i % n) as f32, (i / n) as f32, 0.0])
+            .collect();
         let mut tris = Vec::new();
         for y in 0..n - 1 {
             for x in 0..n - 1 {
@@ -136,8 +145,15 @@ mod tests {
         assert_eq!(pos[0], [0.0, 0.0, 0.5]);
         assert!(pos[spike][2] < 0.5, "spike still at {}", pos[spike][2]);
         let mean_after: f32 = pos.iter().map(|p| p[2]).sum::<f32>() / pos.len() as f32;
-        assert!((mean_after - mean_before).abs() < 0.02, "{mean_before} -> {mean_after}");
+        assert!(
+            (mean_after - mean_before).abs() < 0.02,
+            "{mean_before} -> {mean_after}"
+        );
         let nrm = vertex_normals(&pos, &tris);
-        assert!(nrm[(2 * n + 6) as usize][2] > 0.9, "{:?}", nrm[(2 * n + 6) as usize]);
+        assert!(
+            nrm[(2 * n + 6) as usize][2] > 0.9,
+            "{:?}",
+            nrm[(2 * n + 6) as usize]
+        );
     }
 }

@@ -31,7 +31,13 @@ impl Bins {
         let volume: f64 = extent.iter().map(|e| e + support).product();
         let size = support.max((volume / max_bins).cbrt());
         let dims = extent.map(|e| (e / size).floor() as usize + 1);
-        let mut b = Bins { origin: lo, size, dims, start: Vec::new(), items: Vec::new() };
+        let mut b = Bins {
+            origin: lo,
+            size,
+            dims,
+            start: Vec::new(),
+            items: Vec::new(),
+        };
         let cell: Vec<u32> = pos.par_iter().map(|p| b.bin(b.coords(*p)) as u32).collect();
         let n = dims[0] * dims[1] * dims[2];
         let mut start = vec![0u32; n + 1];
@@ -53,7 +59,12 @@ impl Bins {
     }
 
     fn coords(&self, p: [f32; 3]) -> [usize; 3] {
-        [0, 1, 2].map(|a| (((f64::from(p[a]) - self.origin[a]) / self.size).floor().max(0.0) as usize).min(self.dims[a] - 1))
+        [0, 1, 2].map(|a| {
+            (((f64::from(p[a]) - self.origin[a]) / self.size)
+                .floor()
+                .max(0.0) as usize)
+                .min(self.dims[a] - 1)
+        })
     }
 
     fn bin(&self, c: [usize; 3]) -> usize {
@@ -62,7 +73,10 @@ impl Bins {
 
     /// Particles of bins `x0..=x1` in row `(y, z)`: one contiguous run.
     fn row(&self, x0: usize, x1: usize, y: usize, z: usize) -> &[u32] {
-        let (s, e) = (self.start[self.bin([x0, y, z])], self.start[self.bin([x1, y, z]) + 1]);
+        let (s, e) = (
+            self.start[self.bin([x0, y, z])],
+            self.start[self.bin([x1, y, z]) + 1],
+        );
         &self.items[s as usize..e as usize]
     }
 }
@@ -85,7 +99,9 @@ pub fn interpolate(src: &Sources, verts: &[[f32; 3]], support: f64) -> Vec<[f32;
                 for y in c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1) {
                     for &i in bins.row(c[0].saturating_sub(1), (c[0] + 1).min(d[0] - 1), y, z) {
                         let p = src.pos[i as usize];
-                        let d2: f64 = (0..3).map(|a| (f64::from(p[a]) - f64::from(v[a])).powi(2)).sum();
+                        let d2: f64 = (0..3)
+                            .map(|a| (f64::from(p[a]) - f64::from(v[a])).powi(2))
+                            .sum();
                         if d2 < r2 {
                             let w = (1.0 - d2 / r2).powi(3);
                             wsum += w;

@@ -37,7 +37,12 @@ impl Params {
         let h = grid.cell_size as f32;
         let g = scene.physics.gravity;
         Params {
-            origin: [grid.origin[0] as f32, grid.origin[1] as f32, grid.origin[2] as f32, 0.0],
+            origin: [
+                grid.origin[0] as f32,
+                grid.origin[1] as f32,
+                grid.origin[2] as f32,
+                0.0,
+            ],
             gravity: [g[0] as f32, g[1] as f32, g[2] as f32, 0.0],
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], particles],
             face_off: [nu, nu + nv, nu + nv + nw, grid.cell_count() as u32],

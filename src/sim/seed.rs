@@ -33,13 +33,17 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
     let h = grid.cell_size;
     let s = h / per_axis as f64;
     let amp = JITTER * s;
-    let mut out = Seeded { positions: Vec::new(), velocities: Vec::new() };
+    let mut out = Seeded {
+        positions: Vec::new(),
+        velocities: Vec::new(),
+    };
     let sub = [0, 1, 2].map(|a| grid.dims[a] as i64 * per_axis);
     for (bi, block) in scene.fluid.iter().enumerate() {
         let b = &block.aabb;
         // Sub-lattice points (centres of sub-cells) whose centre lies in the box.
         let lo = [0, 1, 2].map(|a| (((b.min[a] - grid.origin[a]) / s - 0.5).ceil() as i64).max(0));
-        let hi = [0, 1, 2].map(|a| (((b.max[a] - grid.origin[a]) / s - 0.5).floor() as i64).min(sub[a] - 1));
+        let hi = [0, 1, 2]
+            .map(|a| (((b.max[a] - grid.origin[a]) / s - 0.5).floor() as i64).min(sub[a] - 1));
         for k in lo[2]..=hi[2] {
             for j in lo[1]..=hi[1] {
                 for i in lo[0]..=hi[0] {
@@ -55,10 +59,14 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
                         continue;
                     }
                     let lin = (i + sub[0] * (j + sub[1] * k)) as u64;
-                    let p = [0, 1, 2].map(|a| grid.origin[a] + (c[a] as f64 + 0.5) * s + amp * jitter(lin, a as u64 + 1));
+                    let p = [0, 1, 2].map(|a| {
+                        grid.origin[a] + (c[a] as f64 + 0.5) * s + amp * jitter(lin, a as u64 + 1)
+                    });
                     let v = block.velocity;
-                    out.positions.push([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
-                    out.velocities.push([v[0] as f32, v[1] as f32, v[2] as f32, 0.0]);
+                    out.positions
+                        .push([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
+                    out.velocities
+                        .push([v[0] as f32, v[1] as f32, v[2] as f32, 0.0]);
                 }
             }
         }

@@ -56,7 +56,9 @@ fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size.max(16),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
 }
@@ -73,7 +75,9 @@ fn storage_init(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffe
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
     })
 }
 
@@ -95,7 +99,10 @@ impl SimState {
             return Err(GpuError::TooLarge {
                 what: "largest buffer".into(),
                 needed: format!("{:.1} MiB", largest as f64 / 1048576.0),
-                limit: format!("{:.1} MiB", binding_limit.min(limits.max_buffer_size) as f64 / 1048576.0),
+                limit: format!(
+                    "{:.1} MiB",
+                    binding_limit.min(limits.max_buffer_size) as f64 / 1048576.0
+                ),
             });
         }
         let solid_u32: Vec<u32> = solids.solid.iter().map(|&s| s as u32).collect();

@@ -11,8 +11,8 @@ use super::state::{slot, SimState};
 use crate::cache::PointFrame;
 use crate::collision::SolidField;
 use crate::error::GpuError;
-use crate::gpu::readback::{map_staging, read_buffer};
 use crate::gpu::profiler::Profiler;
+use crate::gpu::readback::{map_staging, read_buffer};
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
 
@@ -80,7 +80,11 @@ pub struct FlipWorld<'a> {
 
 impl<'a> FlipWorld<'a> {
     /// Seeds the scene's particles and uploads everything.
-    pub fn new(gpu: &'a GpuContext, scene: &Scene, solids: &SolidField) -> Result<FlipWorld<'a>, GpuError> {
+    pub fn new(
+        gpu: &'a GpuContext,
+        scene: &Scene,
+        solids: &SolidField,
+    ) -> Result<FlipWorld<'a>, GpuError> {
         let seeded = seed_particles(scene, solids);
         Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)
     }
@@ -102,7 +106,10 @@ impl<'a> FlipWorld<'a> {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let max_speed = velocities.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() as f64).fold(0.0, f64::max);
+        let max_speed = velocities
+            .iter()
+            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() as f64)
+            .fold(0.0, f64::max);
         Ok(FlipWorld {
             gpu,
             tolerance: scene.pressure.tolerance,
@@ -153,7 +160,9 @@ impl<'a> FlipWorld<'a> {
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
 
         // 1-3b: transfer, classify, forces, boundary conditions, divergence.
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: transfer") });
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("step: transfer"),
+        });
         for b in [&s.mom, &s.wsum, &s.density, &s.count, &s.reduce] {
             enc.clear_buffer(b, 0, None);
         }
@@ -195,13 +204,17 @@ impl<'a> FlipWorld<'a> {
 
         // 3c: pressure.
         let t0 = std::time::Instant::now();
-        let report = self.pressure.solve(dev, queue, s, self.tolerance, self.max_iterations)?;
+        let report = self
+            .pressure
+            .solve(dev, queue, s, self.tolerance, self.max_iterations)?;
         if let Some(p) = prof.as_mut() {
             p.add_wall("pressure solve (wall)", t0.elapsed().as_secs_f64());
         }
 
         // 3d-5: projection, extrapolation, G2P, advection and collisions.
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step: update") });
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("step: update"),
+        });
         enc.clear_buffer(&s.reduce, slot::MAX_SPEED * 4, Some(4));
         {
             let mut pass = begin(&mut enc, &mut prof, "pressure_apply");
@@ -233,7 +246,11 @@ impl<'a> FlipWorld<'a> {
         self.profiler = prof;
         let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
         if let Some(f) = &self.flood {
-            let raw: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&map_staging(dev, &f.staging, f.column_count as u64 * 8)?);
+            let raw: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&map_staging(
+                dev,
+                &f.staging,
+                f.column_count as u64 * 8,
+            )?);
             self.columns = Some(ColumnSample {
                 time: self.time,
                 dt,
@@ -242,10 +259,19 @@ impl<'a> FlipWorld<'a> {
             });
         }
         let k = slot::MAX_SPEED as usize * 4;
-        let max_speed = f32::from_bits(u32::from_le_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]])) as f64;
+        let max_speed = f32::from_bits(u32::from_le_bytes([
+            bytes[k],
+            bytes[k + 1],
+            bytes[k + 2],
+            bytes[k + 3],
+        ])) as f64;
         self.time += dt;
         self.max_speed = max_speed;
-        Ok(StepStats { dt, max_speed, pressure: report })
+        Ok(StepStats {
+            dt,
+            max_speed,
+            pressure: report,
+        })
     }
 
     /// Reads the particles back (ids are the seeding order, which never changes).
@@ -255,8 +281,10 @@ impl<'a> FlipWorld<'a> {
         if bytes == 0 {
             return Ok(PointFrame::default());
         }
-        let pos: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?);
-        let vel: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?);
+        let pos: Vec<[f32; 4]> =
+            bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?);
+        let vel: Vec<[f32; 4]> =
+            bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?);
         Ok(PointFrame {
             positions: pos.iter().map(|p| [p[0], p[1], p[2]]).collect(),
             velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
@@ -278,20 +306,36 @@ impl<'a> FlipWorld<'a> {
             )
         };
         let pressure = bytemuck::pod_collect_to_vec(&self.read_cells(&s.pressure)?);
-        Ok(Snapshot { positions, velocities, pressure, time: self.time, max_speed: self.max_speed })
+        Ok(Snapshot {
+            positions,
+            velocities,
+            pressure,
+            time: self.time,
+            max_speed: self.max_speed,
+        })
     }
 
     /// Builds a world from a snapshot of the same scene (particles, the
     /// solver's warm start, time and the speed that sets the next substeps).
-    pub fn restore(gpu: &'a GpuContext, scene: &Scene, solids: &SolidField, snap: &Snapshot) -> Result<FlipWorld<'a>, GpuError> {
+    pub fn restore(
+        gpu: &'a GpuContext,
+        scene: &Scene,
+        solids: &SolidField,
+        snap: &Snapshot,
+    ) -> Result<FlipWorld<'a>, GpuError> {
         let mut w = Self::with_particles(gpu, scene, solids, &snap.positions, &snap.velocities)?;
         if snap.pressure.len() != w.state.cells_n as usize {
             return Err(GpuError::Device {
                 adapter: gpu.info.name.clone(),
-                message: format!("snapshot has {} pressure cells, the grid {}", snap.pressure.len(), w.state.cells_n),
+                message: format!(
+                    "snapshot has {} pressure cells, the grid {}",
+                    snap.pressure.len(),
+                    w.state.cells_n
+                ),
             });
         }
-        gpu.queue.write_buffer(&w.state.pressure, 0, bytemuck::cast_slice(&snap.pressure));
+        gpu.queue
+            .write_buffer(&w.state.pressure, 0, bytemuck::cast_slice(&snap.pressure));
         w.time = snap.time;
         w.max_speed = snap.max_speed;
         Ok(w)
@@ -299,16 +343,33 @@ impl<'a> FlipWorld<'a> {
 
     /// Reads any cell-sized f32/u32 buffer (for tests and diagnostics).
     pub fn read_cells(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
-        read_buffer(&self.gpu.device, &self.gpu.queue, buffer, self.state.cells_n as u64 * 4)
+        read_buffer(
+            &self.gpu.device,
+            &self.gpu.queue,
+            buffer,
+            self.state.cells_n as u64 * 4,
+        )
     }
 
     pub fn read_faces(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
-        read_buffer(&self.gpu.device, &self.gpu.queue, buffer, self.state.faces_n as u64 * 4)
+        read_buffer(
+            &self.gpu.device,
+            &self.gpu.queue,
+            buffer,
+            self.state.faces_n as u64 * 4,
+        )
     }
 }
 
 /// A compute pass, timed when a profiler is given.
-fn begin<'e>(enc: &'e mut wgpu::CommandEncoder, prof: &mut Option<Profiler>, label: &'static str) -> wgpu::ComputePass<'e> {
+fn begin<'e>(
+    enc: &'e mut wgpu::CommandEncoder,
+    prof: &mut Option<Profiler>,
+    label: &'static str,
+) -> wgpu::ComputePass<'e> {
     let timestamp_writes = prof.as_mut().and_then(|p| p.writes(label));
-    enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes })
+    enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes,
+    })
 }

@@ -11,9 +11,18 @@ pub type Triangle = [[f64; 3]; 3];
 pub fn icosphere(center: [f64; 3], r: f64, levels: u32) -> Vec<Triangle> {
     let p = (1.0 + 5f64.sqrt()) / 2.0;
     let mut verts: Vec<[f64; 3]> = vec![
-        [-1.0, p, 0.0], [1.0, p, 0.0], [-1.0, -p, 0.0], [1.0, -p, 0.0],
-        [0.0, -1.0, p], [0.0, 1.0, p], [0.0, -1.0, -p], [0.0, 1.0, -p],
-        [p, 0.0, -1.0], [p, 0.0, 1.0], [-p, 0.0, -1.0], [-p, 0.0, 1.0],
+        [-1.0, p, 0.0],
+        [1.0, p, 0.0],
+        [-1.0, -p, 0.0],
+        [1.0, -p, 0.0],
+        [0.0, -1.0, p],
+        [0.0, 1.0, p],
+        [0.0, -1.0, -p],
+        [0.0, 1.0, -p],
+        [p, 0.0, -1.0],
+        [p, 0.0, 1.0],
+        [-p, 0.0, -1.0],
+        [-p, 0.0, 1.0],
     ];
     let norm = |v: [f64; 3]| {
         let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -23,10 +32,26 @@ pub fn icosphere(center: [f64; 3], r: f64, levels: u32) -> Vec<Triangle> {
         *v = norm(*v);
     }
     let mut faces: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
@@ -57,7 +82,13 @@ pub fn icosphere(center: [f64; 3], r: f64, levels: u32) -> Vec<Triangle> {
 
 /// Open height field z = f(x, y) over [x0, x1] x [y0, y1] with n x m quads,
 /// each split along its (0,0)-(1,1) diagonal; faces point up.
-pub fn heightfield(f: impl Fn(f64, f64) -> f64, x: [f64; 2], y: [f64; 2], n: usize, m: usize) -> Vec<Triangle> {
+pub fn heightfield(
+    f: impl Fn(f64, f64) -> f64,
+    x: [f64; 2],
+    y: [f64; 2],
+    n: usize,
+    m: usize,
+) -> Vec<Triangle> {
     let p = |i: usize, j: usize| {
         let xx = x[0] + (x[1] - x[0]) * i as f64 / n as f64;
         let yy = y[0] + (y[1] - y[0]) * j as f64 / m as f64;
@@ -74,12 +105,23 @@ pub fn heightfield(f: impl Fn(f64, f64) -> f64, x: [f64; 2], y: [f64; 2], n: usi
 }
 
 /// Height of that piecewise-linear surface at (px, py).
-pub fn heightfield_at(f: impl Fn(f64, f64) -> f64, x: [f64; 2], y: [f64; 2], n: usize, m: usize, px: f64, py: f64) -> f64 {
+pub fn heightfield_at(
+    f: impl Fn(f64, f64) -> f64,
+    x: [f64; 2],
+    y: [f64; 2],
+    n: usize,
+    m: usize,
+    px: f64,
+    py: f64,
+) -> f64 {
     let dx = (x[1] - x[0]) / n as f64;
     let dy = (y[1] - y[0]) / m as f64;
     let gx = (px - x[0]) / dx;
     let gy = (py - y[0]) / dy;
-    let (i, j) = (gx.floor().clamp(0.0, n as f64 - 1.0), gy.floor().clamp(0.0, m as f64 - 1.0));
+    let (i, j) = (
+        gx.floor().clamp(0.0, n as f64 - 1.0),
+        gy.floor().clamp(0.0, m as f64 - 1.0),
+    );
     let (fx, fy) = (gx - i, gy - j);
     let z = |a: f64, b: f64| f(x[0] + (i + a) * dx, y[0] + (j + b) * dy);
     if fx >= fy {
@@ -91,7 +133,23 @@ pub fn heightfield_at(f: impl Fn(f64, f64) -> f64, x: [f64; 2], y: [f64; 2], n: 
 
 /// Closed axis-aligned box, 12 outward-facing triangles.
 pub fn cuboid(min: [f64; 3], max: [f64; 3]) -> Vec<Triangle> {
-    let c = |i: usize| [if i & 1 != 0 { max[0] } else { min[0] }, if i & 2 != 0 { max[1] } else { min[1] }, if i & 4 != 0 { max[2] } else { min[2] }];
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    quads.iter().flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]]).collect()
+    let c = |i: usize| {
+        [
+            if i & 1 != 0 { max[0] } else { min[0] },
+            if i & 2 != 0 { max[1] } else { min[1] },
+            if i & 4 != 0 { max[2] } else { min[2] },
+        ]
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+        .collect()
 }

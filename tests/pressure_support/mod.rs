@@ -33,7 +33,16 @@ impl Problem {
     fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, u32)> + '_ {
         let [nx, ny, nz] = self.dims.map(|d| d as i64);
         let (x, y, z) = (i as i64 % nx, (i as i64 / nx) % ny, i as i64 / (nx * ny));
-        [(-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)].into_iter().map(move |(dx, dy, dz)| {
+        [
+            (-1, 0, 0),
+            (1, 0, 0),
+            (0, -1, 0),
+            (0, 1, 0),
+            (0, 0, -1),
+            (0, 0, 1),
+        ]
+        .into_iter()
+        .map(move |(dx, dy, dz)| {
             let (a, b, c) = (x + dx, y + dy, z + dz);
             if a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz {
                 (0, SOLID)
@@ -83,7 +92,8 @@ pub fn dam_break_types(n: u32) -> Vec<u32> {
     for z in 0..n {
         for y in 0..n {
             for x in 0..n {
-                let obstacle = x >= n / 2 && x < n / 2 + n / 8 && y >= 3 * n / 8 && y < 5 * n / 8 && z < n / 4;
+                let obstacle =
+                    x >= n / 2 && x < n / 2 + n / 8 && y >= 3 * n / 8 && y < 5 * n / 8 && z < n / 4;
                 let column = x < n / 4 && z < 3 * n / 4;
                 let layer = z < n / 16;
                 t[(x + n * (y + n * z)) as usize] = if obstacle {
@@ -151,8 +161,10 @@ pub fn state_for(gpu: &GpuContext, dims: [u32; 3], h: f64) -> (Params, SimState)
     let mut params = Params::new(&scene, &grid, 0);
     params.dt = 0.01;
     let solids = SolidField::empty(grid);
-    let state = SimState::new(&gpu.device, &gpu.limits, &params, &[], &[], &solids).expect("state fits");
-    gpu.queue.write_buffer(&state.params, 0, bytemuck::bytes_of(&params));
+    let state =
+        SimState::new(&gpu.device, &gpu.limits, &params, &[], &[], &solids).expect("state fits");
+    gpu.queue
+        .write_buffer(&state.params, 0, bytemuck::bytes_of(&params));
     (params, state)
 }
 
@@ -162,7 +174,11 @@ pub fn upload(gpu: &GpuContext, s: &SimState, p: &Problem) {
     let q = &gpu.queue;
     q.write_buffer(&s.cell_type, 0, bytemuck::cast_slice(&p.types));
     q.write_buffer(&s.rhs, 0, bytemuck::cast_slice(&p.rhs));
-    q.write_buffer(&s.pressure, 0, bytemuck::cast_slice(&vec![0.0f32; p.types.len()]));
+    q.write_buffer(
+        &s.pressure,
+        0,
+        bytemuck::cast_slice(&vec![0.0f32; p.types.len()]),
+    );
     let max_b = p.rhs.iter().fold(0.0f32, |m, b| m.max(b.abs()));
     let mut reduce = [0u32; slot::COUNT as usize];
     reduce[slot::MAX_RHS as usize] = max_b.to_bits();
@@ -175,10 +191,19 @@ pub fn read_f32(gpu: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Vec<f32> {
 }
 
 /// Solves `p` from a cold start with `solver`; returns the report and q.
-pub fn solve(gpu: &GpuContext, p: &Problem, h: f64, solver: Solver, tolerance: f64, max_iterations: u32) -> (SolveReport, Vec<f32>) {
+pub fn solve(
+    gpu: &GpuContext,
+    p: &Problem,
+    h: f64,
+    solver: Solver,
+    tolerance: f64,
+    max_iterations: u32,
+) -> (SolveReport, Vec<f32>) {
     let (params, state) = state_for(gpu, p.dims, h);
     let s = PressureSolver::new(&gpu.device, &params, &state, solver);
     upload(gpu, &state, p);
-    let report = s.solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations).expect("solve");
+    let report = s
+        .solve(&gpu.device, &gpu.queue, &state, tolerance, max_iterations)
+        .expect("solve");
     (report, read_f32(gpu, &state.pressure, p.types.len()))
 }

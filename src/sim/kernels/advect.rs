@@ -11,7 +11,19 @@ pub struct ParticlesAdvect {
 impl ParticlesAdvect {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
         let kernel = Kernel::new(device, "particles_advect", &[RW, RW, RO, RO, RO, RW, RO]);
-        let group = kernel.bind(device, &s.params, &[&s.pos, &s.vel, &s.faces, &s.faces_old, &s.sdf, &s.reduce, &s.solid]);
+        let group = kernel.bind(
+            device,
+            &s.params,
+            &[
+                &s.pos,
+                &s.vel,
+                &s.faces,
+                &s.faces_old,
+                &s.sdf,
+                &s.reduce,
+                &s.solid,
+            ],
+        );
         ParticlesAdvect { kernel, group }
     }
 

@@ -13,9 +13,21 @@ pub struct FacesExtrapolate {
 impl FacesExtrapolate {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
         let kernel = Kernel::new(device, "faces_extrapolate", &[RO, RO, RW, RW]);
-        let forth = kernel.bind(device, &s.params, &[&s.faces, &s.valid, &s.faces_tmp, &s.valid_tmp]);
-        let back = kernel.bind(device, &s.params, &[&s.faces_tmp, &s.valid_tmp, &s.faces, &s.valid]);
-        FacesExtrapolate { kernel, forth, back }
+        let forth = kernel.bind(
+            device,
+            &s.params,
+            &[&s.faces, &s.valid, &s.faces_tmp, &s.valid_tmp],
+        );
+        let back = kernel.bind(
+            device,
+            &s.params,
+            &[&s.faces_tmp, &s.valid_tmp, &s.faces, &s.valid],
+        );
+        FacesExtrapolate {
+            kernel,
+            forth,
+            back,
+        }
     }
 
     /// Extends valid velocities by `2 * pairs` layers of faces.

@@ -20,19 +20,40 @@ pub struct FloodColumns {
 impl FloodColumns {
     pub fn new(device: &wgpu::Device, s: &SimState, column_count: u32) -> Self {
         let buf = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage, mapped_at_creation: false })
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
         };
-        let rw = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let rw = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
         let n = column_count as u64;
         let col_n = buf("flood col_n", n * 4, rw);
         let col_v = buf("flood col_v", n * 12, rw);
         let columns = buf("flood columns", n * 8, rw);
-        let staging = buf("flood readback", n * 8, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        let staging = buf(
+            "flood readback",
+            n * 8,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
         let scatter = Kernel::new(device, "flood_scatter", &[RO, RO, RW, RW]);
         let scatter_group = scatter.bind(device, &s.params, &[&s.pos, &s.vel, &col_n, &col_v]);
         let reduce = Kernel::new(device, "flood_columns", &[RO, RO, RO, RW]);
         let reduce_group = reduce.bind(device, &s.params, &[&s.count, &col_n, &col_v, &columns]);
-        FloodColumns { scatter, reduce, scatter_group, reduce_group, col_n, col_v, columns, staging, column_count }
+        FloodColumns {
+            scatter,
+            reduce,
+            scatter_group,
+            reduce_group,
+            col_n,
+            col_v,
+            columns,
+            staging,
+            column_count,
+        }
     }
 
     pub fn clear(&self, enc: &mut wgpu::CommandEncoder) {
@@ -42,11 +63,19 @@ impl FloodColumns {
 
     /// Must run after P2G filled `count` for the same positions.
     pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, s: &SimState) {
-        self.scatter.dispatch(pass, &self.scatter_group, s.particles);
-        self.reduce.dispatch(pass, &self.reduce_group, self.column_count);
+        self.scatter
+            .dispatch(pass, &self.scatter_group, s.particles);
+        self.reduce
+            .dispatch(pass, &self.reduce_group, self.column_count);
     }
 
     pub fn copy_out(&self, enc: &mut wgpu::CommandEncoder) {
-        enc.copy_buffer_to_buffer(&self.columns, 0, &self.staging, 0, self.column_count as u64 * 8);
+        enc.copy_buffer_to_buffer(
+            &self.columns,
+            0,
+            &self.staging,
+            0,
+            self.column_count as u64 * 8,
+        );
     }
 }

@@ -12,7 +12,11 @@ pub struct P2gScatter {
 impl P2gScatter {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
         let kernel = Kernel::new(device, "p2g_scatter", &[RO, RO, RW, RW, RW, RW]);
-        let group = kernel.bind(device, &s.params, &[&s.pos, &s.vel, &s.mom, &s.wsum, &s.density, &s.count]);
+        let group = kernel.bind(
+            device,
+            &s.params,
+            &[&s.pos, &s.vel, &s.mom, &s.wsum, &s.density, &s.count],
+        );
         P2gScatter { kernel, group }
     }
 

@@ -50,7 +50,9 @@ fn cell_buffer(device: &wgpu::Device, label: &str, cells: u32) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: (cells as u64 * 4).max(16),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
 }
@@ -79,7 +81,11 @@ impl CgSolver {
         CgSolver {
             start_group: start.bind(device, sp, &[&s.cell_type, &s.rhs, &s.pressure, &r]),
             laplacian_group: laplacian.bind(device, sp, &[&s.cell_type, &p, &ap]),
-            update_group: update.bind(device, sp, &[&reduce.scalars, &s.cell_type, &p, &ap, &s.pressure, &r]),
+            update_group: update.bind(
+                device,
+                sp,
+                &[&reduce.scalars, &s.cell_type, &p, &ap, &s.pressure, &r],
+            ),
             direction_group: direction.bind(device, sp, &[&reduce.scalars, &z, &p]),
             check_group: check.bind(device, sp, &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce]),
             rz: reduce.dot(device, sp, &r, &z, Feeds::Beta),
@@ -134,17 +140,24 @@ impl CgSolver {
         let mut batch = 0;
         let mut restart = true;
         let (mut best, mut stalled) = (f64::INFINITY, 0);
-        let (stall_limit, restart_every) =
-            if self.levels() > 0 { (STALL_CHECKS_MGPCG, RESTART_MGPCG) } else { (STALL_CHECKS_CG, RESTART_CG) };
+        let (stall_limit, restart_every) = if self.levels() > 0 {
+            (STALL_CHECKS_MGPCG, RESTART_MGPCG)
+        } else {
+            (STALL_CHECKS_CG, RESTART_CG)
+        };
         loop {
-            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("cg") });
+            let mut enc = device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("cg") });
             if restart {
                 enc.clear_buffer(&self.p, 0, None);
                 enc.clear_buffer(&self.reduce.scalars, 0, None);
             }
             enc.clear_buffer(&s.reduce, slot::MAX_RESIDUAL * 4, Some(4));
             {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("pressure_cg"), timestamp_writes: None });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("pressure_cg"),
+                    timestamp_writes: None,
+                });
                 if iterations == 0 && batch == 0 {
                     self.precond.record_setup(&mut pass);
                 }
@@ -161,7 +174,10 @@ impl CgSolver {
             iterations += batch;
             let rel = read_relative_residual(device, &self.staging)?;
             if !rel.is_finite() {
-                return Ok(SolveReport { iterations, residual: f64::INFINITY });
+                return Ok(SolveReport {
+                    iterations,
+                    residual: f64::INFINITY,
+                });
             }
             if rel < 0.7 * best {
                 (best, stalled) = (rel, 0);
@@ -169,7 +185,10 @@ impl CgSolver {
                 stalled += 1;
             }
             if rel <= tolerance || iterations >= max_iterations || stalled >= stall_limit {
-                return Ok(SolveReport { iterations, residual: rel });
+                return Ok(SolveReport {
+                    iterations,
+                    residual: rel,
+                });
             }
             // In f32 the updated r drifts from b - A q; when progress stalls,
             // restart from the true residual (and a fresh search direction).
@@ -184,7 +203,10 @@ fn read_relative_residual(device: &wgpu::Device, staging: &wgpu::Buffer) -> Resu
     let bytes = map_staging(device, staging, slot::COUNT * 4)?;
     let word = |k: u64| {
         let at = k as usize * 4;
-        bytes.get(at..at + 4).map(|w| f32::from_le_bytes([w[0], w[1], w[2], w[3]]) as f64).unwrap_or(f64::NAN)
+        bytes
+            .get(at..at + 4)
+            .map(|w| f32::from_le_bytes([w[0], w[1], w[2], w[3]]) as f64)
+            .unwrap_or(f64::NAN)
     };
     let (r, b) = (word(slot::MAX_RESIDUAL), word(slot::MAX_RHS));
     Ok(if b > 0.0 { r / b } else { 0.0 })

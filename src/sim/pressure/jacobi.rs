@@ -22,17 +22,36 @@ pub struct JacobiSolver {
 impl JacobiSolver {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
         let sweep = Kernel::new(device, "pressure_jacobi", &[RO, RO, RO, RW]);
-        let forth = sweep.bind(device, &s.params, &[&s.cell_type, &s.rhs, &s.pressure, &s.pressure_tmp]);
-        let back = sweep.bind(device, &s.params, &[&s.cell_type, &s.rhs, &s.pressure_tmp, &s.pressure]);
+        let forth = sweep.bind(
+            device,
+            &s.params,
+            &[&s.cell_type, &s.rhs, &s.pressure, &s.pressure_tmp],
+        );
+        let back = sweep.bind(
+            device,
+            &s.params,
+            &[&s.cell_type, &s.rhs, &s.pressure_tmp, &s.pressure],
+        );
         let residual = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW]);
-        let residual_group = residual.bind(device, &s.params, &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce]);
+        let residual_group = residual.bind(
+            device,
+            &s.params,
+            &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce],
+        );
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("jacobi residual readback"),
             size: slot::COUNT * 4,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        JacobiSolver { sweep, residual, forth, back, residual_group, staging }
+        JacobiSolver {
+            sweep,
+            residual,
+            forth,
+            back,
+            residual_group,
+            staging,
+        }
     }
 
     /// Iterates from the current `pressure` (warm start) until the relative
@@ -49,31 +68,53 @@ impl JacobiSolver {
         let mut first = true;
         loop {
             // The first pass only measures the warm start's residual.
-            let batch = if first { 0 } else { CHECK_EVERY.min(max_iterations - iterations).div_ceil(2) * 2 };
+            let batch = if first {
+                0
+            } else {
+                CHECK_EVERY.min(max_iterations - iterations).div_ceil(2) * 2
+            };
             first = false;
-            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("jacobi") });
+            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("jacobi"),
+            });
             enc.clear_buffer(&s.reduce, slot::MAX_RESIDUAL * 4, Some(4));
             {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("pressure_jacobi"), timestamp_writes: None });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("pressure_jacobi"),
+                    timestamp_writes: None,
+                });
                 for _ in 0..batch / 2 {
                     self.sweep.dispatch(&mut pass, &self.forth, s.cells_n);
                     self.sweep.dispatch(&mut pass, &self.back, s.cells_n);
                 }
-                self.residual.dispatch(&mut pass, &self.residual_group, s.cells_n);
+                self.residual
+                    .dispatch(&mut pass, &self.residual_group, s.cells_n);
             }
             enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
             queue.submit([enc.finish()]);
             iterations += batch;
             let bytes = map_staging(device, &self.staging, slot::COUNT * 4)?;
-            let word = |k: u64| f32::from_bits(u32::from_le_bytes(bytes[k as usize * 4..k as usize * 4 + 4].try_into().unwrap_or([0; 4])));
+            let word = |k: u64| {
+                f32::from_bits(u32::from_le_bytes(
+                    bytes[k as usize * 4..k as usize * 4 + 4]
+                        .try_into()
+                        .unwrap_or([0; 4]),
+                ))
+            };
             let r = word(slot::MAX_RESIDUAL) as f64;
             let b = word(slot::MAX_RHS) as f64;
             let rel = if b > 0.0 { r / b } else { 0.0 };
             if !rel.is_finite() {
-                return Ok(SolveReport { iterations, residual: f64::INFINITY });
+                return Ok(SolveReport {
+                    iterations,
+                    residual: f64::INFINITY,
+                });
             }
             if rel <= tolerance || iterations >= max_iterations {
-                return Ok(SolveReport { iterations, residual: rel });
+                return Ok(SolveReport {
+                    iterations,
+                    residual: rel,
+                });
             }
         }
     }

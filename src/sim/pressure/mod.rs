@@ -37,7 +37,12 @@ pub enum PressureSolver {
 }
 
 impl PressureSolver {
-    pub fn new(device: &wgpu::Device, params: &Params, s: &SimState, kind: Solver) -> PressureSolver {
+    pub fn new(
+        device: &wgpu::Device,
+        params: &Params,
+        s: &SimState,
+        kind: Solver,
+    ) -> PressureSolver {
         match kind {
             Solver::Jacobi => PressureSolver::Jacobi(JacobiSolver::new(device, s)),
             Solver::Cg => PressureSolver::Cg(CgSolver::new(device, params, s, false)),
@@ -57,7 +62,9 @@ impl PressureSolver {
     ) -> Result<SolveReport, GpuError> {
         match self {
             PressureSolver::Jacobi(j) => j.solve(device, queue, s, tolerance, max_iterations),
-            PressureSolver::Cg(c) | PressureSolver::Mgpcg(c) => c.solve(device, queue, s, tolerance, max_iterations),
+            PressureSolver::Cg(c) | PressureSolver::Mgpcg(c) => {
+                c.solve(device, queue, s, tolerance, max_iterations)
+            }
         }
     }
 }

@@ -80,26 +80,48 @@ fn cell_buffer(device: &wgpu::Device, label: &str, cells: u32) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: (cells as u64 * 4).max(16),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
 }
 
 fn uniform(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM })
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::UNIFORM,
+    })
 }
 
 impl Multigrid {
     /// A V-cycle that reads `b` (the CG residual) and writes `x` (z = M b) on
     /// the grid of `s`.
-    pub fn new(device: &wgpu::Device, fine: &Params, s: &SimState, b: &wgpu::Buffer, x: &wgpu::Buffer) -> Multigrid {
+    pub fn new(
+        device: &wgpu::Device,
+        fine: &Params,
+        s: &SimState,
+        b: &wgpu::Buffer,
+        x: &wgpu::Buffer,
+    ) -> Multigrid {
         let coarsen = Kernel::new(device, "mg_coarsen", &[Binding::Uniform, RO, RW]);
         let weights = Kernel::new(device, "mg_weights", &[Binding::Uniform, RO, RO, RW]);
         let smooth = Kernel::new(device, "mg_smooth", &[Binding::Uniform, RO, RO, RW]);
         let residual = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW]);
         let restrict = Kernel::new(device, "mg_restrict", &[Binding::Uniform, RO, RO, RO, RW]);
-        let prolong = Kernel::new(device, "mg_prolong", &[Binding::Uniform, RO, RO, RO, RO, RW]);
-        let sweep = |color: u32, from_zero: u32| uniform(device, "mg sweep", bytemuck::cast_slice(&[color, from_zero, 0, 0]));
+        let prolong = Kernel::new(
+            device,
+            "mg_prolong",
+            &[Binding::Uniform, RO, RO, RO, RO, RW],
+        );
+        let sweep = |color: u32, from_zero: u32| {
+            uniform(
+                device,
+                "mg sweep",
+                bytemuck::cast_slice(&[color, from_zero, 0, 0]),
+            )
+        };
         let (zero_red_u, red_u, black_u) = (sweep(0, 1), sweep(0, 0), sweep(1, 0));
 
         let dims = level_dims([fine.dims[0], fine.dims[1], fine.dims[2]]);
@@ -112,7 +134,12 @@ impl Multigrid {
             p.face_off[3] = cells;
             let params = uniform(device, "mg level params", bytemuck::bytes_of(&p));
             if l == 0 {
-                owned.push(LevelBuffers { params, cell_type: s.cell_type.clone(), b: b.clone(), x: x.clone() });
+                owned.push(LevelBuffers {
+                    params,
+                    cell_type: s.cell_type.clone(),
+                    b: b.clone(),
+                    x: x.clone(),
+                });
             } else {
                 owned.push(LevelBuffers {
                     params,
@@ -126,23 +153,66 @@ impl Multigrid {
         for (l, d) in dims.iter().enumerate() {
             let cells = d[0] * d[1] * d[2];
             let me = &owned[l];
-            let sweep_group = |u: &wgpu::Buffer| smooth.bind(device, &me.params, &[u, &me.cell_type, &me.b, &me.x]);
+            let sweep_group = |u: &wgpu::Buffer| {
+                smooth.bind(device, &me.params, &[u, &me.cell_type, &me.b, &me.x])
+            };
             let down = owned.get(l + 1).map(|co| {
                 let res = cell_buffer(device, "mg residual", cells);
                 let inv_w = cell_buffer(device, "mg prolongation weights", cells);
                 let cd = dims[l + 1];
                 Down {
                     coarse_cells: cd[0] * cd[1] * cd[2],
-                    coarsen: coarsen.bind(device, &co.params, &[&me.params, &me.cell_type, &co.cell_type]),
-                    weights: weights.bind(device, &me.params, &[&co.params, &me.cell_type, &co.cell_type, &inv_w]),
-                    residual: residual.bind(device, &me.params, &[&me.cell_type, &me.b, &me.x, &res]),
-                    restrict: restrict.bind(device, &co.params, &[&me.params, &co.cell_type, &res, &inv_w, &co.b]),
-                    prolong: prolong.bind(device, &me.params, &[&co.params, &me.cell_type, &inv_w, &co.cell_type, &co.x, &me.x]),
+                    coarsen: coarsen.bind(
+                        device,
+                        &co.params,
+                        &[&me.params, &me.cell_type, &co.cell_type],
+                    ),
+                    weights: weights.bind(
+                        device,
+                        &me.params,
+                        &[&co.params, &me.cell_type, &co.cell_type, &inv_w],
+                    ),
+                    residual: residual.bind(
+                        device,
+                        &me.params,
+                        &[&me.cell_type, &me.b, &me.x, &res],
+                    ),
+                    restrict: restrict.bind(
+                        device,
+                        &co.params,
+                        &[&me.params, &co.cell_type, &res, &inv_w, &co.b],
+                    ),
+                    prolong: prolong.bind(
+                        device,
+                        &me.params,
+                        &[
+                            &co.params,
+                            &me.cell_type,
+                            &inv_w,
+                            &co.cell_type,
+                            &co.x,
+                            &me.x,
+                        ],
+                    ),
                 }
             });
-            levels.push(Level { cells, zero_red: sweep_group(&zero_red_u), red: sweep_group(&red_u), black: sweep_group(&black_u), down });
+            levels.push(Level {
+                cells,
+                zero_red: sweep_group(&zero_red_u),
+                red: sweep_group(&red_u),
+                black: sweep_group(&black_u),
+                down,
+            });
         }
-        Multigrid { coarsen, weights, smooth, residual, restrict, prolong, levels }
+        Multigrid {
+            coarsen,
+            weights,
+            smooth,
+            residual,
+            restrict,
+            prolong,
+            levels,
+        }
     }
 
     pub fn level_count(&self) -> usize {
@@ -166,7 +236,9 @@ impl Multigrid {
 
     /// x = M b: one V-cycle from x = 0.
     pub fn record_vcycle(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let sweep = |pass: &mut wgpu::ComputePass<'_>, l: &Level, g: &wgpu::BindGroup| self.smooth.dispatch(pass, g, l.cells);
+        let sweep = |pass: &mut wgpu::ComputePass<'_>, l: &Level, g: &wgpu::BindGroup| {
+            self.smooth.dispatch(pass, g, l.cells)
+        };
         let last = self.levels.len() - 1;
         for l in &self.levels[..last] {
             sweep(pass, l, &l.zero_red);
@@ -209,8 +281,20 @@ mod tests {
 
     #[test]
     fn levels_halve_until_a_side_is_small() {
-        assert_eq!(level_dims([64, 64, 64]), vec![[64, 64, 64], [32, 32, 32], [16, 16, 16], [8, 8, 8], [4, 4, 4]]);
-        assert_eq!(level_dims([64, 32, 33]), vec![[64, 32, 33], [32, 16, 17], [16, 8, 9], [8, 4, 5]]);
+        assert_eq!(
+            level_dims([64, 64, 64]),
+            vec![
+                [64, 64, 64],
+                [32, 32, 32],
+                [16, 16, 16],
+                [8, 8, 8],
+                [4, 4, 4]
+            ]
+        );
+        assert_eq!(
+            level_dims([64, 32, 33]),
+            vec![[64, 32, 33], [32, 16, 17], [16, 8, 9], [8, 4, 5]]
+        );
         assert_eq!(level_dims([3, 100, 100]), vec![[3, 100, 100]]);
     }
 }

@@ -40,7 +40,9 @@ impl Reduce {
     pub fn new(device: &wgpu::Device, cells: u32) -> Reduce {
         let dot = Kernel::new(device, "pressure_cg_dot", &[RO, RO, RW]);
         let second = Kernel::new(device, "pressure_cg_scalars", &[Binding::Uniform, RO, RW]);
-        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
         let partial = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cg partial sums"),
             size: groups_for(cells) as u64 * 4,
@@ -60,14 +62,30 @@ impl Reduce {
                 usage: wgpu::BufferUsages::UNIFORM,
             })
         };
-        Reduce { dot, second, partial, scalars, modes: [mode(0), mode(1)], cells }
+        Reduce {
+            dot,
+            second,
+            partial,
+            scalars,
+            modes: [mode(0), mode(1)],
+            cells,
+        }
     }
 
     /// A dot product a . b over the cells, ready to record.
-    pub fn dot(&self, device: &wgpu::Device, params: &wgpu::Buffer, a: &wgpu::Buffer, b: &wgpu::Buffer, feeds: Feeds) -> Dot {
+    pub fn dot(
+        &self,
+        device: &wgpu::Device,
+        params: &wgpu::Buffer,
+        a: &wgpu::Buffer,
+        b: &wgpu::Buffer,
+        feeds: Feeds,
+    ) -> Dot {
         let first = self.dot.bind(device, params, &[a, b, &self.partial]);
         let mode = &self.modes[(feeds == Feeds::Beta) as usize];
-        let second = self.second.bind(device, params, &[mode, &self.partial, &self.scalars]);
+        let second = self
+            .second
+            .bind(device, params, &[mode, &self.partial, &self.scalars]);
         Dot { first, second }
     }
 

@@ -12,7 +12,11 @@ pub struct PressureRhs {
 impl PressureRhs {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
         let kernel = Kernel::new(device, "pressure_rhs", &[RO, RO, RO, RW, RW]);
-        let group = kernel.bind(device, &s.params, &[&s.faces, &s.cell_type, &s.density, &s.rhs, &s.reduce]);
+        let group = kernel.bind(
+            device,
+            &s.params,
+            &[&s.faces, &s.cell_type, &s.density, &s.rhs, &s.reduce],
+        );
         PressureRhs { kernel, group }
     }
 
