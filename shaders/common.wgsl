@@ -95,6 +95,14 @@ fn unit(axis: u32) -> vec3<i32> {
     return e;
 }
 
+// Index of the k-th (0..5) face neighbour of cell c: -x, +x, -y, +y, -z, +z;
+// -1 outside the grid (which the pressure stencil treats as solid).
+fn neighbour_cell(c: vec3<i32>, k: u32) -> i32 {
+    let n = c + unit(k / 2u) * (2 * i32(k & 1u) - 1);
+    if (!cell_inside(n)) { return -1; }
+    return i32(cell_index(n));
+}
+
 // Grid coordinates of world point x in the lattice of face grid `axis`
 // (faces sit at integer coordinates along `axis`, at half cells across it).
 fn face_lattice(axis: u32, x: vec3<f32>) -> vec3<f32> {

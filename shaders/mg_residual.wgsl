@@ -18,17 +18,15 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let c = cell_decode(i);
     let xi = x[i];
     var ax = 0.0;
-    for (var a = 0u; a < 3u; a = a + 1u) {
-        for (var s = -1; s <= 1; s = s + 2) {
-            let n = c + unit(a) * s;
-            if (!cell_inside(n)) { continue; }
-            let j = cell_index(n);
-            let t = cell_type[j];
-            if (t == SOLID) { continue; }
-            // Differences of neighbours lose far less f32 precision than
-            // 6 q_i - sum q_j when q is large and smooth.
-            ax = ax + select(xi, xi - x[j], t == FLUID);
-        }
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        let jn = neighbour_cell(c, k);
+        if (jn < 0) { continue; }
+        let j = u32(jn);
+        let t = cell_type[j];
+        if (t == SOLID) { continue; }
+        // Differences of neighbours lose far less f32 precision than
+        // 6 q_i - sum q_j when q is large and smooth.
+        ax = ax + select(xi, xi - x[j], t == FLUID);
     }
     r[i] = b[i] - ax;
 }

@@ -30,16 +30,14 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     }
     var diag = 0.0;
     var sum = b[i];
-    for (var a = 0u; a < 3u; a = a + 1u) {
-        for (var s = -1; s <= 1; s = s + 2) {
-            let n = c + unit(a) * s;
-            if (!cell_inside(n)) { continue; }
-            let j = cell_index(n);
-            let t = cell_type[j];
-            if (t == SOLID) { continue; }
-            diag = diag + 1.0;
-            if (t == FLUID && S.from_zero == 0u) { sum = sum + x[j]; }
-        }
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        let jn = neighbour_cell(c, k);
+        if (jn < 0) { continue; }
+        let j = u32(jn);
+        let t = cell_type[j];
+        if (t == SOLID) { continue; }
+        diag = diag + 1.0;
+        if (t == FLUID && S.from_zero == 0u) { sum = sum + x[j]; }
     }
     x[i] = select(0.0, sum / diag, diag > 0.0);
 }
