@@ -53,9 +53,6 @@ impl Aabb {
     pub fn contains(&self, p: Vec3) -> bool {
         (0..3).all(|a| p[a] >= self.min[a] && p[a] <= self.max[a])
     }
-    pub fn intersects(&self, o: &Aabb) -> bool {
-        (0..3).all(|a| self.min[a] < o.max[a] && o.min[a] < self.max[a])
-    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

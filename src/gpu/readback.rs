@@ -10,18 +10,49 @@ pub fn read_buffer(
     src: &wgpu::Buffer,
     size: u64,
 ) -> Result<Vec<u8>, GpuError> {
+    Ok(read_buffers(device, queue, &[(src, size)])?.remove(0))
+}
+
+/// Reads several buffers back through one staging buffer and one wait, so a
+/// frame's positions and velocities cost a single GPU round trip.
+pub fn read_buffers(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sources: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u8>>, GpuError> {
+    // Copy offsets must be multiples of 4 (COPY_BUFFER_ALIGNMENT).
+    let offsets: Vec<u64> = sources
+        .iter()
+        .scan(0u64, |at, &(_, size)| {
+            let o = *at;
+            *at += size.div_ceil(4) * 4;
+            Some(o)
+        })
+        .collect();
+    let total = sources
+        .iter()
+        .map(|&(_, size)| size.div_ceil(4) * 4)
+        .sum::<u64>()
+        .max(4);
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
-        size,
+        size: total,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("readback"),
     });
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    for (&(src, size), &o) in sources.iter().zip(&offsets) {
+        enc.copy_buffer_to_buffer(src, 0, &staging, o, size);
+    }
     queue.submit([enc.finish()]);
-    map_staging(device, &staging, size)
+    let bytes = map_staging(device, &staging, total)?;
+    Ok(sources
+        .iter()
+        .zip(&offsets)
+        .map(|(&(_, size), &o)| bytes[o as usize..(o + size) as usize].to_vec())
+        .collect())
 }
 
 /// Maps an already-filled staging buffer and returns its bytes.

@@ -12,7 +12,7 @@ use crate::cache::PointFrame;
 use crate::collision::SolidField;
 use crate::error::GpuError;
 use crate::gpu::profiler::Profiler;
-use crate::gpu::readback::{map_staging, read_buffer};
+use crate::gpu::readback::{map_staging, read_buffer, read_buffers};
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
 
@@ -26,6 +26,9 @@ pub struct StepStats {
     pub max_speed: f64,
     pub pressure: SolveReport,
 }
+
+/// One particle attribute as the GPU stores it (xyz + a padding lane).
+type Lane = [f32; 4];
 
 /// Flood columns sampled at the start of a substep (docs/flood.md).
 #[derive(Debug, Clone, Default)]
@@ -276,15 +279,11 @@ impl<'a> FlipWorld<'a> {
 
     /// Reads the particles back (ids are the seeding order, which never changes).
     pub fn read_particles(&self) -> Result<PointFrame, GpuError> {
-        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
-        let bytes = s.particles as u64 * 16;
-        if bytes == 0 {
+        let s = &self.state;
+        if s.particles == 0 {
             return Ok(PointFrame::default());
         }
-        let pos: Vec<[f32; 4]> =
-            bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?);
-        let vel: Vec<[f32; 4]> =
-            bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?);
+        let (pos, vel) = self.read_lanes()?;
         Ok(PointFrame {
             positions: pos.iter().map(|p| [p[0], p[1], p[2]]).collect(),
             velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
@@ -292,20 +291,35 @@ impl<'a> FlipWorld<'a> {
         })
     }
 
+    /// Particle positions and velocities as the GPU holds them (vec4 lanes),
+    /// in one round trip.
+    fn read_lanes(&self) -> Result<(Vec<Lane>, Vec<Lane>), GpuError> {
+        let s = &self.state;
+        let bytes = s.particles as u64 * 16;
+        let mut raw = read_buffers(
+            &self.gpu.device,
+            &self.gpu.queue,
+            &[(&s.pos, bytes), (&s.vel, bytes)],
+        )?;
+        let vel = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
+        let pos = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
+        Ok((pos, vel))
+    }
+
     /// Everything a later step depends on, read back bit for bit: a world
     /// restored from it continues exactly as this one would (checkpoints).
     pub fn snapshot(&self) -> Result<Snapshot, GpuError> {
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         let bytes = s.particles as u64 * 16;
-        let (positions, velocities) = if bytes == 0 {
-            (Vec::new(), Vec::new())
-        } else {
-            (
-                bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.pos, bytes)?),
-                bytemuck::pod_collect_to_vec(&read_buffer(dev, queue, &s.vel, bytes)?),
-            )
-        };
-        let pressure = bytemuck::pod_collect_to_vec(&self.read_cells(&s.pressure)?);
+        let cells = s.cells_n as u64 * 4;
+        let mut raw = read_buffers(
+            dev,
+            queue,
+            &[(&s.pos, bytes), (&s.vel, bytes), (&s.pressure, cells)],
+        )?;
+        let pressure = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
+        let velocities = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
+        let positions = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
         Ok(Snapshot {
             positions,
             velocities,
