@@ -1,8 +1,17 @@
-// Solid boundary condition: zero normal velocity on every face that touches
-// a solid cell or the domain walls (obstacles are static).
+// Solid boundary condition on the MAC faces (obstacles are static):
+// - a face between a solid cell (or the domain wall) and a non-solid cell
+//   carries the solid's normal velocity, 0, and is valid;
+// - a face with solid on both sides is inside the solid: no liquid sees it
+//   directly, so it is marked invalid and the extrapolation fills it from
+//   the liquid. A zero there would act as friction on every particle whose
+//   stencil reaches into the wall (free slip must be free slip on obstacles
+//   and terrain as it is on the domain floor, where the stencil is clamped).
+// Run on the P2G field (before faces_old is taken: the advection field then
+// satisfies the wall condition) and again after the body forces.
 
 @group(0) @binding(1) var<storage, read_write> faces: array<f32>;
 @group(0) @binding(2) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(3) var<storage, read_write> valid: array<u32>;
 
 fn solid_at(c: vec3<i32>) -> bool {
     return !cell_inside(c) || cell_type[cell_index(c)] == SOLID;
@@ -15,7 +24,12 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (f >= face_count()) { return; }
     let axis = face_axis(f);
     let c = face_decode(axis, f);
-    if (solid_at(c) || solid_at(c - unit(axis))) {
+    let s0 = solid_at(c - unit(axis));
+    let s1 = solid_at(c);
+    if (s0 && s1) {
+        valid[f] = 0u;
+    } else if (s0 || s1) {
         faces[f] = 0.0;
+        valid[f] = 1u;
     }
 }

@@ -1,10 +1,15 @@
 // Cell types: solid from the obstacles (static), fluid where at least one
 // particle lies (not the seed's "non-zero velocity", which misses liquid at
-// rest), air elsewhere.
+// rest) and inside the liquid level set (rho >= rho0 / 2), spray where
+// particles lie outside it, air elsewhere. While the seeding is relaxed, cells the blocks'
+// density reaches (rest_target > 0) are fluid too, so the density just
+// outside a block's surface is matched as well (density_rhs.wgsl).
 
 @group(0) @binding(1) var<storage, read> solid: array<u32>;
 @group(0) @binding(2) var<storage, read> count: array<u32>;
 @group(0) @binding(3) var<storage, read_write> cell_type: array<u32>;
+@group(0) @binding(4) var<storage, read> rest_target: array<f32>;
+@group(0) @binding(5) var<storage, read> density: array<i32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -14,8 +19,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     var t = AIR;
     if (solid[c] != 0u) {
         t = SOLID;
+    } else if (P.relax_to_target != 0.0) {
+        if (count[c] > 0u || rest_target[c] > 1.0e-3) { t = FLUID; }
     } else if (count[c] > 0u) {
-        t = FLUID;
+        t = select(SPRAY, FLUID, density_ratio(density[c]) >= 0.5);
     }
     cell_type[c] = t;
 }

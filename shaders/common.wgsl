@@ -17,10 +17,14 @@ struct Params {
     inv_h: f32,
     dt: f32,                // substep
     flip_ratio: f32,
-    density_correction: f32,
+    density_correction: f32, // share of the density error the position projection removes per substep
     rest_density: f32,      // particles per cell
     fixed_scale: f32,       // fixed-point scale of the P2G atomics
     collision_margin: f32,  // metres kept between particles and solids
+    ghost_fluid: f32,       // 1: ghost-fluid free surface; 0: q = 0 at air cell centres
+    relax_to_target: f32,   // 1 while seeding: density_rhs aims at `rest_target`, both signs
+    pad1: f32,
+    pad2: f32,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -29,6 +33,16 @@ const WG: u32 = 64u;
 const AIR: u32 = 0u;
 const FLUID: u32 = 1u;
 const SOLID: u32 = 2u;
+// Holds particles but lies outside the liquid level set (rho < rho0 / 2:
+// spray, a particle that strayed above a resting surface). For the
+// pressure it is air (q = 0, the ghost-fluid surface passes between it and
+// the liquid); its faces keep their velocities, so droplets fly on.
+const SPRAY: u32 = 3u;
+
+// Air for the pressure solve: AIR or SPRAY.
+fn is_air(t: u32) -> bool {
+    return t == AIR || t == SPRAY;
+}
 
 // 1D thread index over a 2D dispatch (65535 workgroups per dimension).
 fn thread_id(wg: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
@@ -149,4 +163,32 @@ fn face_stencil(axis: u32, x: vec3<f32>) -> Stencil {
     let g = clamp(face_lattice(axis, x), vec3<f32>(0.0), d - vec3<f32>(1.0));
     let base = min(floor(g), d - vec3<f32>(2.0));
     return Stencil(vec3<i32>(base), g - base);
+}
+
+// Slots of the `reduce` buffer (mirrors `slot` in src/sim/state.rs).
+const SLOT_MAX_SPEED: u32 = 0u;
+const SLOT_MAX_RESIDUAL: u32 = 1u;
+const SLOT_MAX_RHS: u32 = 2u;
+const SLOT_OVERFLOW: u32 = 3u;
+
+// Liquid density of cell i relative to rest (the P2G splat, mirrored at
+// walls and obstacles): about 1 inside the liquid, 1/2 on its surface.
+fn density_ratio(raw: i32) -> f32 {
+    return f32(raw) / (P.fixed_scale * P.rest_density);
+}
+
+// Smallest share of a cell left between a fluid cell centre and the free
+// surface: keeps the ghost-fluid coefficient 1/theta bounded (Gibou 2002).
+const THETA_MIN: f32 = 0.1;
+
+// Ghost-fluid free surface: the liquid level set is phi = 1/2 - rho/rho0
+// (negative inside); between a fluid cell (ratio rf) and an air cell (ra)
+// the surface lies at the share theta of the way, where q = 0 is imposed.
+// Without a sign change (a sparse fluid cell or a dense air cell) the
+// surface falls back to the air cell's centre (theta = 1, the seed's rule).
+fn surface_theta(rf: f32, ra: f32) -> f32 {
+    let pf = 0.5 - rf;
+    let pa = 0.5 - ra;
+    if (P.ghost_fluid == 0.0 || pf >= 0.0 || pa <= 0.0) { return 1.0; }
+    return clamp(pf / (pf - pa), THETA_MIN, 1.0);
 }

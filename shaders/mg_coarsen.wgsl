@@ -24,7 +24,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (any(f >= fd)) { continue; }
         let t = fine_type[u32(f.x + fd.x * (f.y + fd.y * f.z))];
         fluid = fluid || t == FLUID;
-        air = air || t == AIR;
+        air = air || is_air(t);
     }
     coarse_type[i] = select(select(SOLID, AIR, air), FLUID, fluid);
 }

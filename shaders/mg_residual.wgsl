@@ -5,6 +5,8 @@
 @group(0) @binding(2) var<storage, read> b: array<f32>;
 @group(0) @binding(3) var<storage, read> x: array<f32>;
 @group(0) @binding(4) var<storage, read_write> r: array<f32>;
+// Ghost-fluid extra diagonal (cells_ghost.wgsl) on the finest level, zeros below.
+@group(0) @binding(5) var<storage, read> ghost: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -17,7 +19,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     }
     let c = cell_decode(i);
     let xi = x[i];
-    var ax = 0.0;
+    var ax = ghost[i] * xi;
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);
         if (jn < 0) { continue; }

@@ -16,6 +16,8 @@ struct Sweep {
 @group(0) @binding(2) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(3) var<storage, read> b: array<f32>;
 @group(0) @binding(4) var<storage, read_write> x: array<f32>;
+// Ghost-fluid extra diagonal (cells_ghost.wgsl) on the finest level, zeros below.
+@group(0) @binding(5) var<storage, read> ghost: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -28,7 +30,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (S.from_zero == 1u) { x[i] = 0.0; }
         return;
     }
-    var diag = 0.0;
+    var diag = ghost[i];
     var sum = b[i];
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);

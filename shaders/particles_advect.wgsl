@@ -2,9 +2,12 @@
 // in time as well: the first stage reads the grid velocity at the start of
 // the substep (faces_old), the midpoint stage the average of start and end
 // (faces_old + faces) / 2, so a body in free fall lands exactly on
-// z0 - g t^2 / 2. Then collisions: particles are projected out of solids
-// along the distance-field gradient (normal velocity into the solid removed)
-// and kept inside the domain walls.
+// z0 - g t^2 / 2. Both fields satisfy the wall condition. The density
+// projection's displacement grad psi (density_rhs.wgsl) is added to the
+// position only. Then collisions: a path that would cross a solid cell
+// stops before it (no particle jumps a one-cell wall, whatever the speed),
+// particles are projected out of solids along the distance-field gradient
+// (normal velocity into the solid removed) and kept inside the domain walls.
 
 @group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;
@@ -13,6 +16,27 @@
 @group(0) @binding(5) var<storage, read> sdf: array<f32>;
 @group(0) @binding(6) var<storage, read_write> reduce: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read> solid: array<u32>;
+// grad psi on the faces (faces_psi_gradient.wgsl).
+@group(0) @binding(8) var<storage, read> shift: array<f32>;
+
+fn displacement(x: vec3<f32>) -> vec3<f32> {
+    var d = vec3<f32>(0.0);
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        let st = face_stencil(a, x);
+        for (var k = 0u; k < 8u; k = k + 1u) {
+            d[a] = d[a] + corner_weight(k, st.fr) * shift[face_index(a, st.base + corner(k))];
+        }
+    }
+    // A projection step never moves a particle more than half a cell.
+    let len = length(d);
+    let cap = 0.5 * P.h;
+    if (len > cap) { d = d * (cap / len); }
+    return d;
+}
+
+fn solid_cell(x: vec3<f32>) -> bool {
+    return solid[cell_index(cell_of(x))] != 0u;
+}
 
 fn sample_faces(axis: u32, x: vec3<f32>, w_new: f32) -> f32 {
     let st = face_stencil(axis, x);
@@ -51,7 +75,21 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let k1 = grid_velocity(x, 0.0);
     let xm = x + 0.5 * P.dt * k1;
     let k2 = grid_velocity(xm, 0.5);
-    var xn = x + P.dt * k2;
+    var xn = x + P.dt * k2 + displacement(x);
+
+    // March the straight path in quarter cells: stop before the first solid cell.
+    if (!solid_cell(x)) {
+        let steps = min(u32(ceil(length(xn - x) * P.inv_h * 4.0)), 256u);
+        var last = x;
+        for (var s = 1u; s <= steps; s = s + 1u) {
+            let q = mix(x, xn, f32(s) / f32(steps));
+            if (solid_cell(q)) {
+                xn = last;
+                break;
+            }
+            last = q;
+        }
+    }
 
     let m = P.collision_margin;
     // A few projections: one is exact on a face, edges and corners of the

@@ -1,20 +1,20 @@
-// Pressure-gradient subtraction: u -= dt * grad q on faces next to fluid;
-// faces touching solids take the solid's (zero) velocity; faces between two
-// air cells are left invalid for extrapolation.
+// Pressure-gradient subtraction: u -= dt * grad q on faces next to fluid.
+// Between a fluid and an air cell the ghost-fluid rule puts q = 0 on the
+// liquid surface, theta of the way to the air cell (common.wgsl), so the
+// gradient is -q_fluid / (theta h) (SPRAY cells count as air). Faces
+// touching one solid take the
+// solid's (zero) normal velocity; faces inside solids and between two air
+// cells are left invalid for extrapolation.
 
 @group(0) @binding(1) var<storage, read_write> faces: array<f32>;
 @group(0) @binding(2) var<storage, read_write> valid: array<u32>;
 @group(0) @binding(3) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(4) var<storage, read> q: array<f32>;
+@group(0) @binding(5) var<storage, read> density: array<i32>;
 
 fn type_at(c: vec3<i32>) -> u32 {
     if (!cell_inside(c)) { return SOLID; }
     return cell_type[cell_index(c)];
-}
-
-fn q_at(c: vec3<i32>, t: u32) -> f32 {
-    if (t != FLUID) { return 0.0; }
-    return q[cell_index(c)];
 }
 
 @compute @workgroup_size(64)
@@ -27,11 +27,24 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let c0 = c1 - unit(axis);
     let t0 = type_at(c0);
     let t1 = type_at(c1);
-    if (t0 == SOLID || t1 == SOLID) {
+    if (t0 == SOLID && t1 == SOLID) {
+        valid[f] = 0u;
+    } else if (t0 == SOLID || t1 == SOLID) {
         faces[f] = 0.0;
         valid[f] = 1u;
-    } else if (t0 == FLUID || t1 == FLUID) {
-        faces[f] = faces[f] - P.dt * P.inv_h * (q_at(c1, t1) - q_at(c0, t0));
+    } else if (t0 == FLUID && t1 == FLUID) {
+        faces[f] = faces[f] - P.dt * P.inv_h * (q[cell_index(c1)] - q[cell_index(c0)]);
+        valid[f] = 1u;
+    } else if (t0 == FLUID) {
+        let th = surface_theta_at(c0, c1, axis);
+        faces[f] = faces[f] + P.dt * P.inv_h * q[cell_index(c0)] / th;
+        valid[f] = 1u;
+    } else if (t1 == FLUID) {
+        let th = surface_theta_at(c1, c0, axis);
+        faces[f] = faces[f] - P.dt * P.inv_h * q[cell_index(c1)] / th;
+        valid[f] = 1u;
+    } else if (t0 == SPRAY || t1 == SPRAY) {
+        // Spray: q = 0 on both sides, the face keeps its velocity.
         valid[f] = 1u;
     } else {
         valid[f] = 0u;

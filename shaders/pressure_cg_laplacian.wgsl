@@ -4,6 +4,7 @@
 @group(0) @binding(1) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(2) var<storage, read> p: array<f32>;
 @group(0) @binding(3) var<storage, read_write> ap: array<f32>;
+@group(0) @binding(4) var<storage, read> ghost: array<f32>;   // cells_ghost.wgsl
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -16,7 +17,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     }
     let c = cell_decode(i);
     let pi = p[i];
-    var sum = 0.0;
+    var sum = ghost[i] * pi;
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);
         if (jn < 0) { continue; }

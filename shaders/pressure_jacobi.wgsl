@@ -1,10 +1,12 @@
 // One Jacobi sweep (the seed's solver): q_new = (b + sum of fluid
-// neighbours' q) / (number of non-solid neighbours). Air cells hold q = 0.
+// neighbours' q) / (number of non-solid neighbours + ghost-fluid extra).
+// Air cells hold q = 0.
 
 @group(0) @binding(1) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(2) var<storage, read> rhs: array<f32>;
 @group(0) @binding(3) var<storage, read> q_in: array<f32>;
 @group(0) @binding(4) var<storage, read_write> q_out: array<f32>;
+@group(0) @binding(5) var<storage, read> ghost: array<f32>;   // cells_ghost.wgsl
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -16,7 +18,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         return;
     }
     let c = cell_decode(i);
-    var diag = 0.0;
+    var diag = ghost[i];
     var sum = rhs[i];
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);

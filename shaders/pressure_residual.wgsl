@@ -4,6 +4,7 @@
 @group(0) @binding(2) var<storage, read> rhs: array<f32>;
 @group(0) @binding(3) var<storage, read> q: array<f32>;
 @group(0) @binding(4) var<storage, read_write> reduce: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read> ghost: array<f32>;   // cells_ghost.wgsl
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -12,8 +13,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (i >= cell_count()) { return; }
     if (cell_type[i] != FLUID) { return; }
     let c = cell_decode(i);
-    var aq = 0.0;
     let qi = q[i];
+    var aq = ghost[i] * qi;
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);
         if (jn < 0) { continue; }

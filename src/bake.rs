@@ -8,8 +8,8 @@ use crate::collision::{self, SolidField};
 use crate::error::{Error, GpuError, Result};
 use crate::flood::{self, FloodAccumulator, GaugeRecorder};
 use crate::gpu::GpuContext;
-use crate::grid::Grid;
 use crate::mesh::{self, MeshContext};
+use crate::metrics;
 use crate::scene::Scene;
 use crate::sim::{timestep, FlipWorld, StepStats};
 use std::path::{Path, PathBuf};
@@ -49,42 +49,18 @@ pub struct BakeSummary {
     pub passes: Vec<(String, f64, u64)>,
 }
 
-/// Volume of liquid: h^3 * sum over cells of min(1, rho / rho0), where rho
-/// is the particles' trilinear density at cell centres (weights clamped at
-/// the walls, as the GPU's density correction does) and rho0 the seeding
-/// density. Over-packed cells show as lost volume; the smoothing makes the
-/// figure insensitive to particles merely shuffling across cell faces, which
-/// a raw count per cell is not (it reads +-8% on an incompressible flow).
-pub fn fluid_volume(points: &PointFrame, grid: &Grid, ppc: u32) -> f64 {
-    let mut rho = vec![0f64; grid.cell_count()];
-    let d = grid.dims.map(|n| n as i64);
-    for p in &points.positions {
-        let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
-        let b = g.map(|x| x.floor());
-        for k in 0..8u32 {
-            let mut w = 1.0;
-            let mut c = [0u32; 3];
-            for a in 0..3 {
-                let o = ((k >> a) & 1) as f64;
-                let f = g[a] - b[a];
-                w *= if o == 1.0 { f } else { 1.0 - f };
-                c[a] = (b[a] as i64 + o as i64).clamp(0, d[a] - 1) as u32;
-            }
-            rho[grid.index(c[0], c[1], c[2])] += w;
-        }
-    }
-    let full: f64 = rho.iter().map(|&r| (r / ppc as f64).min(1.0)).sum();
-    full * grid.cell_size.powi(3)
-}
-
 /// Manifest entry of a frame from its particles.
 pub fn frame_entry(
     frame: u32,
     time: f64,
     points: &PointFrame,
-    grid: &Grid,
-    ppc: u32,
+    solids: &SolidField,
+    physics: &crate::scene::Physics,
 ) -> FrameEntry {
+    let grid = &solids.grid;
+    let ppc = physics.particles_per_cell;
+    let mass = metrics::particle_mass(grid.cell_size, ppc, physics.density);
+    let energy = metrics::energy(&points.positions, &points.velocities, mass, physics.gravity);
     let mut bbox = Bounds {
         min: [f64::INFINITY; 3],
         max: [f64::NEG_INFINITY; 3],
@@ -110,7 +86,9 @@ pub fn frame_entry(
         substeps: 0,
         pressure_iterations: 0,
         pressure_residual: 0.0,
-        fluid_volume: fluid_volume(points, grid, ppc),
+        fluid_volume: metrics::level_set_volume(&points.positions, grid, ppc, Some(&solids.solid)),
+        kinetic_energy: energy.kinetic,
+        potential_energy: energy.potential,
         mesh: None,
         triangles: None,
         extra: Default::default(),
@@ -129,9 +107,10 @@ fn check_finite(points: &PointFrame) -> Option<String> {
     None
 }
 
-/// Simulates from frame `frame - 1` to `frame` in equal CFL substeps,
-/// feeding the flood record; returns (substeps, pressure iterations, last
-/// step's figures). A CFL explosion or a NaN stops it with the frame named.
+/// Simulates from frame `frame - 1` to `frame` in CFL substeps chosen from
+/// the current speed before each one, feeding the flood record; returns
+/// (substeps, pressure iterations, last step's figures). A CFL explosion, a
+/// NaN or a fixed-point overflow stops it with the frame named.
 fn advance_frame(
     world: &mut FlipWorld<'_>,
     scene: &Scene,
@@ -141,22 +120,60 @@ fn advance_frame(
     flood_acc: &mut Option<(FloodAccumulator, GaugeRecorder)>,
 ) -> Result<(u32, u64, Option<StepStats>)> {
     let cell = scene.domain.cell_size;
-    let n = timestep::substeps(frame_dt, world.max_speed, cell, g_norm, scene.physics.cfl);
-    if n > scene.physics.max_substeps as u64 {
+    let cfl = scene.physics.cfl;
+    let end = (frame - 1) as f64 * frame_dt;
+    // The frame's substeps at today's speed; far too many is a blow-up
+    // before any is taken (the substep is still re-chosen before each one).
+    let planned =
+        ((end - world.time) / timestep::max_dt(world.max_speed, cell, g_norm, cfl)).ceil();
+    if !(planned <= scene.physics.max_substeps as f64) {
         return Err(GpuError::BlowUp {
             frame,
             time: world.time,
             cause: format!(
-                "CFL explosion: max speed {:.3e} m/s would need {n} substeps (physics.max_substeps = {})",
+                "CFL explosion: max speed {:.3e} m/s would need {planned} substeps (physics.max_substeps = {})",
                 world.max_speed, scene.physics.max_substeps
             ),
         }
         .into());
     }
-    let dt = frame_dt / n as f64;
-    let (mut iterations, mut last) = (0u64, None);
-    for _ in 0..n {
+    let (mut n, mut iterations, mut last) = (0u64, 0u64, None);
+    while end - world.time > 1e-9 * frame_dt {
+        if n >= scene.physics.max_substeps as u64 {
+            return Err(GpuError::BlowUp {
+                frame,
+                time: world.time,
+                cause: format!(
+                    "CFL explosion: max speed {:.3e} m/s, {n} substeps and the frame not done (physics.max_substeps = {})",
+                    world.max_speed, scene.physics.max_substeps
+                ),
+            }
+            .into());
+        }
+        let dt = timestep::next_dt(end - world.time, world.max_speed, cell, g_norm, cfl);
+        if dt <= 0.0 {
+            return Err(GpuError::BlowUp {
+                frame,
+                time: world.time,
+                cause: format!("non-finite max speed {}", world.max_speed),
+            }
+            .into());
+        }
         let st = world.step(dt)?;
+        n += 1;
+        if st.overflow != 0 {
+            let what = if st.overflow == 1 {
+                "a P2G fixed-point sum left the i32 range (too many fast particles on one face)"
+            } else {
+                "a particle is faster than 1000 m/s, the most the P2G fixed point takes"
+            };
+            return Err(GpuError::BlowUp {
+                frame,
+                time: world.time,
+                cause: what.into(),
+            }
+            .into());
+        }
         iterations += st.pressure.iterations as u64;
         if !st.max_speed.is_finite() {
             return Err(GpuError::BlowUp {
@@ -303,7 +320,7 @@ pub fn bake(
             }
             .into());
         }
-        let mut entry = frame_entry(frame, world.time, &points, &grid, ppc);
+        let mut entry = frame_entry(frame, world.time, &points, &prep.solids, &scene.physics);
         entry.substeps = substeps;
         if let Some(st) = last {
             entry.pressure_iterations = st.pressure.iterations;

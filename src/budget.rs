@@ -169,7 +169,7 @@ mod tests {
         assert_eq!(particle_bound(&s), 4 * 8 * 4 * 8);
         let solids = crate::collision::build(&s, Path::new(".")).unwrap();
         assert_eq!(
-            crate::sim::seed::seed_particles(&s, &solids)
+            crate::sim::seed::seed_particles(&s, &solids, true)
                 .positions
                 .len() as u64,
             particle_bound(&s)

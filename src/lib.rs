@@ -12,6 +12,7 @@ pub mod gpu;
 pub mod grid;
 pub mod inspect;
 pub mod mesh;
+pub mod metrics;
 pub mod scene;
 pub mod sim;
 

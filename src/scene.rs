@@ -131,13 +131,20 @@ pub struct Physics {
     pub flip_ratio: f64,
     /// Particles seeded per cell: 1, 8, 27 or 64 (a cube, for a regular seeding).
     pub particles_per_cell: u32,
-    /// Largest distance, in cells, a particle may travel in one substep.
+    /// Largest distance, in cells, a particle may travel in one substep
+    /// (the substep is re-chosen from the current maximum speed every substep).
     pub cfl: f64,
-    /// Gain of the seed's density correction (0 disables it): target divergence
-    /// = gain * max(0, rho/rho0 - 1) / dt. The seed's gain of 1 is too weak with
-    /// a trilinear density, which spreads a packed cell's excess over its
-    /// neighbours: dam-break volume drift measured 3.7% (1), 2.1% (4), 1.5% (8).
+    /// Share of the density error the position-based density projection
+    /// removes per substep (0 disables it, 1 removes all of it). It moves
+    /// particles, never velocities, so it cannot add energy (docs/method.md).
     pub density_correction: f64,
+    /// Liquid density, kg/m^3: the mass behind the manifest's energies.
+    pub density: f64,
+    /// Where the pressure is zero at the free surface (docs/method.md).
+    pub free_surface: FreeSurface,
+    /// Seeding jitter, as a share of a particle's sub-cell (0: a regular
+    /// lattice, which aliases with the grid in FLIP; at most 0.9).
+    pub jitter: f64,
     /// Upper bound on substeps per frame; more is reported as a blow-up.
     pub max_substeps: u32,
 }
@@ -148,11 +155,25 @@ impl Default for Physics {
             gravity: [0.0, 0.0, -9.81],
             flip_ratio: 0.97,
             particles_per_cell: 8,
-            cfl: 2.0,
-            density_correction: 8.0,
+            cfl: 1.0,
+            density_correction: 1.0,
+            density: 1000.0,
+            free_surface: FreeSurface::GhostFluid,
+            jitter: 0.9,
             max_substeps: 64,
         }
     }
+}
+
+/// The free-surface boundary condition of the pressure solves.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FreeSurface {
+    /// q = 0 on the liquid level set, between cell centres (Gibou et al. 2002).
+    #[default]
+    GhostFluid,
+    /// The seed's rule: q = 0 at the centre of every air cell (up to h/2 off).
+    CellCentre,
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -405,10 +426,28 @@ impl Scene {
                 format!("must be in (0, 10], got {}", p.cfl),
             ));
         }
-        if !(p.density_correction.is_finite() && (0.0..=10.0).contains(&p.density_correction)) {
+        if !(p.density_correction.is_finite() && (0.0..=1.0).contains(&p.density_correction)) {
             return Err(bad(
                 "physics.density_correction",
-                format!("must be in [0, 10], got {}", p.density_correction),
+                format!(
+                    "must be in [0, 1] (the share of the density error removed per substep), got {}",
+                    p.density_correction
+                ),
+            ));
+        }
+        if !(p.jitter.is_finite() && (0.0..=0.9).contains(&p.jitter)) {
+            return Err(bad(
+                "physics.jitter",
+                format!(
+                    "must be in [0, 0.9] (a share of the sub-cell), got {}",
+                    p.jitter
+                ),
+            ));
+        }
+        if !(p.density.is_finite() && p.density > 0.0) {
+            return Err(bad(
+                "physics.density",
+                format!("must be a positive density in kg/m^3, got {}", p.density),
             ));
         }
         if p.max_substeps == 0 {

@@ -63,6 +63,8 @@ fn entry(frame: u32, f: &PointFrame) -> FrameEntry {
         pressure_iterations: 40 + frame,
         pressure_residual: 1e-6,
         fluid_volume: 0.25,
+        kinetic_energy: 0.0,
+        potential_energy: 0.0,
         mesh: None,
         triangles: None,
         extra: Default::default(),
@@ -106,10 +108,16 @@ fn good_cache_passes_with_its_figures() {
     assert!(out.status.success(), "{}\n{}", text, stderr(&out));
     assert_eq!(text.lines().count(), 1 + 3 + 1, "{text}");
     assert!(text.contains("3 frames (complete)"), "{text}");
-    assert!(
-        text.contains("volume drift from frame 1 +100.00 %"),
-        "{text}"
-    );
+    // The block doubles in length: the volume doubles (the level-set
+    // measure reads a free edge of the block 0.15 h^2 short per unit
+    // length, so the two volumes are each about 1% low, not exactly 2x).
+    let drift: f64 = text
+        .split("volume drift from frame 1 +")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no volume drift in {text}"));
+    assert!((drift - 100.0).abs() < 2.0, "{text}");
 
     let out = inspect(&dir, &["--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -126,7 +134,7 @@ fn good_cache_passes_with_its_figures() {
         "{m}"
     );
     assert!(
-        (m["volume_m3"].as_f64().unwrap() - 0.25).abs() < 1e-9,
+        (m["volume_m3"].as_f64().unwrap() - 0.25).abs() < 0.015 * 0.25,
         "{m}"
     );
     assert!(
@@ -135,7 +143,7 @@ fn good_cache_passes_with_its_figures() {
     );
     assert_eq!(frames[2]["pressure_iterations"].as_u64(), Some(43));
     assert_eq!(r["summary"]["complete"].as_bool(), Some(true));
-    assert!((r["summary"]["volume_drift_percent"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    assert!((r["summary"]["volume_drift_percent"].as_f64().unwrap() - 100.0).abs() < 2.0);
     let size = r["summary"]["size_bytes"].as_u64().unwrap();
     let on_disk: u64 = (1..=3)
         .map(|n| std::fs::metadata(frame_path(&dir, n)).unwrap().len())

@@ -21,7 +21,8 @@ fn every_wgsl_file_is_listed() {
     for entry in std::fs::read_dir(dir).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         let stem = name.trim_end_matches(".wgsl");
-        if stem == "common" {
+        // Preludes shared by kernels, not kernels.
+        if stem == "common" || stem == "surface" {
             continue;
         }
         assert!(

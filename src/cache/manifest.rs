@@ -61,7 +61,14 @@ pub struct FrameEntry {
     pub substeps: u32,
     pub pressure_iterations: u32,
     pub pressure_residual: f64,
+    /// Liquid volume inside the free-surface level set, m^3 (`metrics`).
     pub fluid_volume: f64,
+    /// 1/2 m sum |v|^2, J (m from `physics.density`); 0 in caches that predate it.
+    #[serde(default)]
+    pub kinetic_energy: f64,
+    /// -m sum g . x, J, datum at the world origin.
+    #[serde(default)]
+    pub potential_energy: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -3,6 +3,9 @@
 
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
+/// Free-surface helpers, appended to the kernels that use them.
+pub const SURFACE: &str = include_str!("../../shaders/surface.wgsl");
+
 /// (name, source) of every kernel file, for pipelines and for validation.
 pub const KERNELS: &[(&str, &str)] = &[
     (
@@ -28,6 +31,18 @@ pub const KERNELS: &[(&str, &str)] = &[
     (
         "boundary_enforce",
         include_str!("../../shaders/boundary_enforce.wgsl"),
+    ),
+    (
+        "cells_ghost",
+        include_str!("../../shaders/cells_ghost.wgsl"),
+    ),
+    (
+        "density_rhs",
+        include_str!("../../shaders/density_rhs.wgsl"),
+    ),
+    (
+        "faces_psi_gradient",
+        include_str!("../../shaders/faces_psi_gradient.wgsl"),
     ),
     (
         "pressure_rhs",
@@ -92,12 +107,18 @@ pub const KERNELS: &[(&str, &str)] = &[
     ),
 ];
 
-/// Full source of kernel `name` (common prelude included).
+/// Full source of kernel `name`: the common prelude, the kernel, and the
+/// free-surface helpers when it calls them (WGSL resolves module-scope
+/// names in any order, so they may follow the bindings they read).
 pub fn source(name: &str) -> String {
     let body = KERNELS
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)
         .unwrap_or_else(|| panic!("unknown kernel {name}: add it to gpu::shaders::KERNELS"));
-    format!("{COMMON}\n{body}")
+    if body.contains("surface_theta_at(") {
+        format!("{COMMON}\n{body}\n{SURFACE}")
+    } else {
+        format!("{COMMON}\n{body}")
+    }
 }

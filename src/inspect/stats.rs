@@ -14,9 +14,8 @@ pub struct Measured {
     pub bbox_min: Option<[f64; 3]>,
     pub bbox_max: Option<[f64; 3]>,
     /// Recomputed from the file with the engine's definition
-    /// (`bake::fluid_volume`: wall-clamped trilinear density, min(1, rho/rho0)
-    /// per cell): a raw count per cell reads +-8% on an incompressible flow,
-    /// which would drown real drift in noise.
+    /// (`metrics::level_set_volume`, without obstacles: inside the
+    /// rho/rho0 = 1/2 level set): it sees expansion as well as compression.
     pub volume_m3: f64,
     pub max_speed: f64,
     pub mean_speed: f64,
@@ -61,7 +60,7 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         velocities: Vec::new(),
         ids: Vec::new(),
     };
-    let volume = crate::bake::fluid_volume(&finite, grid, ppc as u32);
+    let volume = crate::metrics::level_set_volume(&finite.positions, grid, ppc as u32, None);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,
@@ -99,7 +98,7 @@ mod tests {
         let m = measure(&f, &g, 2);
         let mass = 1000.0 * 0.001 / 2.0;
         assert!((m.kinetic_energy_j - 0.5 * mass * 26.0).abs() < 1e-9);
-        assert!((m.volume_m3 - 1.5e-3).abs() < 1e-12, "{}", m.volume_m3);
+        assert!((m.volume_m3 - 1.5e-3).abs() < 1e-9, "{}", m.volume_m3);
         assert_eq!(m.max_speed, 5.0);
         assert!((m.mean_speed - 2.0).abs() < 1e-12);
         assert!((m.front_x.unwrap() - 0.55).abs() < 1e-6);

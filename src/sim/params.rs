@@ -23,6 +23,11 @@ pub struct Params {
     pub rest_density: f32,
     pub fixed_scale: f32,
     pub collision_margin: f32,
+    /// 1.0: ghost-fluid free surface (default); 0.0: the seed's q = 0 at air cell centres.
+    pub ghost_fluid: f32,
+    /// 1.0 only while the seeding is relaxed (density_rhs.wgsl).
+    pub relax_to_target: f32,
+    pub pad: [f32; 2],
 }
 
 /// Face counts of the three MAC grids.
@@ -54,6 +59,12 @@ impl Params {
             rest_density: scene.physics.particles_per_cell as f32,
             fixed_scale: FIXED_SCALE,
             collision_margin: 0.05 * h,
+            ghost_fluid: match scene.physics.free_surface {
+                crate::scene::FreeSurface::GhostFluid => 1.0,
+                crate::scene::FreeSurface::CellCentre => 0.0,
+            },
+            relax_to_target: 0.0,
+            pad: [0.0; 2],
         }
     }
 

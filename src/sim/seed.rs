@@ -1,8 +1,12 @@
-//! Initial particles: `particles_per_cell` per cell of each fluid block, on
-//! a regular lattice. No jitter: a regular lattice is exactly at rest
-//! density, so the density correction leaves a tank at rest; with jitter it
-//! reads the lattice noise as compression and stirs the water (measured
-//! 0.07 m/s in a 0.25 m tank).
+//! Initial particles: `particles_per_cell` per cell of each fluid block, one
+//! in each sub-cell of a regular lattice, jittered uniformly inside its
+//! sub-cell. A regular lattice aliases with the grid in FLIP (every particle
+//! sees the same stencil weights, so modes the lattice cannot represent
+//! never damp); jitter breaks that. The old velocity-based density
+//! correction read the jitter as compression and stirred the water; the
+//! density projection now moves positions only (docs/method.md). The jitter
+//! is a hash of the sub-cell index: the same scene seeds the same particles
+//! on every machine.
 
 use crate::collision::SolidField;
 use crate::scene::Scene;
@@ -13,8 +17,9 @@ pub struct Seeded {
 }
 
 /// Seeds every fluid block; points in solid cells or already covered by an
-/// earlier block are skipped.
-pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
+/// earlier block are skipped. Without `jitter`, each particle sits at its
+/// sub-cell's centre (the density a block should have: `FlipWorld::relax`).
+pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seeded {
     let grid = &solids.grid;
     let per_axis = (scene.physics.particles_per_cell as f64).cbrt().round() as i64;
     let h = grid.cell_size;
@@ -24,6 +29,7 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
         velocities: Vec::new(),
     };
     let sub = [0, 1, 2].map(|a| grid.dims[a] as i64 * per_axis);
+    let amplitude = scene.physics.jitter;
     for (bi, block) in scene.fluid.iter().enumerate() {
         let b = &block.aabb;
         // Sub-lattice points (centres of sub-cells) whose centre lies in the box.
@@ -38,7 +44,13 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
                     if solids.solid[grid.index(cell[0], cell[1], cell[2])] != 0 {
                         continue;
                     }
-                    let p = [0, 1, 2].map(|a| grid.origin[a] + (c[a] as f64 + 0.5) * s);
+                    let r = if jitter {
+                        jitter_of([i as u64, j as u64, k as u64], bi as u64, amplitude)
+                    } else {
+                        [0.5; 3]
+                    };
+                    let p = [0, 1, 2].map(|a| grid.origin[a] + (c[a] as f64 + r[a]) * s);
+                    let p = [0, 1, 2].map(|a| p[a].clamp(b.min[a], b.max[a]));
                     if scene.fluid[..bi].iter().any(|o| o.aabb.contains(p)) {
                         continue;
                     }
@@ -52,4 +64,35 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField) -> Seeded {
         }
     }
     out
+}
+
+/// A point of the unit cube from a sub-cell index (splitmix64 of the index),
+/// within `amplitude` / 2 of the centre (at most 0.45: no particle starts on
+/// a sub-cell face).
+fn jitter_of(c: [u64; 3], block: u64, amplitude: f64) -> [f64; 3] {
+    let mut x = c[0].wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ c[1].wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ c[2].wrapping_mul(0x1656_67B1_9E37_79F9)
+        ^ block.wrapping_mul(0x27D4_EB2F_1656_67C5);
+    [0, 1, 2].map(|_| {
+        x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        0.5 + amplitude * ((z >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn jitter_stays_in_its_sub_cell_and_varies() {
+        let a = super::jitter_of([1, 2, 3], 0, 0.9);
+        let b = super::jitter_of([2, 2, 3], 0, 0.9);
+        assert!(a.iter().all(|x| (0.05..=0.95).contains(x)));
+        assert_ne!(a, b);
+        assert_eq!(a, super::jitter_of([1, 2, 3], 0, 0.9));
+        assert_eq!(super::jitter_of([1, 2, 3], 0, 0.0), [0.5; 3]);
+    }
 }

@@ -11,6 +11,9 @@ pub mod slot {
     pub const MAX_SPEED: u64 = 0;
     pub const MAX_RESIDUAL: u64 = 1;
     pub const MAX_RHS: u64 = 2;
+    /// Non-zero when a P2G fixed-point sum left the i32 range (1) or a
+    /// particle was faster than the fixed point takes (2).
+    pub const OVERFLOW: u64 = 3;
     pub const COUNT: u64 = 4;
 }
 
@@ -36,6 +39,14 @@ pub struct SimState {
     pub rhs: wgpu::Buffer,
     pub pressure: wgpu::Buffer,
     pub pressure_tmp: wgpu::Buffer,
+    /// Ghost-fluid extra diagonal of the pressure matrix (cells_ghost.wgsl).
+    pub ghost: wgpu::Buffer,
+    /// Density projection potential (its warm start between steps), and the
+    /// pressure's warm start kept aside while the solver works on psi.
+    pub psi: wgpu::Buffer,
+    pub pressure_keep: wgpu::Buffer,
+    /// Relative density the seeding is relaxed towards (`FlipWorld::relax`).
+    pub psi_target: wgpu::Buffer,
     pub reduce: wgpu::Buffer,
     pub particles: u32,
     pub faces_n: u32,
@@ -45,11 +56,11 @@ pub struct SimState {
 /// Bytes the state needs for `cells` cells, `faces` faces, `particles`
 /// particles; used to refuse a scene before allocating anything. Particles:
 /// position and velocity (vec4 each); faces: 7 arrays (velocities, P2G sums,
-/// validity); cells: 8 arrays here plus the MGPCG solver's 7 work vectors and
-/// its coarse levels (1/7 of the fine grid, times its 4 arrays), rounded up
-/// to 16 per cell.
+/// validity); cells: 12 arrays here plus the MGPCG solver's 7 work vectors and
+/// its coarse levels (1/7 of the fine grid, times its 5 arrays), rounded up
+/// to 20 per cell.
 pub fn estimate_bytes(cells: u64, faces: u64, particles: u64) -> u64 {
-    particles * 32 + faces * 4 * 7 + cells * 4 * 16 + 256
+    particles * 32 + faces * 4 * 7 + cells * 4 * 20 + 256
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -130,6 +141,10 @@ impl SimState {
             rhs: storage(device, "rhs", c * 4),
             pressure: storage(device, "pressure", c * 4),
             pressure_tmp: storage(device, "pressure_tmp", c * 4),
+            ghost: storage(device, "ghost", c * 4),
+            psi: storage(device, "psi", c * 4),
+            pressure_keep: storage(device, "pressure_keep", c * 4),
+            psi_target: storage(device, "density target", c * 4),
             reduce: storage(device, "reduce", slot::COUNT * 4),
             particles: n as u32,
             faces_n: f as u32,

@@ -1,11 +1,17 @@
 //! `FlipWorld::step(dt)` records the passes of one FLIP substep in the order
 //! of the seed's algorithm (section 5.1) and owns nothing but the state and
 //! the kernels. Everything stays on the GPU; a step reads back 16 bytes (the
-//! maximum speed, which sets the next substep) plus the solver's residuals.
+//! maximum speed, which sets the next substep, and the P2G overflow flag)
+//! plus the solvers' residuals.
+//!
+//! Two solves per step share one matrix (fluid cells, Neumann at solids,
+//! ghost-fluid free surface): the density projection (a potential psi whose
+//! gradient moves particles back to rest density, docs/method.md) and the
+//! pressure projection (zero divergence). Only positions carry the first.
 
 use super::kernels::*;
 use super::params::Params;
-use super::pressure::{PressureRhs, PressureSolver, SolveReport};
+use super::pressure::{DensityRhs, PressureRhs, PressureSolver, SolveReport};
 use super::seed::seed_particles;
 use super::state::{slot, SimState};
 use crate::cache::PointFrame;
@@ -20,11 +26,23 @@ use crate::scene::Scene;
 /// `cfl` = 2 cells per substep still reads extrapolated velocities).
 const EXTRAPOLATION_PAIRS: u32 = 2;
 
+/// Relative residual the density projection stops at: it is a correction
+/// of a fraction of a cell, re-solved every substep.
+const DENSITY_TOLERANCE: f64 = 1e-3;
+
+/// Density projections applied to the seeded particles before frame 1.
+const SEED_RELAXATION: u32 = 8;
+
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StepStats {
     pub dt: f64,
     pub max_speed: f64,
     pub pressure: SolveReport,
+    /// The density projection's solve (zero iterations when it is off).
+    pub density: SolveReport,
+    /// Non-zero when a P2G fixed-point sum overflowed (1) or a particle was
+    /// faster than the fixed point takes (2): the step's grid is wrong.
+    pub overflow: u32,
 }
 
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
@@ -61,6 +79,9 @@ pub struct FlipWorld<'a> {
     p2g: P2gScatter,
     normalize: P2gNormalize,
     classify: CellsClassify,
+    ghost: CellsGhost,
+    density_rhs: DensityRhs,
+    density_correction: f32,
     extrapolate: FacesExtrapolate,
     forces: ForcesApply,
     boundary: BoundaryEnforce,
@@ -69,6 +90,7 @@ pub struct FlipWorld<'a> {
     apply: PressureApply,
     g2p: G2pGather,
     advect: ParticlesAdvect,
+    psi_gradient: FacesPsiGradient,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -88,8 +110,108 @@ impl<'a> FlipWorld<'a> {
         scene: &Scene,
         solids: &SolidField,
     ) -> Result<FlipWorld<'a>, GpuError> {
-        let seeded = seed_particles(scene, solids);
-        Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)
+        let seeded = seed_particles(scene, solids, true);
+        let mut w =
+            Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)?;
+        if w.density_correction > 0.0 && !seeded.positions.is_empty() {
+            let lattice: Vec<[f32; 3]> = seed_particles(scene, solids, false)
+                .positions
+                .iter()
+                .map(|p| [p[0], p[1], p[2]])
+                .collect();
+            let ppc = w.params.rest_density as f64;
+            let target: Vec<f32> =
+                crate::metrics::density(&lattice, &solids.grid, Some(&solids.solid))
+                    .iter()
+                    .map(|&r| (r / ppc) as f32)
+                    .collect();
+            gpu.queue
+                .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
+            w.relax(SEED_RELAXATION)?;
+            // Relaxed particles stay inside the block they were seeded in:
+            // one pushed past a block's free surface would start as spray.
+            let (mut pos, _) = w.read_lanes()?;
+            for (p, p0) in pos.iter_mut().zip(&seeded.positions) {
+                let x0 = [p0[0] as f64, p0[1] as f64, p0[2] as f64];
+                if let Some(b) = scene.fluid.iter().find(|b| b.aabb.contains(x0)) {
+                    let pad = 1e-4 * solids.grid.cell_size;
+                    for a in 0..3 {
+                        let (lo, hi) = (b.aabb.min[a] + pad, b.aabb.max[a] - pad);
+                        p[a] = (p[a] as f64).clamp(lo, hi.max(lo)) as f32;
+                    }
+                }
+            }
+            gpu.queue
+                .write_buffer(&w.state.pos, 0, bytemuck::cast_slice(&pos));
+        }
+        Ok(w)
+    }
+
+    /// Density projections alone (no time passes, velocities untouched):
+    /// brings jittered seeding to rest density before the first frame, so
+    /// the liquid does not spend its first substeps rearranging.
+    fn relax(&mut self, iterations: u32) -> Result<(), GpuError> {
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
+        let cell_bytes = s.cells_n as u64 * 4;
+        let mut params = self.params;
+        params.dt = 0.0;
+        params.density_correction = 1.0;
+        params.relax_to_target = 1.0;
+        queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&params));
+        for _ in 0..iterations {
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("relax: density"),
+            });
+            for b in [
+                &s.mom,
+                &s.wsum,
+                &s.density,
+                &s.count,
+                &s.reduce,
+                &s.pressure,
+            ] {
+                enc.clear_buffer(b, 0, None);
+            }
+            {
+                let mut pass = begin(&mut enc, &mut None, "relax");
+                self.p2g.record(&mut pass, s);
+                self.normalize.record(&mut pass, s);
+                self.classify.record(&mut pass, s);
+                self.ghost.record(&mut pass, s);
+                self.density_rhs.record(&mut pass, s);
+            }
+            queue.submit([enc.finish()]);
+            self.pressure.solve(
+                dev,
+                queue,
+                s,
+                self.tolerance.max(DENSITY_TOLERANCE),
+                self.max_iterations,
+            )?;
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("relax: move"),
+            });
+            enc.copy_buffer_to_buffer(&s.pressure, 0, &s.psi, 0, cell_bytes);
+            // dt = 0: advection moves particles by grad psi only.
+            for b in [&s.faces, &s.faces_old] {
+                enc.clear_buffer(b, 0, None);
+            }
+            {
+                let mut pass = begin(&mut enc, &mut None, "relax");
+                self.psi_gradient.record(&mut pass, s);
+                self.advect.record(&mut pass, s);
+            }
+            queue.submit([enc.finish()]);
+        }
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("relax: done"),
+        });
+        for b in [&s.pressure, &s.psi] {
+            enc.clear_buffer(b, 0, None);
+        }
+        queue.submit([enc.finish()]);
+        queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
     }
 
     /// Starts from given particles (xyz in the first three lanes).
@@ -120,6 +242,9 @@ impl<'a> FlipWorld<'a> {
             p2g: P2gScatter::new(d, &state),
             normalize: P2gNormalize::new(d, &state),
             classify: CellsClassify::new(d, &state),
+            ghost: CellsGhost::new(d, &state),
+            density_rhs: DensityRhs::new(d, &state),
+            density_correction: params.density_correction,
             extrapolate: FacesExtrapolate::new(d, &state),
             forces: ForcesApply::new(d, &state),
             boundary: BoundaryEnforce::new(d, &state),
@@ -128,6 +253,7 @@ impl<'a> FlipWorld<'a> {
             apply: PressureApply::new(d, &state),
             g2p: G2pGather::new(d, &state),
             advect: ParticlesAdvect::new(d, &state),
+            psi_gradient: FacesPsiGradient::new(d, &state),
             params,
             state,
             staging,
@@ -162,7 +288,8 @@ impl<'a> FlipWorld<'a> {
         self.params.dt = dt as f32;
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
 
-        // 1-3b: transfer, classify, forces, boundary conditions, divergence.
+        // 1-3a: transfer, classify, walls, extrapolation, forces; the
+        // density error for the position projection.
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("step: transfer"),
         });
@@ -181,21 +308,37 @@ impl<'a> FlipWorld<'a> {
             }
         }
         {
-            let mut pass = begin(&mut enc, &mut prof, "p2g_normalize+classify");
+            let mut pass = begin(&mut enc, &mut prof, "p2g_normalize+classify+ghost+boundary");
             self.normalize.record(&mut pass, s);
             self.classify.record(&mut pass, s);
+            self.ghost.record(&mut pass, s);
+            self.boundary.record(&mut pass, s);
         }
         {
             let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
             self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
         }
+        // The advection's start-of-step field: P2G velocities with the wall
+        // condition enforced and the faces inside solids extrapolated, so a
+        // particle's FLIP delta near a wall holds no hidden friction.
         let face_bytes = s.faces_n as u64 * 4;
+        let cell_bytes = s.cells_n as u64 * 4;
         enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
+        let project_density = self.density_correction > 0.0;
         {
-            let mut pass = begin(&mut enc, &mut prof, "forces+boundary+rhs");
+            let mut pass = begin(&mut enc, &mut prof, "forces+boundary+density_rhs");
             self.forces.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
-            self.rhs.record(&mut pass, s);
+            if project_density {
+                self.density_rhs.record(&mut pass, s);
+            }
+        }
+        if project_density {
+            // The solver works on `pressure`: keep the pressure's warm start
+            // aside; psi starts from zero every step (no hidden state, so a
+            // resumed bake continues bit for bit).
+            enc.copy_buffer_to_buffer(&s.pressure, 0, &s.pressure_keep, 0, cell_bytes);
+            enc.clear_buffer(&s.pressure, 0, None);
         }
         if let Some(p) = &prof {
             p.resolve(&mut enc);
@@ -205,7 +348,42 @@ impl<'a> FlipWorld<'a> {
             p.collect(dev);
         }
 
-        // 3c: pressure.
+        // 3b: density projection solve.
+        let mut density = SolveReport::default();
+        if project_density {
+            let t0 = std::time::Instant::now();
+            density = self.pressure.solve(
+                dev,
+                queue,
+                s,
+                self.tolerance.max(DENSITY_TOLERANCE),
+                self.max_iterations,
+            )?;
+            if let Some(p) = prof.as_mut() {
+                p.add_wall("density solve (wall)", t0.elapsed().as_secs_f64());
+            }
+        }
+
+        // 3c: divergence and pressure.
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("step: pressure rhs"),
+        });
+        if project_density {
+            enc.copy_buffer_to_buffer(&s.pressure, 0, &s.psi, 0, cell_bytes);
+            enc.copy_buffer_to_buffer(&s.pressure_keep, 0, &s.pressure, 0, cell_bytes);
+        }
+        enc.clear_buffer(&s.reduce, slot::MAX_RHS * 4, Some(4));
+        {
+            let mut pass = begin(&mut enc, &mut prof, "pressure_rhs");
+            self.rhs.record(&mut pass, s);
+        }
+        if let Some(p) = &prof {
+            p.resolve(&mut enc);
+        }
+        queue.submit([enc.finish()]);
+        if let Some(p) = prof.as_mut() {
+            p.collect(dev);
+        }
         let t0 = std::time::Instant::now();
         let report = self
             .pressure
@@ -233,6 +411,7 @@ impl<'a> FlipWorld<'a> {
         }
         {
             let mut pass = begin(&mut enc, &mut prof, "particles_advect");
+            self.psi_gradient.record(&mut pass, s);
             self.advect.record(&mut pass, s);
         }
         if let Some(p) = &prof {
@@ -262,18 +441,18 @@ impl<'a> FlipWorld<'a> {
             });
         }
         let k = slot::MAX_SPEED as usize * 4;
-        let max_speed = f32::from_bits(u32::from_le_bytes([
-            bytes[k],
-            bytes[k + 1],
-            bytes[k + 2],
-            bytes[k + 3],
-        ])) as f64;
+        let word =
+            |k: usize| u32::from_le_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]]);
+        let max_speed = f32::from_bits(word(k)) as f64;
+        let overflow = word(slot::OVERFLOW as usize * 4);
         self.time += dt;
         self.max_speed = max_speed;
         Ok(StepStats {
             dt,
             max_speed,
             pressure: report,
+            density,
+            overflow,
         })
     }
 

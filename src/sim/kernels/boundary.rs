@@ -1,4 +1,5 @@
-//! Zero normal velocity at solid faces (shaders/boundary_enforce.wgsl).
+//! Zero normal velocity at solid faces, faces inside solids left to the
+//! extrapolation (shaders/boundary_enforce.wgsl).
 
 use crate::gpu::kernel::{Kernel, RO, RW};
 use crate::sim::state::SimState;
@@ -10,8 +11,8 @@ pub struct BoundaryEnforce {
 
 impl BoundaryEnforce {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
-        let kernel = Kernel::new(device, "boundary_enforce", &[RW, RO]);
-        let group = kernel.bind(device, &s.params, &[&s.faces, &s.cell_type]);
+        let kernel = Kernel::new(device, "boundary_enforce", &[RW, RO, RW]);
+        let group = kernel.bind(device, &s.params, &[&s.faces, &s.cell_type, &s.valid]);
         BoundaryEnforce { kernel, group }
     }
 

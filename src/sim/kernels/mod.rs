@@ -11,9 +11,9 @@ mod g2p;
 mod p2g;
 mod pressure_apply;
 
-pub use advect::ParticlesAdvect;
+pub use advect::{FacesPsiGradient, ParticlesAdvect};
 pub use boundary::BoundaryEnforce;
-pub use classify::CellsClassify;
+pub use classify::{CellsClassify, CellsGhost};
 pub use extrapolate::FacesExtrapolate;
 pub use flood::FloodColumns;
 pub use forces::ForcesApply;

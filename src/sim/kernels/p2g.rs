@@ -11,11 +11,13 @@ pub struct P2gScatter {
 
 impl P2gScatter {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
-        let kernel = Kernel::new(device, "p2g_scatter", &[RO, RO, RW, RW, RW, RW]);
+        let kernel = Kernel::new(device, "p2g_scatter", &[RO, RO, RW, RW, RW, RW, RO, RW]);
         let group = kernel.bind(
             device,
             &s.params,
-            &[&s.pos, &s.vel, &s.mom, &s.wsum, &s.density, &s.count],
+            &[
+                &s.pos, &s.vel, &s.mom, &s.wsum, &s.density, &s.count, &s.solid, &s.reduce,
+            ],
         );
         P2gScatter { kernel, group }
     }

@@ -10,11 +10,11 @@ pub struct PressureApply {
 
 impl PressureApply {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
-        let kernel = Kernel::new(device, "pressure_apply", &[RW, RW, RO, RO]);
+        let kernel = Kernel::new(device, "pressure_apply", &[RW, RW, RO, RO, RO]);
         let group = kernel.bind(
             device,
             &s.params,
-            &[&s.faces, &s.valid, &s.cell_type, &s.pressure],
+            &[&s.faces, &s.valid, &s.cell_type, &s.pressure, &s.density],
         );
         PressureApply { kernel, group }
     }

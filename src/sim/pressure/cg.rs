@@ -72,22 +72,30 @@ impl CgSolver {
             (r.clone(), Preconditioner::Identity)
         };
         let reduce = Reduce::new(device, n);
-        let start = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW]);
-        let laplacian = Kernel::new(device, "pressure_cg_laplacian", &[RO, RO, RW]);
+        let start = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO]);
+        let laplacian = Kernel::new(device, "pressure_cg_laplacian", &[RO, RO, RW, RO]);
         let update = Kernel::new(device, "pressure_cg_update", &[RO, RO, RO, RO, RW, RW]);
         let direction = Kernel::new(device, "pressure_cg_direction", &[RO, RO, RW]);
-        let check = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW]);
+        let check = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO]);
         let sp = &s.params;
         CgSolver {
-            start_group: start.bind(device, sp, &[&s.cell_type, &s.rhs, &s.pressure, &r]),
-            laplacian_group: laplacian.bind(device, sp, &[&s.cell_type, &p, &ap]),
+            start_group: start.bind(
+                device,
+                sp,
+                &[&s.cell_type, &s.rhs, &s.pressure, &r, &s.ghost],
+            ),
+            laplacian_group: laplacian.bind(device, sp, &[&s.cell_type, &p, &ap, &s.ghost]),
             update_group: update.bind(
                 device,
                 sp,
                 &[&reduce.scalars, &s.cell_type, &p, &ap, &s.pressure, &r],
             ),
             direction_group: direction.bind(device, sp, &[&reduce.scalars, &z, &p]),
-            check_group: check.bind(device, sp, &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce]),
+            check_group: check.bind(
+                device,
+                sp,
+                &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce, &s.ghost],
+            ),
             rz: reduce.dot(device, sp, &r, &z, Feeds::Beta),
             pap: reduce.dot(device, sp, &p, &ap, Feeds::Alpha),
             staging: device.create_buffer(&wgpu::BufferDescriptor {

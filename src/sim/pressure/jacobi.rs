@@ -21,22 +21,22 @@ pub struct JacobiSolver {
 
 impl JacobiSolver {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
-        let sweep = Kernel::new(device, "pressure_jacobi", &[RO, RO, RO, RW]);
+        let sweep = Kernel::new(device, "pressure_jacobi", &[RO, RO, RO, RW, RO]);
         let forth = sweep.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure, &s.pressure_tmp],
+            &[&s.cell_type, &s.rhs, &s.pressure, &s.pressure_tmp, &s.ghost],
         );
         let back = sweep.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure_tmp, &s.pressure],
+            &[&s.cell_type, &s.rhs, &s.pressure_tmp, &s.pressure, &s.ghost],
         );
-        let residual = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW]);
+        let residual = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO]);
         let residual_group = residual.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce],
+            &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce, &s.ghost],
         );
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("jacobi residual readback"),

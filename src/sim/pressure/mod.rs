@@ -14,7 +14,7 @@ mod rhs;
 pub use cg::CgSolver;
 pub use jacobi::JacobiSolver;
 pub use multigrid::level_dims;
-pub use rhs::PressureRhs;
+pub use rhs::{DensityRhs, PressureRhs};
 
 use super::params::Params;
 use super::state::SimState;

@@ -64,6 +64,9 @@ struct LevelBuffers {
     cell_type: wgpu::Buffer,
     b: wgpu::Buffer,
     x: wgpu::Buffer,
+    /// Ghost-fluid extra diagonal: the state's on the finest level, zeros
+    /// (never written) on coarser ones, whose operator is the plain one.
+    ghost: wgpu::Buffer,
 }
 
 pub struct Multigrid {
@@ -107,8 +110,8 @@ impl Multigrid {
     ) -> Multigrid {
         let coarsen = Kernel::new(device, "mg_coarsen", &[Binding::Uniform, RO, RW]);
         let weights = Kernel::new(device, "mg_weights", &[Binding::Uniform, RO, RO, RW]);
-        let smooth = Kernel::new(device, "mg_smooth", &[Binding::Uniform, RO, RO, RW]);
-        let residual = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW]);
+        let smooth = Kernel::new(device, "mg_smooth", &[Binding::Uniform, RO, RO, RW, RO]);
+        let residual = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO]);
         let restrict = Kernel::new(device, "mg_restrict", &[Binding::Uniform, RO, RO, RO, RW]);
         let prolong = Kernel::new(
             device,
@@ -139,6 +142,7 @@ impl Multigrid {
                     cell_type: s.cell_type.clone(),
                     b: b.clone(),
                     x: x.clone(),
+                    ghost: s.ghost.clone(),
                 });
             } else {
                 owned.push(LevelBuffers {
@@ -146,6 +150,7 @@ impl Multigrid {
                     cell_type: cell_buffer(device, "mg cell_type", cells),
                     b: cell_buffer(device, "mg b", cells),
                     x: cell_buffer(device, "mg x", cells),
+                    ghost: cell_buffer(device, "mg ghost (zero)", cells),
                 });
             }
         }
@@ -154,7 +159,11 @@ impl Multigrid {
             let cells = d[0] * d[1] * d[2];
             let me = &owned[l];
             let sweep_group = |u: &wgpu::Buffer| {
-                smooth.bind(device, &me.params, &[u, &me.cell_type, &me.b, &me.x])
+                smooth.bind(
+                    device,
+                    &me.params,
+                    &[u, &me.cell_type, &me.b, &me.x, &me.ghost],
+                )
             };
             let down = owned.get(l + 1).map(|co| {
                 let res = cell_buffer(device, "mg residual", cells);
@@ -175,7 +184,7 @@ impl Multigrid {
                     residual: residual.bind(
                         device,
                         &me.params,
-                        &[&me.cell_type, &me.b, &me.x, &res],
+                        &[&me.cell_type, &me.b, &me.x, &res, &me.ghost],
                     ),
                     restrict: restrict.bind(
                         device,

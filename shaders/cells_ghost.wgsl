@@ -1,0 +1,31 @@
+// Ghost-fluid weights of the free surface, per fluid cell: the pressure
+// matrix row gets 1/theta per air neighbour instead of 1 (q = 0 on the
+// surface, theta of a cell away; common.wgsl), stored as the extra
+// diagonal sum over air neighbours of (1/theta - 1). Every stencil of the
+// solve (Jacobi, CG, the multigrid's finest level, residuals) adds it, so
+// the matrix stays symmetric positive definite.
+
+@group(0) @binding(1) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(2) var<storage, read> density: array<i32>;
+@group(0) @binding(3) var<storage, read_write> ghost: array<f32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_id(wg, nwg, lid);
+    if (i >= cell_count()) { return; }
+    if (cell_type[i] != FLUID) {
+        ghost[i] = 0.0;
+        return;
+    }
+    let c = cell_decode(i);
+    var extra = 0.0;
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        let jn = neighbour_cell(c, k);
+        if (jn < 0) { continue; }
+        let j = u32(jn);
+        if (!is_air(cell_type[j])) { continue; }
+        extra = extra + 1.0 / surface_theta_at(c, cell_decode(j), k / 2u) - 1.0;
+    }
+    ghost[i] = extra;
+}

@@ -1,0 +1,38 @@
+// The density projection's displacement on the MAC faces, grad psi
+// (density_rhs.wgsl), computed once per face so advection interpolates it
+// like a velocity: zero through solids and between air cells, and across
+// the free surface the ghost-fluid rule psi = 0 theta of a cell away (as
+// pressure_apply.wgsl does for q; SPRAY cells count as air).
+
+@group(0) @binding(1) var<storage, read> psi: array<f32>;
+@group(0) @binding(2) var<storage, read> cell_type: array<u32>;
+@group(0) @binding(3) var<storage, read> density: array<i32>;
+@group(0) @binding(4) var<storage, read_write> shift: array<f32>;
+
+fn type_at(c: vec3<i32>) -> u32 {
+    if (!cell_inside(c)) { return SOLID; }
+    return cell_type[cell_index(c)];
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let f = thread_id(wg, nwg, lid);
+    if (f >= face_count()) { return; }
+    let axis = face_axis(f);
+    let c1 = face_decode(axis, f);
+    let c0 = c1 - unit(axis);
+    let t0 = type_at(c0);
+    let t1 = type_at(c1);
+    var g = 0.0;
+    if (t0 == SOLID || t1 == SOLID) {
+        g = 0.0;
+    } else if (t0 == FLUID && t1 == FLUID) {
+        g = (psi[cell_index(c1)] - psi[cell_index(c0)]) * P.inv_h;
+    } else if (t0 == FLUID) {
+        g = -psi[cell_index(c0)] * P.inv_h / surface_theta_at(c0, c1, axis);
+    } else if (t1 == FLUID) {
+        g = psi[cell_index(c1)] * P.inv_h / surface_theta_at(c1, c0, axis);
+    }
+    shift[f] = g;
+}

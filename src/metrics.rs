@@ -1,0 +1,226 @@
+//! What a frame's particles measure physically: liquid volume and energy.
+//! One definition, used by the bake (manifest), `flip inspect` and tests.
+//! Depends only on the grid: it is below every stage that reports figures.
+
+use crate::grid::Grid;
+
+/// Liquid volume inside the level set the solver's free surface uses
+/// (phi = 1/2 - rho/rho0, shaders/common.wgsl), m^3.
+///
+/// rho is the particles' trilinear density at cell centres, mirrored back
+/// at the domain walls and at solid cells (as the GPU splat does), and
+/// rho0 the seeding density. A cell counts the share of it a flat surface
+/// giving that density would fill: with the surface at u cells above the
+/// centre, a trilinear splat reads r = C(u) ((1+u)^2/2 below the centre,
+/// 1 - (1-u)^2/2 above), so the cell counts clamp(C^-1(r) + 1/2, 0, 1).
+/// Exact for a flat free surface at any height, 1 inside, 0 in air.
+///
+/// Why not sum min(1, rho/rho0) (the measure before): mass is conserved,
+/// so that sum stays at N/rho0 h^3 when the liquid expands; it only saw
+/// compression. Here a compressed liquid (rho/rho0 = 1.2 over 0.83x the
+/// cells) reads -17%, an expanded one +8.5% at 0.8, and a puffed-up
+/// splash below half density reads as lost: the figure moves whenever the
+/// liquid is not at rest density, whichever way (docs/method.md).
+pub fn level_set_volume(
+    positions: &[[f32; 3]],
+    grid: &Grid,
+    ppc: u32,
+    solid: Option<&[u8]>,
+) -> f64 {
+    let rho = density(positions, grid, solid);
+    let inv = 1.0 / ppc.max(1) as f64;
+    let full: f64 = rho.iter().map(|&r| fill_fraction(r * inv)).sum();
+    full * grid.cell_size.powi(3)
+}
+
+/// Share of a cell below a flat surface whose trilinear density at the
+/// cell centre reads `r` (relative to rest).
+pub fn fill_fraction(r: f64) -> f64 {
+    let r = r.clamp(0.0, 1.0);
+    let u = if r <= 0.5 {
+        (2.0 * r).sqrt() - 1.0
+    } else {
+        1.0 - (2.0 * (1.0 - r)).sqrt()
+    };
+    (u + 0.5).clamp(0.0, 1.0)
+}
+
+/// Trilinear particle count at cell centres, weight behind a wall or in a
+/// solid cell mirrored back along the axis that put it there (p2g_scatter.wgsl).
+pub fn density(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec<f64> {
+    let mut rho = vec![0f64; grid.cell_count()];
+    let d = grid.dims.map(|n| n as i64);
+    let blocked = |c: [i64; 3]| {
+        (0..3).any(|a| c[a] < 0 || c[a] >= d[a])
+            || solid.is_some_and(|s| s[grid.index(c[0] as u32, c[1] as u32, c[2] as u32)] != 0)
+    };
+    for p in positions {
+        if !p.iter().all(|x| x.is_finite()) {
+            continue;
+        }
+        let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
+        let b = g.map(|x| x.floor() as i64);
+        let home = [0, 1, 2].map(|a| (((g[a] + 0.5).floor()) as i64).clamp(0, d[a] - 1));
+        for k in 0..8i64 {
+            let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
+            let mut w = 1.0;
+            for a in 0..3 {
+                let f = g[a] - b[a] as f64;
+                w *= if o[a] == 1 { f } else { 1.0 - f };
+            }
+            let mut c = [b[0] + o[0], b[1] + o[1], b[2] + o[2]];
+            if blocked(c) {
+                let mut m = home;
+                for a in 0..3 {
+                    let mut t = c;
+                    t[a] = b[a] + 1 - o[a];
+                    if !blocked(t) {
+                        m = t;
+                        break;
+                    }
+                }
+                c = m;
+            }
+            rho[grid.index(c[0] as u32, c[1] as u32, c[2] as u32)] += w;
+        }
+    }
+    rho
+}
+
+/// Mechanical energy of a frame, joules.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energy {
+    /// 1/2 m sum |v|^2.
+    pub kinetic: f64,
+    /// -m sum g . x (world coordinates: the datum is the world origin).
+    pub potential: f64,
+}
+
+/// Mass each particle carries: it was seeded as h^3 / ppc of liquid.
+pub fn particle_mass(cell_size: f64, ppc: u32, density: f64) -> f64 {
+    density * cell_size.powi(3) / ppc.max(1) as f64
+}
+
+/// Kinetic and potential energy of particles of mass `mass` under `gravity`.
+pub fn energy(
+    positions: &[[f32; 3]],
+    velocities: &[[f32; 3]],
+    mass: f64,
+    gravity: [f64; 3],
+) -> Energy {
+    let (mut v2, mut gx) = (0f64, 0f64);
+    for (p, v) in positions.iter().zip(velocities) {
+        if !p.iter().chain(v.iter()).all(|x| x.is_finite()) {
+            continue;
+        }
+        v2 += v.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>();
+        gx += (0..3).map(|a| gravity[a] * p[a] as f64).sum::<f64>();
+    }
+    Energy {
+        kinetic: 0.5 * mass * v2,
+        potential: -mass * gx,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block(grid: &Grid, lo: [f64; 3], hi: [f64; 3], spacing: f64) -> Vec<[f32; 3]> {
+        let n = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / spacing).round() as usize);
+        let mut out = Vec::new();
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let c = [i, j, k];
+                    out.push(
+                        [0, 1, 2].map(|a| {
+                            (grid.origin[a] + lo[a] + (c[a] as f64 + 0.5) * spacing) as f32
+                        }),
+                    );
+                }
+            }
+        }
+        out
+    }
+
+    fn grid() -> Grid {
+        Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [20, 10, 10],
+        }
+    }
+
+    #[test]
+    fn fill_fraction_inverts_the_flat_surface_splat() {
+        for i in 0..=40 {
+            let u = -1.0 + i as f64 * 0.05;
+            let r = if u <= 0.0 {
+                (1.0 + u).powi(2) / 2.0
+            } else {
+                1.0 - (1.0 - u).powi(2) / 2.0
+            };
+            let want = (u + 0.5).clamp(0.0, 1.0);
+            assert!((fill_fraction(r) - want).abs() < 1e-12, "u {u}");
+        }
+    }
+
+    #[test]
+    fn rest_block_reads_its_volume() {
+        let g = grid();
+        let p = block(&g, [0.0; 3], [1.0, 1.0, 0.5], 0.05);
+        let v = level_set_volume(&p, &g, 8, None);
+        assert!((v - 0.5).abs() < 0.01 * 0.5, "{v}");
+    }
+
+    #[test]
+    fn expansion_and_compression_both_move_the_figure() {
+        let g = grid();
+        // Same particles spread over 1.25x the volume, or packed into 0.8x.
+        let s = 0.05f64;
+        let wide = block(&g, [0.0; 3], [1.0, 1.0, 0.5 * 1.25], s * 1.25f64.cbrt());
+        let tight = block(&g, [0.0; 3], [1.0, 1.0, 0.4], s * 0.8f64.cbrt());
+        let v_rest = level_set_volume(&block(&g, [0.0; 3], [1.0, 1.0, 0.5], s), &g, 8, None);
+        let v_wide = level_set_volume(&wide, &g, 8, None);
+        let v_tight = level_set_volume(&tight, &g, 8, None);
+        assert!(
+            v_wide > 1.05 * v_rest,
+            "expansion read {v_wide} vs {v_rest}"
+        );
+        assert!(
+            v_tight < 0.9 * v_rest,
+            "compression read {v_tight} vs {v_rest}"
+        );
+    }
+
+    #[test]
+    fn obstacles_mirror_like_walls() {
+        // The same block on the domain floor and on a one-cell solid slab
+        // (the domain one cell deeper) reads the same volume.
+        let g = grid();
+        let floor = block(&g, [0.0; 3], [1.0, 1.0, 0.5], 0.05);
+        let raised: Vec<[f32; 3]> = floor.iter().map(|p| [p[0], p[1], p[2] + 0.1]).collect();
+        let mut solid = vec![0u8; g.cell_count()];
+        for j in 0..10 {
+            for i in 0..20 {
+                solid[g.index(i, j, 0)] = 1;
+            }
+        }
+        let a = level_set_volume(&floor, &g, 8, None);
+        let b = level_set_volume(&raised, &g, 8, Some(&solid));
+        assert!((a - b).abs() < 1e-6 * a, "{a} vs {b}");
+    }
+
+    #[test]
+    fn energy_of_a_falling_particle() {
+        let e = energy(
+            &[[0.0, 0.0, 2.0]],
+            &[[3.0, 0.0, -4.0]],
+            2.0,
+            [0.0, 0.0, -9.81],
+        );
+        assert!((e.kinetic - 25.0).abs() < 1e-12);
+        assert!((e.potential - 2.0 * 9.81 * 2.0).abs() < 1e-9);
+    }
+}

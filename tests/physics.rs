@@ -1,0 +1,253 @@
+//! The solver judged against physics (issue: water that obeys physics), on
+//! the real GPU path (lavapipe here): energy may only fall in a closed tank,
+//! volume may neither shrink nor swell, free slip is free slip on obstacles,
+//! no particle jumps a thin wall, fixed-point overflow is named, and the
+//! surge front of a laboratory dam break (Martin & Moyce 1952).
+
+use flip::bake::{self, BakeOptions, Prepared};
+use flip::cache::{Cache, PointFrame};
+use flip::collision;
+use flip::gpu::GpuContext;
+use flip::scene::Scene;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+const G: f64 = 9.81;
+
+fn gpu() -> GpuContext {
+    GpuContext::new().expect("a GPU adapter (lavapipe: apt-get install mesa-vulkan-drivers)")
+}
+
+fn prepared(json: &str) -> Prepared {
+    let scene = Scene::parse(json, Path::new("test.json")).unwrap();
+    scene.validate(Path::new("test.json")).unwrap();
+    let solids = collision::build(&scene, Path::new(".")).unwrap();
+    Prepared {
+        scene,
+        scene_dir: ".".into(),
+        solids,
+    }
+}
+
+fn try_bake(gpu: &GpuContext, json: &str, dir: &Path) -> flip::Result<Cache> {
+    let opts = BakeOptions {
+        out: dir.to_owned(),
+        force: true,
+        ..Default::default()
+    };
+    bake::bake(gpu, &prepared(json), &opts, &AtomicBool::new(false), |_| {})?;
+    Ok(Cache::open(dir).unwrap())
+}
+
+fn bake_to(gpu: &GpuContext, json: &str, dir: &Path) -> Cache {
+    try_bake(gpu, json, dir).unwrap()
+}
+
+/// Front of a surge: the x below which all but `stray` particles lie (a few
+/// droplets thrown ahead are not the front).
+fn front(f: &PointFrame, stray: usize) -> f64 {
+    let mut x: Vec<f64> = f.positions.iter().map(|p| p[0] as f64).collect();
+    x.sort_by(|a, b| b.total_cmp(a));
+    x[stray.min(x.len() - 1)]
+}
+
+#[test]
+fn dam_break_never_gains_energy_and_keeps_its_volume() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    // The 2 x 1 x 1 m dam break as a 2 x 0.25 x 1 m slab, cell 1/16 m, 2 s.
+    let cache = bake_to(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [2,0.25,1], "cell_size": 0.0625 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.25,0.5] } } ],
+             "output": { "fps": 30, "frames": 61 } }"#,
+        dir.path(),
+    );
+    let m = &cache.manifest;
+    let f0 = &m.frames[0];
+    let e0 = f0.kinetic_energy + f0.potential_energy;
+    // 1000 kg/m^3 * 0.0625 m^3 of water: PE = m g z_centroid.
+    let mass = 1000.0 * 0.5 * 0.25 * 0.5;
+    assert!((f0.potential_energy - mass * G * 0.25).abs() < 0.01 * f0.potential_energy);
+    // What a collapse can release: E(0) minus the PE of the water lying flat.
+    let releasable = e0 - mass * G * 0.5 * (0.5 * 0.5 / 2.0);
+    let v0 = f0.fluid_volume;
+    let (mut max_gain, mut ke_peak, mut vmin, mut vmax) = (f64::MIN, 0f64, f64::MAX, f64::MIN);
+    for f in &m.frames {
+        max_gain = max_gain.max(f.kinetic_energy + f.potential_energy - e0);
+        ke_peak = ke_peak.max(f.kinetic_energy);
+        vmin = vmin.min(f.fluid_volume / v0 - 1.0);
+        vmax = vmax.max(f.fluid_volume / v0 - 1.0);
+    }
+    println!(
+        "dam break 1/16 m: max E(t)-E(0) = {:+.2}% of {releasable:.1} J, KE peak {ke_peak:.1} J, volume {:+.2}% .. {:+.2}%",
+        100.0 * max_gain / releasable,
+        100.0 * vmin,
+        100.0 * vmax
+    );
+    assert!(
+        max_gain <= 0.01 * releasable,
+        "the solver added {max_gain:.2} J ({:.1}% of the releasable {releasable:.1} J)",
+        100.0 * max_gain / releasable
+    );
+    assert!(
+        ke_peak > 0.3 * releasable,
+        "the column never collapsed (KE peak {ke_peak} J)"
+    );
+    // 1/16 m is coarse (the final layer is two cells deep): +-4% here, +-1%
+    // is the target at 1/32 and 1/64 m (benchmarks, docs/method.md).
+    assert!(
+        vmin > -0.04 && vmax < 0.04,
+        "volume {vmin:+.3} .. {vmax:+.3}"
+    );
+}
+
+#[test]
+fn front_on_an_obstacle_floor_keeps_pace_with_the_domain_floor() {
+    let gpu = gpu();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let h = 0.03125;
+    let on_domain = bake_to(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.375], "cell_size": 0.03125 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
+             "output": { "fps": 30, "frames": 10 } }"#,
+        a.path(),
+    );
+    // Same tank 0.125 m deeper, with a box obstacle filling that slab.
+    let on_box = bake_to(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,-0.125], "max": [1,0.125,0.375], "cell_size": 0.03125 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
+             "obstacles": [ { "box": { "min": [-1,-1,-1], "max": [2,1,0] } } ],
+             "output": { "fps": 30, "frames": 10 } }"#,
+        b.path(),
+    );
+    for frame in [4, 7, 10] {
+        let fa = front(&on_domain.points(frame).unwrap(), 2);
+        let fb = front(&on_box.points(frame).unwrap(), 2);
+        println!("frame {frame}: front {fa:.4} m on the domain floor, {fb:.4} m on the box");
+        assert!(
+            (fa - fb).abs() <= h,
+            "frame {frame}: front {fb} m on the obstacle vs {fa} m on the domain floor"
+        );
+    }
+}
+
+#[test]
+fn a_fast_jet_never_crosses_a_one_cell_wall() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let h = 0.03125;
+    // A 20 m/s jet at a wall one cell thick, cfl 2 so a substep spans 2 cells.
+    let cache = bake_to(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.5], "cell_size": 0.03125 },
+             "fluid": [ { "box": { "min": [0.0625,0,0.125], "max": [0.25,0.125,0.25] },
+                          "velocity": [20, 0, 0] } ],
+             "obstacles": [ { "box": { "min": [0.5,0,0], "max": [0.53125,0.125,0.5] } } ],
+             "physics": { "cfl": 2.0 },
+             "output": { "fps": 60, "frames": 8 } }"#,
+        dir.path(),
+    );
+    let mut reached = false;
+    for e in &cache.manifest.frames {
+        for p in &cache.points(e.frame).unwrap().positions {
+            assert!(
+                p[0] < 0.5,
+                "frame {}: particle {p:?} beyond the wall",
+                e.frame
+            );
+            reached |= p[0] > 0.5 - 2.0 * h;
+        }
+    }
+    assert!(reached, "the jet never reached the wall");
+}
+
+#[test]
+fn a_particle_faster_than_the_fixed_point_takes_is_an_error_that_says_so() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let err = try_bake(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.0625 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.125,0.25,0.125] }, "velocity": [1500, 0, 0] } ],
+             "physics": { "max_substeps": 100000 },
+             "output": { "fps": 30, "frames": 3 } }"#,
+        dir.path(),
+    )
+    .map(|_| ())
+    .expect_err("a 1500 m/s block must not bake silently");
+    let msg = err.to_string();
+    assert!(msg.contains("1000 m/s"), "{msg}");
+    // The frame before the failure is on disk and valid.
+    let cache = Cache::open(dir.path()).unwrap();
+    assert_eq!(cache.manifest.frames.len(), 1);
+}
+
+/// Surge front of Martin & Moyce's (1952) two-dimensional collapse, n^2 = 2
+/// (height twice the width a), against their measurements
+/// (tests/data/martin_moyce_1952.csv, T = t sqrt(2g/a), Z = x/a).
+#[test]
+fn surge_front_follows_martin_and_moyce() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let a = 0.25;
+    let fps = 60.0;
+    let cache = bake_to(
+        &gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [2.25,0.125,0.625], "cell_size": 0.03125 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.5] } } ],
+             "output": { "fps": 60, "frames": 37 } }"#,
+        dir.path(),
+    );
+    let data = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/martin_moyce_1952.csv"),
+    )
+    .unwrap();
+    let scale = (2.0 * G / a).sqrt();
+    let (mut worst, mut sum, mut n) = (0f64, 0f64, 0);
+    for line in data
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('T'))
+    {
+        let mut it = line.split(',').map(|s| s.trim().parse::<f64>().unwrap());
+        let (tt, z) = (it.next().unwrap(), it.next().unwrap());
+        let t = tt / scale;
+        if z * a > 2.0 {
+            continue;
+        }
+        // The front at the measurement's time, linear between two frames.
+        let k = (t * fps).floor() as u32 + 1;
+        let (Some(e0), Some(e1)) = (cache.manifest.frame(k), cache.manifest.frame(k + 1)) else {
+            continue;
+        };
+        let x0 = front(&cache.points(k).unwrap(), 4);
+        let x1 = front(&cache.points(k + 1).unwrap(), 4);
+        let s = (t - e0.time) / (e1.time - e0.time);
+        let sim = (x0 + s * (x1 - x0)) / a;
+        let err = (sim - z) / z;
+        println!(
+            "T {tt:.3} (t {t:.3} s): Z measured {z:.3}, simulated {sim:.3} ({:+.1}%)",
+            100.0 * err
+        );
+        worst = worst.max(err.abs());
+        sum += err.abs();
+        n += 1;
+    }
+    assert!(n >= 6, "only {n} measurements compared");
+    println!(
+        "Martin & Moyce n^2=2: mean |error| {:.1}%, worst {:.1}% over {n} points",
+        100.0 * sum / n as f64,
+        100.0 * worst
+    );
+    // Free-slip FLIP runs ahead of the measured front at first (the gate of
+    // the experiment took time to lift, the tank floor has friction): the
+    // figure is reported in docs/method.md; 15% catches a solver that is
+    // really wrong (the old velocity-kicking density correction: 17.5%).
+    assert!(
+        sum / n as f64 <= 0.15,
+        "mean front error {:.1}%",
+        100.0 * sum / n as f64
+    );
+}
