@@ -22,7 +22,7 @@ except ImportError:  # plain python3 (tests of the io package)
     bpy = None
 
 if bpy is not None:
-    from . import preferences, properties, cache, handlers, operators, panels  # noqa: E402
+    from . import preferences, properties, objects, handlers, operators, panels  # noqa: E402
 
     _modules = (preferences, properties, operators, panels)
 
@@ -35,4 +35,4 @@ if bpy is not None:
         handlers.unregister()
         for m in reversed(_modules):
             m.unregister()
-        cache.forget_all()
+        objects.forget_all()

@@ -10,7 +10,8 @@ import os
 import bpy
 from bpy.app.handlers import persistent
 
-from . import cache
+from . import cache, objects
+from . import mesh as mesh_mod
 
 
 def _scene_arg(args):
@@ -27,19 +28,19 @@ def flip_frame_change_pre(*args):
         return
     for obj in cache.cache_objects(scene):
         if obj.flip_cache.load_mode == "PYTHON":
-            cache.update_object(obj, scene)
+            objects.update_object(obj, scene)
 
 
 @persistent
 def flip_load_post(*args):
-    cache.forget_all()
+    objects.forget_all()
     ensure_frame_handler()
     scene = bpy.context.scene
     for obj in cache.cache_objects():
         if obj.flip_cache.load_mode == "NODES":
-            cache.update_object(obj, scene)
+            objects.update_object(obj, scene)
         elif scene is not None and obj.name in scene.objects:
-            cache.update_object(obj, scene, force=True)
+            objects.update_object(obj, scene, force=True)
 
 
 def _new_blend_path(args):
@@ -91,17 +92,17 @@ def _make_relative(target):
 
 @persistent
 def flip_render_init(*args):
-    cache.rendering = True
+    mesh_mod.rendering = True
 
 
 @persistent
 def flip_render_done(*args):
-    cache.rendering = False
+    mesh_mod.rendering = False
 
 
 @persistent
 def flip_undo_post(*args):
-    cache.forget_all()
+    objects.forget_all()
 
 
 _HANDLERS = (
@@ -148,7 +149,7 @@ def _initial_load():
         scene = bpy.context.scene
         if scene is not None:
             for obj in cache.cache_objects(scene):
-                cache.update_object(obj, scene, force=True)
+                objects.update_object(obj, scene, force=True)
     except AttributeError:
         pass
     return None

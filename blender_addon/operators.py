@@ -8,14 +8,14 @@ import time
 import bpy
 from bpy_extras.io_utils import ImportHelper
 
-from . import cache, properties
+from . import cache, compat, mesh, nodes, objects, properties
 from .io import manifest as mf
 from .preferences import get_flip_binary
 
 
 def _load_mode_items(self, context):
     items = [properties.LOAD_ITEMS[0]]
-    if cache.has_import_ply_node():
+    if compat.has_import_ply_node():
         items.append(properties.LOAD_ITEMS[1])
     return items
 
@@ -60,7 +60,7 @@ class IMPORT_SCENE_OT_flip_cache(bpy.types.Operator, ImportHelper):
 def import_cache(op, context, directory, display_mode="POINTS", load_mode="PYTHON", **kw):
     """Shared by the import and bake operators: reports, never raises."""
     try:
-        obj = cache.create_object(context, directory, display_mode, load_mode or "PYTHON", **kw)
+        obj = objects.create_object(context, directory, display_mode, load_mode or "PYTHON", **kw)
     except cache.CacheError as exc:
         op.report({"ERROR"}, str(exc))
         return {"CANCELLED"}
@@ -98,13 +98,13 @@ class FLIP_OT_reload(bpy.types.Operator):
 
     def execute(self, context):
         obj = _active_cache(context)
-        cache.forget_all()
+        objects.forget_all()
         try:
-            cache.configure_object(obj)
+            objects.configure_object(obj)
             if obj.flip_cache.load_mode == "NODES":
-                cache.sync_node_tree(obj)
+                nodes.sync_node_tree(obj)
             else:
-                cache.load_into(obj, context.scene.frame_current, force=True)
+                mesh.load_into(obj, context.scene.frame_current, force=True)
             obj.flip_cache.status = ""
         except cache.CacheError as exc:
             obj.flip_cache.status = str(exc)
@@ -333,7 +333,7 @@ class FLIP_OT_bake(bpy.types.Operator):
             for obj in cache.cache_objects(context.scene):
                 try:
                     if os.path.samefile(cache.cache_dir(obj.flip_cache), job.out_dir):
-                        cache.update_object(obj, context.scene)
+                        objects.update_object(obj, context.scene)
                 except (cache.CacheError, OSError):
                     pass
             return {"PASS_THROUGH"}
@@ -356,8 +356,8 @@ class FLIP_OT_bake(bpy.types.Operator):
                 except (cache.CacheError, OSError):
                     same = False
                 if same:
-                    cache.forget_all()
-                    cache.update_object(obj, context.scene, force=True)
+                    objects.forget_all()
+                    objects.update_object(obj, context.scene, force=True)
                     self.report({"INFO"}, "flip bake finished; %s reloaded" % obj.name)
                     return {"FINISHED"}
             return import_cache(self, context, job.out_dir, self.display_mode, "PYTHON",

@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import cache
+from . import cache, compat
 
 
 class OBJECT_PT_flip_cache(bpy.types.Panel):
@@ -49,7 +49,7 @@ class OBJECT_PT_flip_cache(bpy.types.Panel):
         if s.status:
             layout.label(text=s.status, icon="ERROR")
         layout.prop(s, "display_mode", expand=True)
-        if cache.has_import_ply_node():
+        if compat.has_import_ply_node():
             layout.prop(s, "load_mode")
         col = layout.column(align=True)
         col.prop(s, "frame_offset")

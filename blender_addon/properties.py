@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import cache
+from . import objects
 
 DISPLAY_ITEMS = (
     ("POINTS", "Points", "Particles as spheres (Geometry Nodes Mesh to Points)"),
@@ -31,7 +31,7 @@ PATH_OPTIONS = _path_options()
 def _refresh(self, context):
     obj = self.id_data
     if isinstance(obj, bpy.types.Object) and self.is_cache:
-        cache.settings_changed(obj, context.scene if context else None)
+        objects.settings_changed(obj, context.scene if context else None)
 
 
 class FlipCacheSettings(bpy.types.PropertyGroup):

@@ -166,6 +166,8 @@ def test_install_from_zip():
               for h in bpy.app.handlers.frame_change_pre), "frame handler not registered")
     STATE["module"] = name
     STATE["cache"] = sys.modules[name + ".cache"]
+    STATE["mesh"] = sys.modules[name + ".mesh"]
+    STATE["compat"] = sys.modules[name + ".compat"]
 
 
 @case
@@ -329,7 +331,7 @@ def test_preview_every_kth():
     compare_to_ply(obj, os.path.join(STATE["cache_a"], "points/frame_000002.ply"), step=7)
     _co, _v, ids = mesh_values(obj.data)
     eq(list(ids[:4]), [0, 7, 14, 21], "every 7th id")
-    c = STATE["cache"]
+    c = STATE["mesh"]
     c.rendering = True  # what render_init sets: renders load every particle
     try:
         scene.frame_set(3)
@@ -927,7 +929,7 @@ def test_motion_blur_uses_velocity():
 def test_node_mode():
     c = STATE["cache"]
     if not hasattr(bpy.types, "GeometryNodeImportPLY"):
-        check(not c.has_import_ply_node(), "capability check")
+        check(not STATE["compat"].has_import_ply_node(), "capability check")
         raise Skip("no Geometry Nodes Import PLY node in this Blender: node mode not offered")
     scene = new_scene()
     d = STATE["cache_a"]
@@ -1017,7 +1019,7 @@ def test_real_engine_cache():
         eq(obj.flip_cache.loaded_frame, fr["frame"], "engine cache frame")
         eq(len(obj.data.vertices), fr["count"], "engine cache count, frame %d" % fr["frame"])
         compare_to_ply(obj, os.path.join(d, fr["points"]))
-    if STATE["cache"].has_import_ply_node():
+    if STATE["compat"].has_import_ply_node():
         obj.flip_cache.load_mode = "NODES"
         fr = m["frames"][-1]
         scene.frame_set(fr["frame"])
@@ -1073,7 +1075,7 @@ def test_load_time_1m_points():
     times = []
     for _ in range(3):
         t = time.perf_counter()
-        c.load_into(obj, 1, force=True)
+        STATE["mesh"].load_into(obj, 1, force=True)
         times.append(time.perf_counter() - t)
     eq(len(obj.data.vertices), n, "1M vertices")
     v = obj.data.vertices[n - 1].co
@@ -1084,7 +1086,7 @@ def test_load_time_1m_points():
     obj.flip_cache.use_preview = True
     obj.flip_cache.preview_step = 10
     t = time.perf_counter()
-    c.load_into(obj, 1, force=True)
+    STATE["mesh"].load_into(obj, 1, force=True)
     TIMINGS.append("same frame in preview (every 10th): %.3f s" % (time.perf_counter() - t))
     check(min(times) < 2.0, "1M-point frame took %.2f s" % min(times))
 

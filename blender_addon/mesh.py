@@ -1,0 +1,116 @@
+"""A cache frame into a mesh datablock (frame-handler loading mode).
+
+The io readers return flat buffers that go straight into ``foreach_set`` (through
+``compat`` where the fastest path differs by version): no per-vertex Python loop.
+"""
+
+import time
+
+from . import compat
+from .cache import CacheError, cache_dir, cache_frame_for, get_manifest, log
+from .io import ply
+
+# mesh pointer -> key of what is loaded in it (runtime only; cleared on file load/undo)
+_loaded = {}
+# set while an animation render runs (render_init .. render_complete/cancel)
+rendering = False
+
+
+def forget_all():
+    _loaded.clear()
+
+
+def forget(obj):
+    if obj.type == "MESH" and obj.data is not None:
+        _loaded.pop(obj.data.as_pointer(), None)
+
+
+def clear(mesh):
+    mesh.clear_geometry()
+    mesh.update()
+
+
+def fill_points(mesh, frame):
+    """Put a PointFrame into a mesh: vertices only + velocity + id attributes."""
+    mesh.clear_geometry()
+    if frame.count:
+        mesh.vertices.add(frame.count)
+        compat.set_positions(mesh, frame.co)
+        if frame.velocity is not None:
+            compat.set_point_attribute(mesh, "velocity", "FLOAT_VECTOR", "vector", frame.velocity)
+        if frame.ids is not None:
+            compat.set_point_attribute(mesh, "id", "INT", "value", frame.ids)
+    mesh.update()
+
+
+def fill_surface(mesh, frame):
+    """Put a MeshFrame into a mesh (triangles, smooth shading, velocity)."""
+    mesh.clear_geometry()
+    if frame.vertex_count:
+        mesh.vertices.add(frame.vertex_count)
+        compat.set_positions(mesh, frame.co)
+        if frame.triangle_count:
+            mesh.loops.add(len(frame.indices))
+            compat.set_corner_verts(mesh, frame.indices)
+            mesh.polygons.add(frame.triangle_count)
+            mesh.polygons.foreach_set("loop_start", frame.loop_start)
+            if compat.polygon_sizes_writable():  # Blender < 4.0
+                mesh.polygons.foreach_set("loop_total", frame.loop_total)
+        if frame.velocity is not None:
+            compat.set_point_attribute(mesh, "velocity", "FLOAT_VECTOR", "vector", frame.velocity)
+    mesh.update(calc_edges=True)
+    if frame.triangle_count:
+        compat.shade_smooth(mesh, frame.triangle_count)
+
+
+def _shown_nothing(s, mesh):
+    clear(mesh)
+    s.loaded_frame = 0
+    s.loaded_count = 0
+
+
+def load_into(obj, scene_frame, force=False):
+    """Load the cache frame that ``scene_frame`` shows into ``obj`` (frame-handler mode).
+
+    Returns the cache frame shown (None: nothing shown).  Raises CacheError.
+    """
+    s = obj.flip_cache
+    mesh = obj.data
+    directory = cache_dir(s)
+    m = get_manifest(directory)
+    cf = cache_frame_for(s, m, scene_frame)
+    step = s.preview_step if (s.use_preview and not rendering and s.display_mode == "POINTS") else 1
+    # the serial changes whenever cache.json is re-read (rewritten by a bake): reload then
+    key = (directory, m.serial, cf, s.display_mode, step)
+    ptr = mesh.as_pointer()
+    if not force and _loaded.get(ptr) == key:
+        return cf
+    t0 = time.perf_counter()
+    _loaded.pop(ptr, None)
+    if cf is None or cf not in m.frames:
+        _shown_nothing(s, mesh)
+        _loaded[ptr] = key
+        return None
+    entry = m.frames[cf]
+    try:
+        if s.display_mode == "SURFACE":
+            path = m.mesh_path(cf)
+            if path is None:
+                raise CacheError("%s: frame %d has no surface mesh (bake with meshing on, or use "
+                                 "Points display)" % (m.path, cf))
+            fr = ply.read_mesh(path)
+            fill_surface(mesh, fr)
+            count = fr.vertex_count
+        else:
+            fr = ply.read_points(m.points_path(cf), step=step, expected_count=entry.count)
+            fill_points(mesh, fr)
+            count = fr.count
+    except ply.PlyError as exc:
+        _shown_nothing(s, mesh)
+        raise CacheError(str(exc))
+    s.loaded_frame = cf
+    s.loaded_count = count
+    _loaded[ptr] = key
+    log("loaded frame %d of %s into %s (%d points, step %d) in %.3f s"
+        % (cf, directory, obj.name, count, step, time.perf_counter() - t0))
+    return cf

@@ -1,0 +1,238 @@
+"""Geometry Nodes groups of a cache object.
+
+- the points display (frame-handler mode): Mesh to Points (radius) -> Set Material;
+- the node loading mode: Scene Time -> cache frame -> zero-padded path -> Import PLY
+  -> velocity / id attributes -> Mesh to Points or smooth surface -> Set Material,
+  so that no Python runs per frame.  Needs the Import PLY node (``compat``).
+"""
+
+import os
+
+import bpy
+
+from . import compat
+from .cache import CacheError, cache_dir, object_manifest
+from .material import water_material
+
+POINTS_MOD = "FLIP Points"
+NODES_MOD = "FLIP Nodes"
+
+
+def new_group(name):
+    ng = compat.new_geometry_group(name)
+    gi = ng.nodes.new("NodeGroupInput")
+    go = ng.nodes.new("NodeGroupOutput")
+    gi.location = (-900, 0)
+    go.location = (900, 0)
+    return ng, gi, go
+
+
+def set_modifier(obj, name, group):
+    mod = obj.modifiers.get(name)
+    if mod is None:
+        mod = obj.modifiers.new(name, "NODES")
+    if mod.node_group is not group:
+        old = mod.node_group
+        mod.node_group = group
+        if old is not None and old.users == 0:
+            bpy.data.node_groups.remove(old)
+    return mod
+
+
+def drop_modifier(obj, name):
+    mod = obj.modifiers.get(name)
+    if mod is not None:
+        group = mod.node_group
+        obj.modifiers.remove(mod)
+        if group is not None and group.users == 0:
+            bpy.data.node_groups.remove(group)
+
+
+def points_group(obj):
+    """Group: Mesh to Points (radius) -> Set Material, for frame-handler points mode."""
+    mod = obj.modifiers.get(POINTS_MOD)
+    ng = mod.node_group if mod is not None else None
+    if ng is None or "flip_points" not in ng:
+        ng, gi, go = new_group("FLIP Points " + obj.name)
+        ng["flip_points"] = 1
+        m2p = ng.nodes.new("GeometryNodeMeshToPoints")
+        m2p.name = "Mesh to Points"
+        setm = ng.nodes.new("GeometryNodeSetMaterial")
+        setm.name = "Set Material"
+        ng.links.new(gi.outputs[0], m2p.inputs["Mesh"])
+        ng.links.new(m2p.outputs["Points"], setm.inputs["Geometry"])
+        ng.links.new(setm.outputs["Geometry"], go.inputs[0])
+    ng.nodes["Mesh to Points"].inputs["Radius"].default_value = obj.flip_cache.particle_radius
+    ng.nodes["Set Material"].inputs["Material"].default_value = water_material()
+    return ng
+
+
+def _math(ng, op, a=None, b=None, x=0):
+    n = ng.nodes.new("ShaderNodeMath")
+    n.operation = op
+    n.location = (x, 0)
+    for i, v in enumerate((a, b)):
+        if v is None:
+            continue
+        if isinstance(v, (int, float)):
+            n.inputs[i].default_value = v
+        else:
+            ng.links.new(v, n.inputs[i])
+    return n.outputs[0]
+
+
+def _compare(ng, op, a, b):
+    n = ng.nodes.new("FunctionNodeCompare")
+    n.data_type = "FLOAT"
+    n.operation = op
+    ng.links.new(a, n.inputs[0])
+    n.inputs[1].default_value = b
+    return n.outputs[0]
+
+
+def _bool_and(ng, a, b):
+    n = ng.nodes.new("FunctionNodeBooleanMath")
+    n.operation = "AND"
+    ng.links.new(a, n.inputs[0])
+    ng.links.new(b, n.inputs[1])
+    return n.outputs[0]
+
+
+def node_path_template(obj, m):
+    """Path given to the Import PLY node, with ###### standing for the frame number."""
+    s = obj.flip_cache
+    kind = "mesh" if s.display_mode == "SURFACE" else "points"
+    directory = cache_dir(s)
+    return os.path.join(directory, kind, "frame_######.ply")
+
+
+def build_node_tree(obj):
+    """Node-mode tree: Scene Time -> cache frame -> path -> Import PLY -> attributes."""
+    if not compat.has_import_ply_node():
+        raise CacheError("this Blender has no Geometry Nodes 'Import PLY' node "
+                         "(use the frame-handler loading mode)")
+    s = obj.flip_cache
+    m = object_manifest(obj)
+    kind = "mesh" if s.display_mode == "SURFACE" else "points"
+    if kind == "mesh" and not m.has_mesh:
+        raise CacheError("%s: the cache has no surface meshes" % m.path)
+    if not m.standard_names(kind) or not m.contiguous():
+        raise CacheError("%s: node mode needs contiguous frames named %s/frame_NNNNNN.ply"
+                         % (m.path, kind))
+    ng, gi, go = new_group("FLIP Nodes " + obj.name)
+    ng["flip_nodes"] = 1
+    t = ng.nodes.new("GeometryNodeInputSceneTime")
+    t.location = (-1500, 200)
+    # cache frame = 1 + floor((frame - 1 - offset) * speed + eps), clamped to the cache
+    x = _math(ng, "SUBTRACT", t.outputs["Frame"], 1.0 + s.frame_offset, -1300)
+    x = _math(ng, "MULTIPLY", x, s.speed, -1200)
+    x = _math(ng, "ADD", x, 1e-6, -1100)
+    x = _math(ng, "FLOOR", x, None, -1000)
+    f = _math(ng, "ADD", x, 1.0, -900)
+    c = _math(ng, "MINIMUM", f, float(m.last_frame), -800)
+    c = _math(ng, "MAXIMUM", c, float(m.first_frame), -700)
+    shown = _bool_and(
+        ng,
+        _compare(ng, "GREATER_EQUAL", f, -1e9 if s.hold_start else m.first_frame - 0.5),
+        _compare(ng, "LESS_EQUAL", f, 1e9 if s.hold_end else m.last_frame + 0.5))
+    # zero-padded frame number: str(frame + 1000000)[1:7]
+    v = _math(ng, "ADD", c, 1000000.0, -600)
+    vts = ng.nodes.new("FunctionNodeValueToString")
+    vts.inputs["Decimals"].default_value = 0
+    ng.links.new(v, vts.inputs["Value"])
+    sl = ng.nodes.new("FunctionNodeSliceString")
+    sl.inputs["Position"].default_value = 1
+    sl.inputs["Length"].default_value = 6
+    ng.links.new(vts.outputs["String"], sl.inputs["String"])
+    rep = ng.nodes.new("FunctionNodeReplaceString")
+    rep.name = "Path"
+    rep.inputs["String"].default_value = node_path_template(obj, m)
+    rep.inputs["Find"].default_value = "######"
+    ng.links.new(sl.outputs["String"], rep.inputs["Replace"])
+    imp = ng.nodes.new("GeometryNodeImportPLY")
+    imp.name = "Import PLY"
+    ng.links.new(rep.outputs["String"], imp.inputs["Path"])
+    geo = imp.outputs[0]
+    # velocity (FLOAT_VECTOR) from the vx vy vz float attributes, id as INT
+    comb = ng.nodes.new("ShaderNodeCombineXYZ")
+    for i, name in enumerate(("vx", "vy", "vz")):
+        na = ng.nodes.new("GeometryNodeInputNamedAttribute")
+        na.data_type = "FLOAT"
+        na.inputs["Name"].default_value = name
+        ng.links.new(na.outputs["Attribute"], comb.inputs[i])
+    st = ng.nodes.new("GeometryNodeStoreNamedAttribute")
+    st.data_type = "FLOAT_VECTOR"
+    st.domain = "POINT"
+    st.inputs["Name"].default_value = "velocity"
+    ng.links.new(geo, st.inputs["Geometry"])
+    ng.links.new(comb.outputs[0], st.inputs["Value"])
+    geo = st.outputs["Geometry"]
+    if kind == "points":
+        # Blender's PLY reader drops the uint `id` property; the cache format stores
+        # particles in id order with ids 0..count-1, so the id is the point index
+        na = ng.nodes.new("GeometryNodeInputIndex")
+        sti = ng.nodes.new("GeometryNodeStoreNamedAttribute")
+        sti.data_type = "INT"
+        sti.domain = "POINT"
+        sti.inputs["Name"].default_value = "id"
+        ng.links.new(geo, sti.inputs["Geometry"])
+        ng.links.new(na.outputs[0], sti.inputs["Value"])
+        geo = sti.outputs["Geometry"]
+    if compat.has_remove_attribute_node():
+        for name in ("vx", "vy", "vz", "nx", "ny", "nz"):
+            rm = ng.nodes.new("GeometryNodeRemoveAttribute")
+            rm.inputs["Name"].default_value = name
+            ng.links.new(geo, rm.inputs["Geometry"])
+            geo = rm.outputs["Geometry"]
+    if kind == "points":
+        if s.use_preview and s.preview_step > 1:
+            # preview: in the viewport keep every k-th point (renders keep all)
+            idx = ng.nodes.new("GeometryNodeInputIndex")
+            mod = _math(ng, "FLOORED_MODULO", idx.outputs[0], float(s.preview_step), 0)
+            drop = _compare(ng, "GREATER_THAN", mod, 0.5)
+            isv = ng.nodes.new("GeometryNodeIsViewport")
+            sel = _bool_and(ng, drop, isv.outputs[0])
+            dg = ng.nodes.new("GeometryNodeDeleteGeometry")
+            dg.domain = "POINT"
+            ng.links.new(geo, dg.inputs["Geometry"])
+            ng.links.new(sel, dg.inputs["Selection"])
+            geo = dg.outputs["Geometry"]
+        m2p = ng.nodes.new("GeometryNodeMeshToPoints")
+        m2p.inputs["Radius"].default_value = s.particle_radius
+        ng.links.new(geo, m2p.inputs["Mesh"])
+        geo = m2p.outputs["Points"]
+    else:
+        if compat.has_set_shade_smooth_node():
+            sm = ng.nodes.new("GeometryNodeSetShadeSmooth")
+            ng.links.new(geo, sm.inputs["Geometry"])
+            geo = sm.outputs["Geometry"]
+    sw = ng.nodes.new("GeometryNodeSwitch")
+    sw.input_type = "GEOMETRY"
+    ng.links.new(shown, sw.inputs["Switch"])
+    ng.links.new(geo, sw.inputs["True"])
+    setm = ng.nodes.new("GeometryNodeSetMaterial")
+    setm.inputs["Material"].default_value = water_material()
+    ng.links.new(sw.outputs[0], setm.inputs["Geometry"])
+    ng.links.new(setm.outputs["Geometry"], go.inputs[0])
+    ng["flip_key"] = node_key(obj, m)
+    return ng
+
+
+def node_key(obj, m):
+    s = obj.flip_cache
+    return repr((cache_dir(s), s.display_mode, s.frame_offset, round(s.speed, 6), s.hold_start,
+                 s.hold_end, s.use_preview, s.preview_step, round(s.particle_radius, 9),
+                 m.first_frame, m.last_frame))
+
+
+def sync_node_tree(obj):
+    """(Re)build the node-mode tree when settings, the path or the cache range changed."""
+    m = object_manifest(obj)
+    mod = obj.modifiers.get(NODES_MOD)
+    ng = mod.node_group if mod is not None else None
+    if ng is not None and ng.get("flip_key") == node_key(obj, m):
+        return ng
+    ng = build_node_tree(obj)
+    set_modifier(obj, NODES_MOD, ng)
+    obj.flip_cache.loaded_frame = 0
+    return ng

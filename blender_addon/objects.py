@@ -1,0 +1,126 @@
+"""The cache object: creation, display/loading modes, bringing it to a frame.
+
+The object is a mesh with ``obj.flip_cache`` settings (properties.py).  In the
+frame-handler mode ``mesh.load_into`` fills its mesh each frame; in the node mode a
+Geometry Nodes modifier (nodes.py) reads the files itself.
+"""
+
+import os
+
+import bpy
+
+from . import cache, compat, nodes
+from . import mesh as mesh_mod
+from .cache import CacheError, get_manifest, to_stored_path
+from .material import water_material
+
+
+def forget_all():
+    """Drop every runtime cache (manifests, what each mesh holds): file load, undo."""
+    cache.forget_manifests()
+    mesh_mod.forget_all()
+
+
+def update_object(obj, scene, force=False):
+    """Bring one cache object to the scene's current frame; errors go to ``status``."""
+    s = obj.flip_cache
+    try:
+        if s.load_mode == "NODES":
+            nodes.sync_node_tree(obj)
+            s.status = ""
+            return True
+        mesh_mod.load_into(obj, scene.frame_current, force=force)
+        if s.status:
+            s.status = ""
+        return True
+    except CacheError as exc:
+        msg = str(exc)
+        if s.status != msg:
+            s.status = msg
+            print("flip: %s: %s" % (obj.name, msg), flush=True)
+        return False
+
+
+def settings_changed(obj, scene=None):
+    scene = scene or bpy.context.scene
+    if "_flip_building" in obj:
+        return
+    configure_object(obj)
+    if scene is not None:
+        update_object(obj, scene, force=True)
+
+
+def configure_object(obj):
+    """Set modifiers and materials for the object's display and loading modes."""
+    s = obj.flip_cache
+    mesh = obj.data
+    mat = water_material()
+    if s.load_mode == "NODES":
+        nodes.drop_modifier(obj, nodes.POINTS_MOD)
+        mesh_mod.clear(mesh)
+        mesh_mod.forget(obj)
+        try:
+            nodes.sync_node_tree(obj)
+        except CacheError as exc:
+            s.status = str(exc)
+        return
+    nodes.drop_modifier(obj, nodes.NODES_MOD)
+    if s.display_mode == "POINTS":
+        nodes.set_modifier(obj, nodes.POINTS_MOD, nodes.points_group(obj))
+    else:
+        nodes.drop_modifier(obj, nodes.POINTS_MOD)
+    if mat.name not in [m.name for m in mesh.materials if m is not None]:
+        mesh.materials.clear()
+        mesh.materials.append(mat)
+
+
+def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON", frame_offset=0,
+                  speed=1.0, hold_start=True, hold_end=True, use_preview=False, preview_step=10,
+                  set_scene_range=False, name=None):
+    """Create the cache object (raises CacheError); loads the current frame."""
+    directory = os.path.abspath(directory)
+    m = get_manifest(directory)
+    if not m.frames:
+        raise CacheError("%s: the cache lists no finished frame yet" % m.path)
+    if display_mode == "SURFACE" and not m.has_mesh:
+        raise CacheError("%s: the cache has no surface meshes (bake with meshing on, or import as "
+                         "Points)" % m.path)
+    if load_mode == "NODES" and not compat.has_import_ply_node():
+        raise CacheError("Geometry Nodes loading needs the 'Import PLY' node (Blender 4.5+)")
+    name = name or ("FLIP " + os.path.basename(os.path.normpath(directory)))
+    mesh = bpy.data.meshes.new(name)
+    obj = bpy.data.objects.new(name, mesh)
+    obj["_flip_building"] = 1
+    s = obj.flip_cache
+    s.is_cache = True
+    s.cache_dir = to_stored_path(directory)
+    s.cache_dir_abs = directory
+    s.display_mode = display_mode
+    s.load_mode = load_mode
+    s.frame_offset = frame_offset
+    s.speed = speed
+    s.hold_start = hold_start
+    s.hold_end = hold_end
+    s.use_preview = use_preview
+    s.preview_step = preview_step
+    s.particle_radius = m.particle_radius
+    del obj["_flip_building"]
+    context.collection.objects.link(obj)
+    scene = context.scene
+    if set_scene_range:
+        scene.render.fps = max(1, int(round(m.fps)))
+        scene.render.fps_base = scene.render.fps / m.fps
+        scene.frame_start = 1 + frame_offset
+        scene.frame_end = 1 + frame_offset + int((m.frame_end - 1) / max(speed, 1e-6))
+    configure_object(obj)
+    try:
+        if load_mode == "NODES":
+            nodes.sync_node_tree(obj)
+        else:
+            mesh_mod.load_into(obj, scene.frame_current, force=True)
+    except CacheError:
+        bpy.data.objects.remove(obj)
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+        raise
+    return obj
