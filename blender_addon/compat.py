@@ -27,9 +27,20 @@ def version_tuple():
     return tuple(bpy.app.version)
 
 
+def operator_exists(module, name):
+    """True when ``bpy.ops.<module>.<name>`` is a registered operator.
+
+    (``hasattr(bpy.ops.wm, "anything")`` is always true: bpy.ops makes stubs on access.)"""
+    try:
+        getattr(getattr(bpy.ops, module), name).get_rna_type()
+        return True
+    except (AttributeError, KeyError, RuntimeError):
+        return False
+
+
 def uses_extension_system():
     """True where add-ons install as extensions (blender_manifest.toml, 4.2+)."""
-    return hasattr(bpy.ops, "extensions") and hasattr(bpy.ops.extensions, "package_install_files")
+    return operator_exists("extensions", "package_install_files")
 
 
 def has_import_ply_node():
@@ -55,9 +66,9 @@ def ply_import_operator():
 
     4.0+ has the C++ ``wm.ply_import`` (keeps extra float properties as attributes);
     3.x has the Python ``import_mesh.ply`` add-on (drops them)."""
-    if hasattr(bpy.ops.wm, "ply_import"):
+    if operator_exists("wm", "ply_import"):
         return bpy.ops.wm.ply_import, "wm.ply_import"
-    if hasattr(bpy.ops, "import_mesh") and hasattr(bpy.ops.import_mesh, "ply"):
+    if operator_exists("import_mesh", "ply"):
         return bpy.ops.import_mesh.ply, "import_mesh.ply"
     return None, None
 

@@ -1,12 +1,11 @@
 #!/usr/bin/env python3
 """Unit tests of blender_addon/io (pure Python, no Blender): python3 tests/blender/test_io.py
 
-Prints "RESULT: passed=N failed=M" and exits non-zero on any failure.
+Exit status 0 when every case passed, else 1.
 """
 
 import array
 import json
-import math
 import os
 import shutil
 import struct
@@ -423,18 +422,7 @@ class PackagingTests(Tmp):
             self.assertNotIn("import bpy", text)
 
 
-class Result(unittest.TextTestResult):
-    pass
-
-
-def main():
-    suite = unittest.defaultTestLoader.loadTestsFromModule(sys.modules[__name__])
-    res = unittest.TextTestRunner(verbosity=2, resultclass=Result).run(suite)
-    failed = len(res.failures) + len(res.errors) + len(res.unexpectedSuccesses)
-    passed = res.testsRun - failed - len(res.skipped)
-    print("RESULT: passed=%d failed=%d" % (passed, failed))
-    return 1 if failed else 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    import blender_unittest
+    blender_unittest.main(globals(), "io unit tests, Python %s (%s)" % (
+        sys.version.split()[0], "numpy" if blender_unittest.has_numpy() else "no numpy"))

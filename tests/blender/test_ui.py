@@ -5,7 +5,9 @@
 Checks what background mode cannot: the import operator with a window, the object
 panel drawn by the Properties editor, the non-blocking bake (modal operator driven
 by Blender's own timer events while the UI keeps running) and Esc cancelling it.
-Prints "RESULT: passed=N failed=M" and quits.
+The UI steps run from a Blender timer (the event loop must keep running between
+them) and record what they saw; a unittest.TestCase suite then asserts each
+observation, and Blender leaves with exit status 0 (all passed) or 1.
 """
 
 import os
@@ -23,20 +25,22 @@ import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import time  # noqa: E402
 import traceback  # noqa: E402
+import unittest  # noqa: E402
 
 import addon_utils  # noqa: E402
 import bpy  # noqa: E402
 
 sys.path.insert(0, HERE)
+import blender_unittest  # noqa: E402
 import make_cache  # noqa: E402
 
-RESULTS = []  # (name, ok, detail)
+FACTS = {}  # step name -> (ok, detail), filled while the UI runs
 STATE = {"draws": 0, "draw_errors": []}
 
 
 def record(name, ok, detail=""):
-    RESULTS.append((name, ok, detail))
-    print("%s %s %s" % ("ok  " if ok else "FAIL", name, detail), flush=True)
+    FACTS[name] = (bool(ok), detail)
+    print("  observed: %s %s %s" % (name, "ok" if ok else "NOT OK", detail), flush=True)
 
 
 def window_override():
@@ -153,6 +157,38 @@ def steps():
            and len(bpy.data.objects) == n_obj, "pid %d alive=%s" % (pid, alive))
 
 
+class UiTest(unittest.TestCase):
+    """What the UI steps observed, one case per step (in the order they ran)."""
+
+    def fact(self, name):
+        if "error" in FACTS:
+            self.fail("the UI steps stopped early: %s" % FACTS["error"][1])
+        self.assertIn(name, FACTS, "step %r was not reached" % name)
+        ok, detail = FACTS[name]
+        self.assertTrue(ok, "%s: %s" % (name, detail))
+
+    def test_install(self):
+        self.fact("install")
+
+    def test_import_with_a_window(self):
+        self.fact("import with a window")
+
+    def test_panel_drawn_by_the_properties_editor(self):
+        self.fact("panel drawn by the Properties editor")
+
+    def test_frame_set_in_the_ui(self):
+        self.fact("frame_set in the UI")
+
+    def test_bake_returns_at_once(self):
+        self.fact("bake returns at once (modal)")
+
+    def test_bake_finishes_and_imports_while_the_ui_runs(self):
+        self.fact("bake finished and imported while the UI ran")
+
+    def test_esc_stops_the_bake(self):
+        self.fact("Esc stops the bake process")
+
+
 def main():
     gen = steps()
 
@@ -162,11 +198,11 @@ def main():
         except StopIteration:
             pass
         except Exception:
-            record("ui test", False, traceback.format_exc())
-        failed = sum(1 for r in RESULTS if not r[1])
-        print("RESULT: passed=%d failed=%d" % (len(RESULTS) - failed, failed), flush=True)
-        shutil.rmtree(TMP, ignore_errors=True)
-        bpy.ops.wm.quit_blender()
+            FACTS["error"] = (False, traceback.format_exc())
+            print(FACTS["error"][1], flush=True)
+        # ends the process (os._exit) with the suite's exit status
+        blender_unittest.main(globals(), "Blender %s UI (xvfb)" % bpy.app.version_string,
+                              tmp_dirs=[TMP])
         return None
 
     bpy.app.timers.register(tick, first_interval=0.5)
