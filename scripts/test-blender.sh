@@ -1,18 +1,36 @@
 #!/usr/bin/env bash
-# Tests of the Blender add-on (blender_addon/):
-#   1. io unit tests (plain python3, no numpy; then again with numpy from .venv-bpy)
-#   2. the add-on inside Debian's Blender 3.4 (blender -b --factory-startup --python ...)
-#   3. the add-on inside Blender 4.5 LTS (PyPI bpy module in .venv-bpy)
-# Installs what is missing: Debian's blender package (as root, apt-get) and the venv.
-# Ends with one line "N passed, N failed"; exits non-zero when anything failed.
-# Set FLIP_TEST_CACHE=/path/to/cache (made by `flip bake`) to import an engine cache too.
+# Tests of the Blender add-on (blender_addon/) on every Blender an artist runs today:
+#
+#   version                     how                                    cases
+#   io unit tests               python3 (no numpy), a venv's (numpy)   all
+#   Blender 3.4 (Debian)        blender -b --python-exit-code 1        full tier
+#   Blender 3.4 UI              the same binary under xvfb-run         UI steps
+#   bpy 4.2 LTS, 4.5 LTS, 5.0   PyPI wheel in a python3 (3.11) venv    core tier
+#   bpy newest 5.x              PyPI wheel in a python3.13 venv        full tier
+#
+# core tier: install, version differences (CompatTest), import, timeline, velocity/id,
+# surface, motion blur, node mode, errors, the engine cache (points, surface, nodes).
+# full tier adds the heavy or version-independent cases: renders checked against the
+# particles' projection, headless commands, bake operator, save/reopen, 1M-point timing.
+#
+# Installs what is missing: Debian's blender and xvfb (apt-get, as root), one venv per
+# bpy version (.venv-bpy-4.2, .venv-bpy-4.5, .venv-bpy-5.0, .venv-bpy-latest; kept
+# between runs; delete one to rebuild it). No python3.13: the newest 5.x is skipped,
+# with the reason printed.
+# Each suite is one result, counted by its exit status. Ends with "N passed, N failed"
+# (suites); exits non-zero when anything failed.
+# FLIP_TEST_CACHE=/path/to/cache (made by `flip bake`) imports an engine cache; without
+# it, a 4-frame cache is baked when a flip binary is found (FLIP_TEST_BIN, else
+# target/release/flip or target/debug/flip).
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-VENV="${FLIP_BPY_VENV:-$ROOT/.venv-bpy}"
+VENV_ROOT="${FLIP_VENV_ROOT:-$ROOT}"
 export PYTHONDONTWRITEBYTECODE=1
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 LOG_DIR="$(mktemp -d "${TMPDIR:-/tmp}/flip-test-blender.XXXXXX")"
 trap 'rm -rf "$LOG_DIR"' EXIT
+T0=$SECONDS
 
 PASSED=0
 FAILED=0
@@ -20,38 +38,56 @@ SKIPPED=0
 SUMMARY=()
 
 note() { echo "== $*"; }
+as_root() { [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; }
+
+apt_install() {
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" </dev/null >/dev/null 2>&1 || {
+    apt-get update -qq </dev/null >/dev/null 2>&1
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" </dev/null >/dev/null 2>&1; }
+}
 
 ensure_blender() {
-  if command -v blender >/dev/null 2>&1; then return 0; fi
-  if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
-    note "installing Debian's blender package"
-    apt-get update -qq </dev/null >/dev/null || true
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq blender </dev/null >/dev/null
-  fi
+  command -v blender >/dev/null 2>&1 && return 0
+  if as_root; then note "installing Debian's blender package"; apt_install blender; fi
   command -v blender >/dev/null 2>&1
 }
 
-pick_python311() {
-  for p in python3.11 python3; do
+ensure_xvfb() {
+  command -v xvfb-run >/dev/null 2>&1 && return 0
+  if as_root; then note "installing xvfb (virtual display for the UI test)"; apt_install xvfb xauth; fi
+  command -v xvfb-run >/dev/null 2>&1
+}
+
+# find_python MAJOR.MINOR: an interpreter of that version (PATH, then pyenv's versions)
+find_python() {
+  local want="$1" p
+  for p in "python$want" python3 "$(pyenv root 2>/dev/null)"/versions/"$want"*/bin/"python$want" \
+           "$HOME"/.pyenv/versions/"$want"*/bin/"python$want" /usr/local/bin/"python$want"; do
+    [ -n "$p" ] || continue
     if command -v "$p" >/dev/null 2>&1 &&
-       "$p" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' 2>/dev/null; then
+       "$p" -c "import sys; sys.exit(0 if '%d.%d' % sys.version_info[:2] == '$want' else 1)" 2>/dev/null; then
       command -v "$p"; return 0
     fi
   done
   return 1
 }
 
+# ensure_venv DIR PYTHON PIP_SPEC: a venv holding bpy (created when missing, then kept)
 ensure_venv() {
-  if [ -x "$VENV/bin/python" ] && "$VENV/bin/python" -c 'import importlib.util as u, sys; sys.exit(0 if u.find_spec("bpy") else 1)' 2>/dev/null; then
+  local dir="$1" py="$2" spec="$3"
+  if [ -x "$dir/bin/python" ] && "$dir/bin/python" -c 'import importlib.util as u, sys; sys.exit(0 if u.find_spec("bpy") else 1)' 2>/dev/null; then
     return 0
   fi
-  local py
-  py="$(pick_python311)" || { echo "no python3.11 for the bpy 4.5 wheel"; return 1; }
-  note "creating $VENV with bpy==4.5.* (a 373 MB wheel)"
-  "$py" -m venv "$VENV" && "$VENV/bin/pip" install -q --disable-pip-version-check 'bpy==4.5.*' </dev/null
+  note "creating $(basename "$dir") with $spec (a 350-400 MB wheel)"
+  rm -rf "$dir"
+  "$py" -m venv "$dir" && "$dir/bin/pip" install -q --disable-pip-version-check "$spec" </dev/null
 }
 
-# run NAME TIMEOUT CMD...: counts the RESULT line the test prints
+bpy_version() {
+  "$1/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))' 2>/dev/null
+}
+
+# run NAME TIMEOUT CMD...: one result, from the exit status
 run() {
   local name="$1" limit="$2"; shift 2
   local log="$LOG_DIR/$(echo "$name" | tr -c 'A-Za-z0-9' '_').log"
@@ -59,69 +95,98 @@ run() {
   local start=$SECONDS
   timeout "$limit" "$@" </dev/null >"$log" 2>&1
   local rc=$?
-  # keep the output readable: drop Cycles' per-tile progress lines
-  grep -v -E '^(Fra:|Saved: |Time: |flip: loaded|Read blend|Info: Saved|Info: Total files)' "$log" \
-    | grep -E '^(ok |FAIL|skip|TIMING|RESULT|Traceback|  File|    |[A-Za-z]*Error|AssertionError)' || true
-  local line p f s
-  line="$(grep -E '^RESULT: passed=[0-9]+ failed=[0-9]+' "$log" | tail -n 1)"
-  if [ -z "$line" ]; then
-    echo "   no RESULT line (exit status $rc); last output:"; tail -n 30 "$log"
-    p=0; f=1; s=0
+  # keep the output readable: cases, failures, timings (no per-frame loader lines)
+  grep -E '^(ok  |FAIL|skip|ERROR:|Traceback|  File|    |[A-Za-z]*Error|TIMING|  render check|  motion blur)|^=== | run, [0-9]+ failed' "$log" || true
+  local counts
+  counts="$(grep -Eo '[0-9]+ run, [0-9]+ failed, [0-9]+ skipped' "$log" | tail -n 1)"
+  if [ "$rc" = "0" ]; then
+    PASSED=$((PASSED + 1)); SUMMARY+=("ok     $name: ${counts:-?} ($((SECONDS - start)) s)")
   else
-    p="$(echo "$line" | sed -E 's/.*passed=([0-9]+).*/\1/')"
-    f="$(echo "$line" | sed -E 's/.*failed=([0-9]+).*/\1/')"
-    s="$(echo "$line" | sed -nE 's/.*skipped=([0-9]+).*/\1/p')"; s="${s:-0}"
-    if [ "$rc" != "0" ] && [ "$f" = "0" ]; then
-      echo "   exit status $rc although no case failed"; f=1
-    fi
+    FAILED=$((FAILED + 1))
+    [ "$rc" = "124" ] && echo "   timed out after $limit s"
+    [ -z "$counts" ] && { echo "   exit status $rc; last output:"; tail -n 30 "$log"; }
+    SUMMARY+=("FAILED $name: ${counts:-no summary} (exit status $rc, $((SECONDS - start)) s)")
   fi
-  PASSED=$((PASSED + p)); FAILED=$((FAILED + f)); SKIPPED=$((SKIPPED + s))
-  SUMMARY+=("$name: $p passed, $f failed, $s skipped ($((SECONDS - start)) s)")
 }
 
+skip() {  # skip NAME REASON: printed, counted apart
+  echo "== $1: SKIPPED: $2"
+  SKIPPED=$((SKIPPED + 1)); SUMMARY+=("skip   $1: $2")
+}
+
+fail_setup() {  # fail_setup NAME REASON
+  echo "== $1: FAILED: $2"
+  FAILED=$((FAILED + 1)); SUMMARY+=("FAILED $1: $2")
+}
+
+# -- an engine cache --------------------------------------------------------
+if [ -z "${FLIP_TEST_CACHE:-}" ]; then
+  bin="${FLIP_TEST_BIN:-}"
+  for b in "$ROOT/target/release/flip" "$ROOT/target/debug/flip"; do
+    [ -z "$bin" ] && [ -x "$b" ] && bin="$b"
+  done
+  if [ -n "$bin" ] && "$bin" bake samples/dam_break/scene.json -o "$LOG_DIR/engine-cache" \
+       --frames 4 --quiet >"$LOG_DIR/bake.log" 2>&1; then
+    export FLIP_TEST_CACHE="$LOG_DIR/engine-cache" FLIP_TEST_BIN="$bin"
+    note "engine cache baked with $bin"
+  else
+    echo "== no engine cache (FLIP_TEST_CACHE unset and no working flip binary): the engine cases skip"
+  fi
+fi
+
+# -- the matrix -------------------------------------------------------------
 run "io unit tests (python3, no numpy)" 120 python3 tests/blender/test_io.py
 
 if ensure_blender; then
-  run "add-on in $(blender --version 2>/dev/null | head -n 1)" 300 \
-    blender -b --factory-startup --python tests/blender/test_addon_blender.py
-else
-  echo "blender is not installed and could not be installed"; FAILED=$((FAILED + 1))
-  SUMMARY+=("Blender 3.4: not available (counted as 1 failed)")
-fi
-
-# the real UI (event loop, modal bake, Esc) under a virtual X display
-ensure_xvfb() {
-  if command -v xvfb-run >/dev/null 2>&1; then return 0; fi
-  if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
-    note "installing xvfb (virtual display for the UI test)"
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth </dev/null >/dev/null 2>&1 || {
-      apt-get update -qq </dev/null >/dev/null 2>&1
-      DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth </dev/null >/dev/null 2>&1; }
-  fi
-  command -v xvfb-run >/dev/null 2>&1
-}
-if command -v blender >/dev/null 2>&1; then
+  B="$(blender --version 2>/dev/null | head -n 1)"
+  FLIP_TEST_TIER=full run "$B (Debian binary, full tier)" 300 \
+    blender -b --factory-startup --python-exit-code 1 --python tests/blender/test_addon_blender.py
   if ensure_xvfb; then
-    run "add-on in the Blender UI (xvfb)" 180 \
-      xvfb-run -a -s "-screen 0 1280x800x24" \
-      blender --factory-startup --enable-event-simulate --python tests/blender/test_ui.py
+    run "$B UI (xvfb)" 180 xvfb-run -a -s "-screen 0 1280x800x24" \
+      blender --factory-startup --enable-event-simulate --python-exit-code 1 --python tests/blender/test_ui.py
   else
-    echo "xvfb-run is not available: UI test not run"; SKIPPED=$((SKIPPED + 1))
-    SUMMARY+=("Blender UI: not run (no xvfb-run)")
+    fail_setup "$B UI" "xvfb-run is not available and could not be installed"
   fi
+else
+  fail_setup "Blender 3.4" "blender is not installed and could not be installed (run as root)"
 fi
 
-if ensure_venv; then
-  run "io unit tests ($VENV python, numpy)" 120 "$VENV/bin/python" tests/blender/test_io.py
-  run "add-on in bpy $("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))' 2>/dev/null) module" 300 \
-    "$VENV/bin/python" tests/blender/test_addon_blender.py
-else
-  echo "the bpy 4.5 venv could not be set up"; FAILED=$((FAILED + 1))
-  SUMMARY+=("bpy 4.5: not available (counted as 1 failed)")
-fi
+PY311="$(find_python 3.11)"
+PY313="$(find_python 3.13)"
+# version  venv-suffix  python  pip-spec  tier
+MATRIX=(
+  "4.2|4.2|$PY311|bpy==4.2.*|core"
+  "4.5|4.5|$PY311|bpy==4.5.*|core"
+  "5.0|5.0|$PY311|bpy==5.0.*|core"
+  "newest 5.x|latest|$PY313|bpy>=5.1,<6|full"
+)
+IO_NUMPY_DONE=""
+for row in "${MATRIX[@]}"; do
+  IFS='|' read -r label suffix py spec tier <<<"$row"
+  if [ -z "$py" ]; then
+    if [ "$suffix" = "latest" ]; then
+      skip "bpy $label" "no python3.13 on this machine (bpy 5.1+ wheels are for Python 3.13 only)"
+    else
+      fail_setup "bpy $label" "no python3.11 for the bpy $label wheel"
+    fi
+    continue
+  fi
+  dir="$VENV_ROOT/.venv-bpy-$suffix"
+  if ! ensure_venv "$dir" "$py" "$spec"; then
+    fail_setup "bpy $label" "could not create $dir with $spec"
+    continue
+  fi
+  if [ -z "$IO_NUMPY_DONE" ]; then
+    run "io unit tests ($(basename "$dir") python, numpy)" 120 "$dir/bin/python" tests/blender/test_io.py
+    IO_NUMPY_DONE=1
+  fi
+  FLIP_TEST_TIER="$tier" run "bpy $(bpy_version "$dir") on Python $("$dir/bin/python" -c 'import sys; print("%d.%d" % sys.version_info[:2])') ($tier tier)" 300 \
+    "$dir/bin/python" tests/blender/test_addon_blender.py
+done
 
 echo
 for l in "${SUMMARY[@]}"; do echo "   $l"; done
-[ "$SKIPPED" != "0" ] && echo "   ($SKIPPED skipped cases are not counted)"
+[ "$SKIPPED" != "0" ] && echo "   ($SKIPPED suites skipped, not counted)"
+echo "   test-blender.sh wall time: $((SECONDS - T0)) s"
 echo "$PASSED passed, $FAILED failed"
 [ "$FAILED" = "0" ]

@@ -39,11 +39,40 @@ def ordered_suite(namespace):
     return suite
 
 
+class LineResult(unittest.TextTestResult):
+    """One line per case, on a line of its own (the add-on's debug output interleaves)."""
+
+    def startTest(self, test):
+        self._t0 = time.perf_counter()
+        super().startTest(test)
+
+    def _line(self, word, test, extra=""):
+        name = "%s.%s" % (type(test).__name__, getattr(test, "_testMethodName", str(test)))
+        dt = time.perf_counter() - getattr(self, "_t0", time.perf_counter())
+        print("\n%s %s (%.2f s)%s" % (word, name, dt, extra), file=sys.stdout, flush=True)
+
+    def addSuccess(self, test):
+        super().addSuccess(test)
+        self._line("ok  ", test)
+
+    def addFailure(self, test, err):
+        super().addFailure(test, err)
+        self._line("FAIL", test)
+
+    def addError(self, test, err):
+        super().addError(test, err)
+        self._line("FAIL", test, " (error)")
+
+    def addSkip(self, test, reason):
+        super().addSkip(test, reason)
+        self._line("skip", test, ": " + reason)
+
+
 def run(namespace, title, timings=()):
     """Run the cases of ``namespace`` (a script's globals()); returns the exit status (0: nothing failed)."""
     print("=== %s ===" % title, flush=True)
     t0 = time.perf_counter()
-    runner = unittest.TextTestRunner(stream=sys.stdout, verbosity=2)
+    runner = unittest.TextTestRunner(stream=sys.stdout, verbosity=0, resultclass=LineResult)
     res = runner.run(ordered_suite(namespace))
     for line in timings:
         print("TIMING [%s]: %s" % (title, line))
