@@ -13,7 +13,7 @@
        blender -b --factory-startup --python blender_addon/headless.py -- \\
            --cache OUT_DIR --output /tmp/render/frame_#### --frames 1-60 \\
            --resolution 960x540 --samples 32 [--surface] [--motion-blur] [--denoise] \\
-           [--save scene.blend] --render
+           [--engine cycles|eevee] [--save scene.blend] --render
 
 The add-on is enabled from the installed copy (legacy `flip_fluid` or the
 extension) when there is one, else from the folder this script sits in.
@@ -49,6 +49,12 @@ def enable():
     return here
 
 
+def addon_module(name):
+    """A sub-module of the enabled add-on, whichever way it was installed."""
+    package = bpy.types.IMPORT_SCENE_OT_flip_cache.__module__.rpartition(".")[0]
+    return importlib.import_module(package + "." + name)
+
+
 def _parse(argv):
     ap = argparse.ArgumentParser(prog="blender -b --python headless.py --",
                                  description="Import a flip cache and render it.")
@@ -58,6 +64,9 @@ def _parse(argv):
     ap.add_argument("--frames", default=None, help="A-B (default: the whole cache)")
     ap.add_argument("--resolution", default="960x540", help="WxH")
     ap.add_argument("--samples", type=int, default=32)
+    ap.add_argument("--engine", choices=("cycles", "eevee"), default="cycles",
+                    help="render engine (default cycles; eevee needs a GPU and, in Blender "
+                         "3.4's background mode, draws no Geometry Nodes points)")
     ap.add_argument("--motion-blur", action="store_true")
     ap.add_argument("--denoise", action="store_true",
                     help="Cycles denoising (needs a Blender built with OpenImageDenoise; "
@@ -109,7 +118,12 @@ def build_scene(args):
     w, _, h = args.resolution.partition("x")
     scene.render.resolution_x, scene.render.resolution_y = int(w), int(h)
     scene.render.resolution_percentage = 100
-    scene.render.engine = "CYCLES"
+    if args.engine == "eevee":  # BLENDER_EEVEE_NEXT in 4.2 - 4.5, BLENDER_EEVEE otherwise
+        scene.render.engine = addon_module("compat").eevee_engine_id(scene)
+        if hasattr(scene.eevee, "taa_render_samples"):
+            scene.eevee.taa_render_samples = args.samples
+    else:
+        scene.render.engine = "CYCLES"
     scene.cycles.samples = args.samples
     scene.cycles.device = "CPU"
     scene.cycles.use_denoising = args.denoise

@@ -86,7 +86,8 @@ def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON",
         raise CacheError("%s: the cache has no surface meshes (bake with meshing on, or import as "
                          "Points)" % m.path)
     if load_mode == "NODES" and not compat.has_import_ply_node():
-        raise CacheError("Geometry Nodes loading needs the 'Import PLY' node (Blender 4.5+)")
+        raise CacheError("Geometry Nodes loading needs the 'Import PLY' node (Blender 4.3+; "
+                         "this Blender has none)")
     name = name or ("FLIP " + os.path.basename(os.path.normpath(directory)))
     mesh = bpy.data.meshes.new(name)
     obj = bpy.data.objects.new(name, mesh)

@@ -12,7 +12,7 @@ DISPLAY_ITEMS = (
 LOAD_ITEMS = (
     ("PYTHON", "Frame handler", "A frame-change handler loads the frame's PLY into the mesh"),
     ("NODES", "Geometry Nodes",
-     "The node tree imports the PLY itself (Import PLY node, Blender 4.5+): "
+     "The node tree imports the PLY itself (Import PLY node, Blender 4.3+): "
      "no Python runs per frame during renders"),
 )
 

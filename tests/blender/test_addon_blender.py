@@ -306,6 +306,16 @@ class CompatTest(unittest.TestCase):
         eq(scene.render.engine, eid, "engine set")
         scene.render.engine = old
 
+    def test_headless_eevee(self):
+        """headless.py --engine eevee picks this version's Eevee (Eevee Next in 4.2 - 4.5);
+        not rendered: Eevee needs a GPU (and 3.4's draws no points in background mode)."""
+        d = os.path.join(TMP, "cache_eevee")
+        make_cache.make_cache(d, frames=2, count=50)
+        build_headless_scene(d, False, extra=["--engine", "eevee"])
+        eq(bpy.context.scene.render.engine, self.c.eevee_engine_id(), "headless Eevee engine")
+        build_headless_scene(d, False)
+        eq(bpy.context.scene.render.engine, "CYCLES", "headless default engine")
+
     def test_water_material(self):
         mat = sys.modules[STATE["module"] + ".material"].water_material()
         check(mat.node_tree is not None, "material has a node tree")
@@ -1252,13 +1262,13 @@ class EngineCacheTest(unittest.TestCase):
                 ev.to_mesh_clear()
 
 
-def build_headless_scene(cache, surface, res=(192, 108), samples=4):
+def build_headless_scene(cache, surface, res=(192, 108), samples=4, extra=()):
     """The scene headless.py builds (camera framing the domain, sun, floor, Cycles)."""
     import runpy
     g = runpy.run_path(os.path.join(ROOT, "blender_addon", "headless.py"), run_name="flip_headless")
     new_scene()
     args = g["_parse"](["--cache", cache, "--resolution", "%dx%d" % res, "--samples", str(samples)]
-                       + (["--surface"] if surface else []))
+                       + (["--surface"] if surface else []) + list(extra))
     return g["build_scene"](args)
 
 

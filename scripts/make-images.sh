@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Regenerates the README pictures in docs/images/ (never edit them by hand):
+#   dam_break_points.png    Cycles render of the dam-break sample, points display
+#   dam_break_surface.png   the same frame, meshed surface (`flip mesh`)
+#   valley_flood_*.png      flood maps of samples/valley_flood (`flip floodmap`)
+# Bakes into out/images/ (kept; delete it to re-bake), renders with the newest bpy
+# venv of scripts/test-blender.sh when there is one, else the blender binary.
+#   FLIP_BIN=path/to/flip        default target/release/flip, then target/debug/flip
+#   FLIP_SAMPLES=dir             folder holding the sample scenes (default samples/)
+#   FLIP_DAM_FRAME=N             dam-break frame shown (default 18)
+#   FLIP_VALLEY_FRAMES=N         shorten the valley bake (default: the scene's 90 frames)
+set -eu
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+export PYTHONDONTWRITEBYTECODE=1
+BIN="${FLIP_BIN:-}"
+for b in target/release/flip target/debug/flip; do [ -z "$BIN" ] && [ -x "$b" ] && BIN="$b"; done
+[ -n "$BIN" ] || { echo "no flip binary: cargo build --release, or set FLIP_BIN"; exit 1; }
+SAMPLES="${FLIP_SAMPLES:-samples}"
+FRAME="${FLIP_DAM_FRAME:-18}"
+WORK=out/images
+OUT=docs/images
+mkdir -p "$WORK" "$OUT"
+
+if [ -x .venv-bpy-latest/bin/python ]; then
+  BL=(.venv-bpy-latest/bin/python scripts/make_images.py --)
+else
+  BL=(blender -b --factory-startup --python scripts/make_images.py --)
+fi
+
+baked() { [ -f "$1/cache.json" ] && python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))["complete"] else 1)' "$1/cache.json"; }
+
+echo "== dam break: bake $FRAME frames, mesh frame $FRAME"
+if ! baked "$WORK/dam_break"; then
+  "$BIN" bake "$SAMPLES/dam_break/scene.json" -o "$WORK/dam_break" --frames "$FRAME" --force --quiet
+fi
+[ -f "$WORK/dam_break/mesh/frame_$(printf %06d "$FRAME").ply" ] || "$BIN" mesh "$WORK/dam_break" --frames "$FRAME"
+
+echo "== valley flood: bake ${FLIP_VALLEY_FRAMES:-all} frames, flood maps"
+if ! baked "$WORK/valley_flood"; then
+  "$BIN" bake "$SAMPLES/valley_flood/scene.json" -o "$WORK/valley_flood" --force --quiet \
+    ${FLIP_VALLEY_FRAMES:+--frames "$FLIP_VALLEY_FRAMES"}
+fi
+[ -f "$WORK/valley_flood/flood/max_depth.png" ] || "$BIN" floodmap "$WORK/valley_flood"
+
+echo "== renders (${BL[0]})"
+"${BL[@]}" render "$WORK/dam_break" "$FRAME" "$OUT/dam_break_points.png" --samples 32
+"${BL[@]}" render "$WORK/dam_break" "$FRAME" "$OUT/dam_break_surface.png" --surface --samples 32
+for p in max_depth arrival_time; do
+  "${BL[@]}" resize "$WORK/valley_flood/flood/$p.png" "$OUT/valley_flood_$p.png" 480
+done
+ls -l "$OUT"

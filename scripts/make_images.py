@@ -1,0 +1,83 @@
+"""Blender side of scripts/make-images.sh: renders README pictures of baked caches.
+
+    python make_images.py -- render CACHE FRAME OUT.png [--surface] [--samples N]
+    python make_images.py -- resize IN.png OUT.png WIDTH
+
+(or `blender -b --factory-startup --python scripts/make_images.py -- ...`). The scene
+is the one `blender_addon/headless.py --cache` builds (camera framing the domain,
+sun, floor, Cycles, the add-on's water material): the pictures show what an artist
+gets from a plain import.
+"""
+
+import os
+import runpy
+import shutil
+import sys
+import tempfile
+
+import bpy
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+W, H = 480, 270
+
+
+def render(cache, frame, out, surface=False, samples=32):
+    g = runpy.run_path(os.path.join(ROOT, "blender_addon", "headless.py"), run_name="flip_headless")
+    argv = ["--cache", cache, "--resolution", "%dx%d" % (W, H), "--samples", str(samples),
+            "--frames", "%d-%d" % (frame, frame)]
+    if surface:
+        argv.append("--surface")
+    try:  # the bpy wheels are built with OpenImageDenoise; Debian's 3.4 is not
+        import _cycles
+        if getattr(_cycles, "with_openimagedenoise", False):
+            argv.append("--denoise")
+    except ImportError:
+        pass
+    args = g["_parse"](argv)
+    g["build_scene"](args)
+    scene = bpy.context.scene
+    scene.frame_set(frame)
+    scene.render.image_settings.color_mode = "RGB"
+    scene.render.image_settings.compression = 90
+    tmp = tempfile.mkdtemp()
+    scene.render.filepath = os.path.join(tmp, "frame.png")
+    bpy.ops.render.render(write_still=True)
+    shutil.move(os.path.join(tmp, "frame.png"), out)
+    shutil.rmtree(tmp, ignore_errors=True)
+    print("wrote", out, flush=True)
+
+
+def resize(src, out, width):
+    img = bpy.data.images.load(os.path.abspath(src))
+    w, h = img.size
+    if w > width:
+        img.scale(width, max(1, round(h * width / w)))
+    img.filepath_raw = os.path.abspath(out)
+    img.file_format = "PNG"
+    img.save()
+    print("wrote", out, img.size[0], "x", img.size[1], flush=True)
+
+
+def main(argv):
+    cmd = argv[0]
+    if cmd == "render":
+        cache, frame, out = argv[1], int(argv[2]), argv[3]
+        samples = int(argv[argv.index("--samples") + 1]) if "--samples" in argv else 32
+        render(cache, frame, out, "--surface" in argv, samples)
+    elif cmd == "resize":
+        resize(argv[1], argv[2], int(argv[3]))
+    else:
+        raise SystemExit("unknown command %r" % cmd)
+
+
+if __name__ in ("__main__", "<run_path>"):
+    code = 1
+    try:
+        main(sys.argv[sys.argv.index("--") + 1:])
+        code = 0
+    except BaseException:
+        import traceback
+        traceback.print_exc()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)  # the bpy module can hang at interpreter exit
