@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Regenerates the README pictures in docs/images/ (never edit them by hand):
 #   dam_break_points.png    Cycles render of the dam-break sample, points display
+#                           (the water made opaque blue: see scripts/make_images.py)
 #   dam_break_surface.png   the same frame, meshed surface (`flip mesh`)
 #   valley_flood_*.png      flood maps of samples/valley_flood (`flip floodmap`)
 # Bakes into out/images/ (kept; delete it to re-bake), renders with the newest bpy
 # venv of scripts/test-blender.sh when there is one, else the blender binary.
 #   FLIP_BIN=path/to/flip        default target/release/flip, then target/debug/flip
 #   FLIP_SAMPLES=dir             folder holding the sample scenes (default samples/)
-#   FLIP_DAM_FRAME=N             dam-break frame shown (default 18)
+#   FLIP_DAM_FRAME=N             dam-break frames baked, the last one shown (default 12)
 #   FLIP_VALLEY_FRAMES=N         shorten the valley bake (default: the scene's 90 frames)
 set -eu
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,7 +19,7 @@ BIN="${FLIP_BIN:-}"
 for b in target/release/flip target/debug/flip; do [ -z "$BIN" ] && [ -x "$b" ] && BIN="$b"; done
 [ -n "$BIN" ] || { echo "no flip binary: cargo build --release, or set FLIP_BIN"; exit 1; }
 SAMPLES="${FLIP_SAMPLES:-samples}"
-FRAME="${FLIP_DAM_FRAME:-18}"
+FRAME="${FLIP_DAM_FRAME:-12}"
 WORK=out/images
 OUT=docs/images
 mkdir -p "$WORK" "$OUT"
@@ -31,11 +32,11 @@ fi
 
 baked() { [ -f "$1/cache.json" ] && python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))["complete"] else 1)' "$1/cache.json"; }
 
-echo "== dam break: bake $FRAME frames, mesh frame $FRAME"
+echo "== dam break: bake $FRAME frames, mesh them"
 if ! baked "$WORK/dam_break"; then
   "$BIN" bake "$SAMPLES/dam_break/scene.json" -o "$WORK/dam_break" --frames "$FRAME" --force --quiet
 fi
-[ -f "$WORK/dam_break/mesh/frame_$(printf %06d "$FRAME").ply" ] || "$BIN" mesh "$WORK/dam_break" --frames "$FRAME"
+[ -f "$WORK/dam_break/mesh/frame_000001.ply" ] || "$BIN" mesh "$WORK/dam_break"
 
 echo "== valley flood: bake ${FLIP_VALLEY_FRAMES:-all} frames, flood maps"
 if ! baked "$WORK/valley_flood"; then

@@ -21,7 +21,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 W, H = 480, 270
 
 
-def render(cache, frame, out, surface=False, samples=32):
+def render(cache, frame, out, surface=False, samples=32, denoise=True):
     g = runpy.run_path(os.path.join(ROOT, "blender_addon", "headless.py"), run_name="flip_headless")
     argv = ["--cache", cache, "--resolution", "%dx%d" % (W, H), "--samples", str(samples),
             "--frames", "%d-%d" % (frame, frame)]
@@ -29,13 +29,23 @@ def render(cache, frame, out, surface=False, samples=32):
         argv.append("--surface")
     try:  # the bpy wheels are built with OpenImageDenoise; Debian's 3.4 is not
         import _cycles
-        if getattr(_cycles, "with_openimagedenoise", False):
+        if denoise and getattr(_cycles, "with_openimagedenoise", False):
             argv.append("--denoise")
     except ImportError:
         pass
     args = g["_parse"](argv)
     g["build_scene"](args)
     scene = bpy.context.scene
+    # The add-on's clear water, through thousands of spheres or onto the floor with no
+    # caustics, renders as dark noise at these sizes: the pictures make it an opaque,
+    # glossy blue so the liquid's shape reads (the only change to the imported scene).
+    tree = bpy.data.materials["FLIP Water"].node_tree
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    for names, value in ((("Transmission Weight", "Transmission"), 0.0),
+                         (("Base Color",), (0.08, 0.3, 0.75, 1.0)),
+                         (("Roughness",), 0.2)):
+        sock = next(bsdf.inputs[n] for n in names if n in bsdf.inputs)
+        sock.default_value = value
     scene.frame_set(frame)
     scene.render.image_settings.color_mode = "RGB"
     scene.render.image_settings.compression = 90
@@ -63,7 +73,7 @@ def main(argv):
     if cmd == "render":
         cache, frame, out = argv[1], int(argv[2]), argv[3]
         samples = int(argv[argv.index("--samples") + 1]) if "--samples" in argv else 32
-        render(cache, frame, out, "--surface" in argv, samples)
+        render(cache, frame, out, "--surface" in argv, samples, "--no-denoise" not in argv)
     elif cmd == "resize":
         resize(argv[1], argv[2], int(argv[3]))
     else:

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Every test of the project: the Rust suite (unit, integration and GPU tests
 # on the real wgpu path: lavapipe when there is no GPU), then the Blender
-# add-on in real Blender 3.4 and 4.5 on a cache baked by the engine.
-# Installs what is missing (Vulkan driver, Blender, the bpy venv) when root.
-# Ends with one line "N passed, N failed"; non-zero exit on any failure.
+# add-on on the version matrix of scripts/test-blender.sh (Blender 3.4 binary and
+# UI, bpy 4.2, 4.5, 5.0 and the newest 5.x) on a cache baked by the engine.
+# Installs what is missing (Vulkan driver, Blender, xvfb, one venv per bpy version)
+# when root. Ends with one line "N passed, N failed" (Rust tests, plus one per
+# Blender suite); non-zero exit on any failure.
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
