@@ -76,12 +76,15 @@ if [ -z "${FLIP_TEST_CACHE:-}" ]; then
   for b in "$ROOT/target/release/flip" "$ROOT/target/debug/flip"; do
     [ -z "$bin" ] && [ -x "$b" ] && bin="$b"
   done
-  if [ -n "$bin" ] && "$bin" bake samples/dam_break/scene.json -o "$LOG_DIR/engine-cache" \
+  if [ -z "$bin" ]; then
+    echo "== no engine cache (FLIP_TEST_CACHE unset, no flip binary found): the engine cases skip"
+  elif "$bin" bake samples/dam_break/scene.json -o "$LOG_DIR/engine-cache" \
        --frames 4 --quiet >"$LOG_DIR/bake.log" 2>&1; then
     export FLIP_TEST_CACHE="$LOG_DIR/engine-cache" FLIP_TEST_BIN="$bin"
     note "engine cache baked with $bin"
   else
-    echo "== no engine cache (FLIP_TEST_CACHE unset and no working flip binary): the engine cases skip"
+    grep -v XDG_RUNTIME_DIR "$LOG_DIR/bake.log" | tail -n 5
+    fail_setup "engine cache" "$bin could not bake samples/dam_break (the engine cases skip)"
   fi
 fi
 
