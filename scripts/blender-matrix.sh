@@ -53,8 +53,9 @@ bpy_version() {
   "$1/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))' 2>/dev/null
 }
 
-PY311="$(find_python 3.11)"
-PY313="$(find_python 3.13)"
+# FLIP_PYTHON311 / FLIP_PYTHON313 pick the interpreters (set to "" to go without one)
+PY311="${FLIP_PYTHON311-$(find_python 3.11)}"
+PY313="${FLIP_PYTHON313-$(find_python 3.13)}"
 # the bpy part of the matrix: label | venv suffix | python | pip spec | test tier
 BPY_MATRIX=(
   "4.2 LTS|4.2|$PY311|bpy==4.2.*|core"

@@ -1307,30 +1307,39 @@ def render_liquid_check(surface):
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Vector
     rows = read_ply_points(os.path.join(d, fr["points"]))
-    hit = bytearray(W * H)
     cam = scene.camera
     mw = obj.matrix_world
-    for r in rows[::3]:
-        p = world_to_camera_view(scene, cam, mw @ Vector(r[:3]))
-        x, y = int(p.x * W), int(p.y * H)
-        if 0 <= x < W and 0 <= y < H and p.z > 0:
-            hit[y * W + x] = 1
-    near = bytearray(W * H)
-    for i in range(W * H):
-        if hit[i]:
-            x, y = i % W, i // W
-            for yy in range(max(0, y - 2), min(H, y + 3)):
-                for xx in range(max(0, x - 2), min(W, x + 3)):
-                    near[yy * W + xx] = 1
+
+    def project(offset):
+        hit = bytearray(W * H)
+        for r in rows[::3]:
+            p = world_to_camera_view(scene, cam, mw @ Vector(r[:3]) + offset)
+            x, y = int(p.x * W), int(p.y * H)
+            if 0 <= x < W and 0 <= y < H and p.z > 0:
+                hit[y * W + x] = 1
+        near = bytearray(W * H)
+        for i in range(W * H):
+            if hit[i]:
+                x, y = i % W, i // W
+                for yy in range(max(0, y - 2), min(H, y + 3)):
+                    for xx in range(max(0, x - 2), min(W, x + 3)):
+                        near[yy * W + xx] = 1
+        return hit, near
+
+    hit, near = project(Vector((0.0, 0.0, 0.0)))
+    # control: the same check against particles moved 0.6 m along x must fail
+    _hit_moved, near_moved = project(Vector((0.6, 0.0, 0.0)))
+    inside_moved = sum(1 for i in range(W * H) if liquid[i] and near_moved[i])
     n_liquid = sum(liquid)
     n_hit = sum(hit)
     inside = sum(1 for i in range(W * H) if liquid[i] and near[i])
     covered = sum(1 for i in range(W * H) if hit[i] and liquid[i])
     frac = n_liquid / float(W * H)
     print("  render check %s: %d liquid pixels (%.1f%% of the image), %.1f%% of them where "
-          "particles project, %.1f%% of projected pixels liquid"
-          % ("surface" if surface else "points", n_liquid, 100 * frac,
-             100.0 * inside / max(n_liquid, 1), 100.0 * covered / max(n_hit, 1)))
+          "particles project, %.1f%% of projected pixels liquid; control, particles moved "
+          "0.6 m: %.1f%%" % ("surface" if surface else "points", n_liquid, 100 * frac,
+                             100.0 * inside / max(n_liquid, 1), 100.0 * covered / max(n_hit, 1),
+                             100.0 * inside_moved / max(n_liquid, 1)))
     check(n_hit > 50, "particles project into the camera (%d pixels)" % n_hit)
     check(frac > 0.01, "blank render: %d liquid pixels" % n_liquid)
     check(frac < 0.6, "all-liquid render: %.0f%% of the image" % (100 * frac))
@@ -1338,6 +1347,8 @@ def render_liquid_check(surface):
           % (n_liquid - inside, n_liquid))
     check(covered >= 0.9 * n_hit, "particles with no liquid drawn: %d of %d pixels"
           % (n_hit - covered, n_hit))
+    check(inside_moved < 0.7 * n_liquid, "the check does not tell a moved liquid apart "
+          "(%d of %d liquid pixels near particles moved 0.6 m)" % (inside_moved, n_liquid))
 
 
 class RenderCheckTest(unittest.TestCase):
