@@ -11,9 +11,10 @@ the surface when FLIP_TEST_BIN can mesh a copy of it).
 
 FLIP_TEST_TIER=core runs the cases every Blender of the matrix needs (install,
 version differences, import, timeline, attributes, surface, motion blur, node
-mode, errors, the engine cache); FLIP_TEST_TIER=full (the default) adds the heavy
-or version-independent ones (renders checked against the particles' projection,
-headless commands, bake operator, save/reopen, 1M-point timing).
+mode, errors, the engine cache and its renders checked against the particles'
+projection, about 0.5 s); FLIP_TEST_TIER=full (the default) adds the heavy or
+version-independent ones (headless commands, bake operator, save/reopen, preview,
+1M-point timing).
 Exit status 0 when nothing failed (skips print their reason), else 1.
 """
 
@@ -1355,11 +1356,9 @@ class RenderCheckTest(unittest.TestCase):
     """Cycles renders of the engine cache, checked pixel by pixel against the
     particles' projection (headless.py's camera)."""
 
-    @full_tier
     def test_points_render(self):
         render_liquid_check(surface=False)
 
-    @full_tier
     def test_surface_render(self):
         render_liquid_check(surface=True)
 
