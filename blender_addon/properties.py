@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import cache
+from . import objects
 
 DISPLAY_ITEMS = (
     ("POINTS", "Points", "Particles as spheres (Geometry Nodes Mesh to Points)"),
@@ -12,7 +12,7 @@ DISPLAY_ITEMS = (
 LOAD_ITEMS = (
     ("PYTHON", "Frame handler", "A frame-change handler loads the frame's PLY into the mesh"),
     ("NODES", "Geometry Nodes",
-     "The node tree imports the PLY itself (Import PLY node, Blender 4.5+): "
+     "The node tree imports the PLY itself (Import PLY node, Blender 4.3+): "
      "no Python runs per frame during renders"),
 )
 
@@ -31,7 +31,7 @@ PATH_OPTIONS = _path_options()
 def _refresh(self, context):
     obj = self.id_data
     if isinstance(obj, bpy.types.Object) and self.is_cache:
-        cache.settings_changed(obj, context.scene if context else None)
+        objects.settings_changed(obj, context.scene if context else None)
 
 
 class FlipCacheSettings(bpy.types.PropertyGroup):
