@@ -61,6 +61,8 @@ fn row(dir: &Path, e: &FrameEntry, grid: &Grid, ppc: u32) -> (FrameRow, Vec<Prob
         pressure_iterations: e.pressure_iterations,
         pressure_residual: e.pressure_residual,
         fluid_volume_m3: e.fluid_volume,
+        mechanical_energy_j: (e.kinetic_energy != 0.0 || e.potential_energy != 0.0)
+            .then_some(e.kinetic_energy + e.potential_energy),
         measured,
     };
     (row, problems)

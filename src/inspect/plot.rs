@@ -1,6 +1,6 @@
-//! `flip inspect --plot`: volume, kinetic energy and front position over
-//! time, stacked on one time axis, so a leak, a blow-up or a stalled front
-//! shows at a glance.
+//! `flip inspect --plot`: volume, kinetic energy, mechanical energy and
+//! front position over time, stacked on one time axis, so a leak, a
+//! blow-up, energy from nowhere or a stalled front shows at a glance.
 
 use super::report::Report;
 use crate::flood::canvas::{Anchor, Canvas, Rgb, TextSize, BLACK, WHITE};
@@ -20,14 +20,19 @@ struct Series {
     points: Vec<(f64, f64)>,
 }
 
-fn series(r: &Report) -> [Series; 3] {
+fn series(r: &Report) -> Vec<Series> {
     let get = |f: &dyn Fn(&super::stats::Measured) -> Option<f64>| -> Vec<(f64, f64)> {
         r.frames
             .iter()
             .filter_map(|row| row.measured.as_ref().and_then(f).map(|v| (row.time, v)))
             .collect()
     };
-    [
+    let energy: Vec<(f64, f64)> = r
+        .frames
+        .iter()
+        .filter_map(|row| row.mechanical_energy_j.map(|e| (row.time, e)))
+        .collect();
+    let mut out = vec![
         Series {
             title: "fluid volume (m^3)",
             colour: [31, 119, 180],
@@ -43,7 +48,19 @@ fn series(r: &Report) -> [Series; 3] {
             colour: [44, 160, 44],
             points: get(&|m| m.front_x),
         },
-    ]
+    ];
+    if !energy.is_empty() {
+        // In a closed tank this may only fall: a rise is energy from nowhere.
+        out.insert(
+            2,
+            Series {
+                title: "mechanical energy, kinetic + potential (J, engine)",
+                colour: [148, 103, 189],
+                points: energy,
+            },
+        );
+    }
+    out
 }
 
 fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -63,7 +80,7 @@ fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
 
 pub fn render(r: &Report) -> Canvas {
     let all = series(r);
-    let height = (TOP + 3 * (PANEL_H as i32 + GAP) + 10) as u32;
+    let height = (TOP + all.len() as i32 * (PANEL_H as i32 + GAP) + 10) as u32;
     let mut c = Canvas::new(WIDTH, height, WHITE);
     c.text(
         &format!("flip inspect: {}", r.cache),

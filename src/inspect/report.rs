@@ -18,8 +18,11 @@ pub struct FrameRow {
     pub substeps: u32,
     pub pressure_iterations: u32,
     pub pressure_residual: f64,
-    /// The engine's `fluid_volume` (fluid cells times h^3).
+    /// The engine's `fluid_volume` (inside the free-surface level set).
     pub fluid_volume_m3: f64,
+    /// The engine's kinetic + potential energy, J (`None` for caches that
+    /// predate it: both figures 0).
+    pub mechanical_energy_j: Option<f64>,
     /// What the particle file measures; `None` when it cannot be read.
     pub measured: Option<Measured>,
 }
