@@ -56,7 +56,8 @@ const G: f64 = 9.81;
 fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
-    // Half-full tank, 0.25 m of water, 2 s.
+    // Half-full tank, 0.25 m of water, jittered seeding (the default), 2 s.
+    let h = 0.03125;
     let cache = bake_to(
         &gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 },
@@ -67,8 +68,11 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
     );
     let m = &cache.manifest;
     assert!(m.complete);
+    // Measured 0.012-0.020 m/s (surface particles at the level-set crossing,
+    // docs/method.md); the issue's 1e-3 m/s is not reached yet.
     let limit = 0.02 * (G * 0.25).sqrt();
     let v0 = m.frames[0].fluid_volume;
+    let e0 = m.frames[0].kinetic_energy + m.frames[0].potential_energy;
     for f in &m.frames {
         assert!(
             f.max_speed < limit,
@@ -78,8 +82,39 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
         );
         let drift = (f.fluid_volume - v0).abs() / v0;
         assert!(drift < 0.01, "frame {}: volume drift {drift}", f.frame);
+        let e = f.kinetic_energy + f.potential_energy;
+        assert!(
+            e <= e0 + 1e-3 * e0,
+            "frame {}: energy rose from {e0} to {e} J",
+            f.frame
+        );
     }
     assert!((m.frames.last().unwrap().time - 2.0).abs() < 1e-9);
+    // The seeding is jittered, and no particle wanders more than h/10.
+    let first = cache.points(1).unwrap();
+    let last = cache.points(61).unwrap();
+    let off_lattice = first
+        .positions
+        .iter()
+        .filter(|p| ((p[0] as f64 / (h / 2.0)).fract() - 0.5).abs() > 0.05)
+        .count();
+    assert!(off_lattice > first.len() / 2, "seeding is not jittered");
+    let moved = first
+        .positions
+        .iter()
+        .zip(&last.positions)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|k| ((a[k] - b[k]) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        moved <= h / 10.0,
+        "a particle moved {moved} m (h/10 = {})",
+        h / 10.0
+    );
 }
 
 #[test]
