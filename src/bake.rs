@@ -47,6 +47,8 @@ pub struct BakeSummary {
     pub grid: [u32; 3],
     /// Pass name -> (total seconds, count), when profiling.
     pub passes: Vec<(String, f64, u64)>,
+    /// Dispatches, submits, GPU waits and bytes read back over the bake.
+    pub gpu: crate::gpu::counters::Counts,
 }
 
 /// Manifest entry of a frame from its particles.
@@ -234,6 +236,7 @@ pub fn bake(
     let grid = prep.solids.grid;
     let ppc = scene.physics.particles_per_cell;
     let started = Instant::now();
+    let counts0 = crate::gpu::counters::now();
     crate::budget::check(&scene, &gpu.limits)?;
     let (mut world, mut writer, first) = match &opts.resume {
         Some(c) => (
@@ -360,6 +363,7 @@ pub fn bake(
         });
         if stop.load(Ordering::SeqCst) && frame < scene.output.frames {
             summary.wall_seconds = started.elapsed().as_secs_f64();
+            summary.gpu = crate::gpu::counters::now() - counts0;
             return Err(Error::Interrupted);
         }
     }
@@ -375,5 +379,6 @@ pub fn bake(
             .collect();
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
+    summary.gpu = crate::gpu::counters::now() - counts0;
     Ok(summary)
 }

@@ -156,6 +156,14 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
                     s.frames, s.particles, s.grid[0], s.grid[1], s.grid[2], s.substeps, s.wall_seconds,
                     s.particle_steps as f64 / s.wall_seconds.max(1e-9)
                 );
+                let per = |x: u64| x as f64 / s.substeps.max(1) as f64;
+                println!(
+                    "per substep: {:.1} dispatches, {:.1} submits, {:.1} GPU waits, {:.0} bytes read back (frames' particles included)",
+                    per(s.gpu.dispatches),
+                    per(s.gpu.submits),
+                    per(s.gpu.syncs),
+                    per(s.gpu.readback_bytes)
+                );
                 if s.passes.is_empty() {
                     println!("per-pass GPU time: the adapter has no timestamp queries");
                 } else {

@@ -107,6 +107,7 @@ impl Kernel {
         let groups = threads.div_ceil(WORKGROUP).max(1);
         let x = groups.min(MAX_GROUPS);
         let y = groups.div_ceil(MAX_GROUPS);
+        super::counters::dispatched();
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(x, y, 1);

@@ -1,6 +1,7 @@
 //! wgpu plumbing shared by every pass: device set-up, kernels, readback.
 
 pub mod context;
+pub mod counters;
 pub mod kernel;
 pub mod profiler;
 pub mod readback;

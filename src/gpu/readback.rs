@@ -46,7 +46,7 @@ pub fn read_buffers(
     for (&(src, size), &o) in sources.iter().zip(&offsets) {
         enc.copy_buffer_to_buffer(src, 0, &staging, o, size);
     }
-    queue.submit([enc.finish()]);
+    crate::gpu::counters::submit(queue, enc.finish());
     let bytes = map_staging(device, &staging, total)?;
     Ok(sources
         .iter()
@@ -72,6 +72,7 @@ pub fn map_staging(
     rx.recv()
         .map_err(|e| GpuError::Readback(e.to_string()))?
         .map_err(|e| GpuError::Readback(e.to_string()))?;
+    super::counters::synced(size);
     let bytes = slice
         .get_mapped_range()
         .map_err(|e| GpuError::Readback(e.to_string()))?

@@ -102,6 +102,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         include_str!("../../shaders/flood_scatter.wgsl"),
     ),
     (
+        "bench_stream",
+        include_str!("../../shaders/bench_stream.wgsl"),
+    ),
+    (
         "flood_columns",
         include_str!("../../shaders/flood_columns.wgsl"),
     ),

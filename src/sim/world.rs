@@ -180,7 +180,7 @@ impl<'a> FlipWorld<'a> {
                 self.ghost.record(&mut pass, s);
                 self.density_rhs.record(&mut pass, s);
             }
-            queue.submit([enc.finish()]);
+            crate::gpu::counters::submit(queue, enc.finish());
             self.pressure.solve(
                 dev,
                 queue,
@@ -201,7 +201,7 @@ impl<'a> FlipWorld<'a> {
                 self.psi_gradient.record(&mut pass, s);
                 self.advect.record(&mut pass, s);
             }
-            queue.submit([enc.finish()]);
+            crate::gpu::counters::submit(queue, enc.finish());
         }
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("relax: done"),
@@ -209,7 +209,7 @@ impl<'a> FlipWorld<'a> {
         for b in [&s.pressure, &s.psi] {
             enc.clear_buffer(b, 0, None);
         }
-        queue.submit([enc.finish()]);
+        crate::gpu::counters::submit(queue, enc.finish());
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
         Ok(())
     }
@@ -343,7 +343,7 @@ impl<'a> FlipWorld<'a> {
         if let Some(p) = &prof {
             p.resolve(&mut enc);
         }
-        queue.submit([enc.finish()]);
+        crate::gpu::counters::submit(queue, enc.finish());
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }
@@ -380,7 +380,7 @@ impl<'a> FlipWorld<'a> {
         if let Some(p) = &prof {
             p.resolve(&mut enc);
         }
-        queue.submit([enc.finish()]);
+        crate::gpu::counters::submit(queue, enc.finish());
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }
@@ -421,7 +421,7 @@ impl<'a> FlipWorld<'a> {
         if let Some(f) = &self.flood {
             f.copy_out(&mut enc);
         }
-        queue.submit([enc.finish()]);
+        crate::gpu::counters::submit(queue, enc.finish());
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }

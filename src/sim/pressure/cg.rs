@@ -178,7 +178,7 @@ impl CgSolver {
                 self.check.dispatch(&mut pass, &self.check_group, s.cells_n);
             }
             enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
-            queue.submit([enc.finish()]);
+            crate::gpu::counters::submit(queue, enc.finish());
             iterations += batch;
             let rel = read_relative_residual(device, &self.staging)?;
             if !rel.is_finite() {

@@ -91,7 +91,7 @@ impl JacobiSolver {
                     .dispatch(&mut pass, &self.residual_group, s.cells_n);
             }
             enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
-            queue.submit([enc.finish()]);
+            crate::gpu::counters::submit(queue, enc.finish());
             iterations += batch;
             let bytes = map_staging(device, &self.staging, slot::COUNT * 4)?;
             let word = |k: u64| {
