@@ -22,9 +22,12 @@ use crate::gpu::readback::{map_staging, read_buffer, read_buffers};
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
 
-/// Layers of velocity extrapolation, in pairs (4 layers: a particle moving
-/// `cfl` = 2 cells per substep still reads extrapolated velocities).
-const EXTRAPOLATION_PAIRS: u32 = 2;
+/// Layers of velocity extrapolation, in pairs, for a CFL number: a particle
+/// moving `cfl` cells per substep plus its one-cell stencil must still read
+/// extrapolated velocities (cfl 1: 2 layers; cfl 2: 4, as before).
+fn extrapolation_pairs(cfl: f64) -> u32 {
+    (((cfl + 1.0) / 2.0).ceil() as u32).clamp(1, 4)
+}
 
 /// Relative residual the density projection stops at: it is a correction
 /// of a fraction of a cell, re-solved every substep.
@@ -91,6 +94,7 @@ pub struct FlipWorld<'a> {
     g2p: G2pGather,
     advect: ParticlesAdvect,
     psi_gradient: FacesPsiGradient,
+    extrapolation_pairs: u32,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -254,6 +258,7 @@ impl<'a> FlipWorld<'a> {
             g2p: G2pGather::new(d, &state),
             advect: ParticlesAdvect::new(d, &state),
             psi_gradient: FacesPsiGradient::new(d, &state),
+            extrapolation_pairs: extrapolation_pairs(scene.physics.cfl),
             params,
             state,
             staging,
@@ -316,7 +321,8 @@ impl<'a> FlipWorld<'a> {
         }
         {
             let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
+            self.extrapolate
+                .record(&mut pass, s, self.extrapolation_pairs);
         }
         // The advection's start-of-step field: P2G velocities with the wall
         // condition enforced and the faces inside solids extrapolated, so a
@@ -403,7 +409,8 @@ impl<'a> FlipWorld<'a> {
         }
         {
             let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate.record(&mut pass, s, EXTRAPOLATION_PAIRS);
+            self.extrapolate
+                .record(&mut pass, s, self.extrapolation_pairs);
         }
         {
             let mut pass = begin(&mut enc, &mut prof, "g2p_gather");
