@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# flip vs Blender's Mantaflow FLIP liquid on the same dam break, same machine,
+# same run: 2 x 1 x 1 m tank, 0.5 x 1 x 0.5 m column, resolution N along x
+# (flip cell 2/N m), FRAMES frames at 30 fps. Prints both bake times and the
+# ratio per resolution, and flip's --stats breakdown (per-pass GPU time,
+# dispatches / submits / waits per substep, particle-steps/s: the figures a
+# real GPU needs too).
+#   scripts/bench-vs-mantaflow.sh [RES ...]      (default: 64 128)
+#   FRAMES=30 scripts/bench-vs-mantaflow.sh 64
+# Installs Debian's blender when missing (as root). Builds flip in release.
+set -eu
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+FRAMES="${FRAMES:-30}"
+RESOLUTIONS=("$@")
+[ ${#RESOLUTIONS[@]} -gt 0 ] || RESOLUTIONS=(64 128)
+bash scripts/ensure-vulkan.sh
+if ! command -v blender >/dev/null 2>&1 && [ "$(id -u)" = "0" ]; then
+  apt-get update -qq </dev/null >/dev/null || true
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq blender </dev/null >/dev/null
+fi
+command -v blender >/dev/null 2>&1 || { echo "blender not found (apt-get install blender)"; exit 1; }
+cargo build --release --quiet
+WORK="$(mktemp -d)"
+trap 'rm -rf "$WORK"' EXIT
+for res in "${RESOLUTIONS[@]}"; do
+  cell=$(python3 -c "print(2.0 / $res)")
+  cat >"$WORK/scene-$res.json" <<JSON
+{ "version": 1, "domain": { "min": [0,0,0], "max": [2,1,1], "cell_size": $cell },
+  "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,1,0.5] } } ],
+  "output": { "fps": 30, "frames": $FRAMES } }
+JSON
+  t0=$(date +%s.%N)
+  target/release/flip bake "$WORK/scene-$res.json" -o "$WORK/flip-$res" --force --stats 2>&1 \
+    | grep -v XDG_RUNTIME_DIR | grep -Ev '^ +[0-9]+ ' | sed "s/^/  flip $res: /"
+  t1=$(date +%s.%N)
+  m=$(blender -b --factory-startup --python benches/peers/mantaflow_dambreak.py -- "$res" "$FRAMES" "$WORK/manta-$res" 2>/dev/null \
+      | grep -o 'bake_s=[0-9.]*' | cut -d= -f2)
+  f=$(python3 -c "print(f'{$t1 - $t0:.2f}')")
+  python3 - "$res" "$FRAMES" "$f" "$m" <<'PY'
+import sys
+res, frames, f, m = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4] or 'nan')
+print(f"res {res}, {frames} frames: flip {f:.2f} s (whole process), Mantaflow {m:.2f} s (bake): flip is {m / f:.3f}x as fast")
+PY
+  rm -rf "$WORK/flip-$res" "$WORK/manta-$res"
+done
