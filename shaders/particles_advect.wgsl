@@ -4,8 +4,8 @@
 // (faces_old + faces) / 2, so a body in free fall lands exactly on
 // z0 - g t^2 / 2. Both fields satisfy the wall condition. The density
 // projection's displacement grad psi (density_rhs.wgsl) is added to the
-// position only. Then collisions: a path that would cross a solid cell
-// stops before it (no particle jumps a one-cell wall, whatever the speed),
+// position only. Then collisions: a path that would cross into a solid cell
+// slides along it (no particle jumps a one-cell wall, whatever the speed),
 // particles are projected out of solids along the distance-field gradient
 // (normal velocity into the solid removed) and kept inside the domain walls.
 
@@ -77,18 +77,32 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let k2 = grid_velocity(xm, 0.5);
     var xn = x + P.dt * k2 + displacement(x);
 
-    // March the straight path in quarter cells: stop before the first solid cell.
+    // March the straight path in quarter cells. A step into a solid cell
+    // loses its motion along the axes that crossed into it (the particle
+    // slides along the wall, its velocity into the wall removed); only if
+    // that still lands in a solid does the particle stop where it is. So
+    // no particle jumps a one-cell wall, and none sticks to one either.
     if (!solid_cell(x)) {
-        let steps = min(u32(ceil(length(xn - x) * P.inv_h * 4.0)), 256u);
-        var last = x;
+        let steps = max(min(u32(ceil(length(xn - x) * P.inv_h * 4.0)), 256u), 1u);
+        var dd = (xn - x) / f32(steps);
+        var q = x;
         for (var s = 1u; s <= steps; s = s + 1u) {
-            let q = mix(x, xn, f32(s) / f32(steps));
-            if (solid_cell(q)) {
-                xn = last;
-                break;
+            var nq = q + dd;
+            if (solid_cell(nq)) {
+                let c0 = cell_of(q);
+                let c1 = cell_of(nq);
+                for (var a = 0u; a < 3u; a = a + 1u) {
+                    if (c1[a] == c0[a]) { continue; }
+                    nq[a] = q[a];
+                    if (v[a] * dd[a] > 0.0) { v[a] = 0.0; }
+                    dd[a] = 0.0;
+                    if (!solid_cell(nq)) { break; }
+                }
+                if (solid_cell(nq)) { break; }
             }
-            last = q;
+            q = nq;
         }
+        xn = q;
     }
 
     let m = P.collision_margin;
