@@ -3,10 +3,11 @@
 //! failed bake leaves every finished frame valid and listed.
 
 use crate::cache::manifest::{Bounds, FrameEntry};
-use crate::cache::{checkpoint, kill_hook, CacheWriter, PointFrame};
+use crate::cache::{checkpoint, kill_hook, CacheWriter};
 use crate::collision::{self, SolidField};
-use crate::error::{Error, GpuError, Result};
-use crate::flood::{self, FloodAccumulator, GaugeRecorder};
+use crate::error::{Error, GpuError, Result, SceneError};
+use crate::flood::FloodRecord;
+use crate::frame::PointFrame;
 use crate::gpu::GpuContext;
 use crate::grid::Grid;
 use crate::mesh::{self, MeshContext};
@@ -49,34 +50,6 @@ pub struct BakeSummary {
     pub passes: Vec<(String, f64, u64)>,
 }
 
-/// Volume of liquid: h^3 * sum over cells of min(1, rho / rho0), where rho
-/// is the particles' trilinear density at cell centres (weights clamped at
-/// the walls, as the GPU's density correction does) and rho0 the seeding
-/// density. Over-packed cells show as lost volume; the smoothing makes the
-/// figure insensitive to particles merely shuffling across cell faces, which
-/// a raw count per cell is not (it reads +-8% on an incompressible flow).
-pub fn fluid_volume(points: &PointFrame, grid: &Grid, ppc: u32) -> f64 {
-    let mut rho = vec![0f64; grid.cell_count()];
-    let d = grid.dims.map(|n| n as i64);
-    for p in &points.positions {
-        let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
-        let b = g.map(|x| x.floor());
-        for k in 0..8u32 {
-            let mut w = 1.0;
-            let mut c = [0u32; 3];
-            for a in 0..3 {
-                let o = ((k >> a) & 1) as f64;
-                let f = g[a] - b[a];
-                w *= if o == 1.0 { f } else { 1.0 - f };
-                c[a] = (b[a] as i64 + o as i64).clamp(0, d[a] - 1) as u32;
-            }
-            rho[grid.index(c[0], c[1], c[2])] += w;
-        }
-    }
-    let full: f64 = rho.iter().map(|&r| (r / ppc as f64).min(1.0)).sum();
-    full * grid.cell_size.powi(3)
-}
-
 /// Manifest entry of a frame from its particles.
 pub fn frame_entry(
     frame: u32,
@@ -110,7 +83,7 @@ pub fn frame_entry(
         substeps: 0,
         pressure_iterations: 0,
         pressure_residual: 0.0,
-        fluid_volume: fluid_volume(points, grid, ppc),
+        fluid_volume: crate::metrics::fluid_volume(points, grid, ppc),
         mesh: None,
         triangles: None,
         extra: Default::default(),
@@ -138,7 +111,7 @@ fn advance_frame(
     frame: u32,
     frame_dt: f64,
     g_norm: f64,
-    flood_acc: &mut Option<(FloodAccumulator, GaugeRecorder)>,
+    flood: &mut Option<FloodRecord>,
 ) -> Result<(u32, u64, Option<StepStats>)> {
     let cell = scene.domain.cell_size;
     let n = timestep::substeps(frame_dt, world.max_speed, cell, g_norm, scene.physics.cfl);
@@ -167,9 +140,8 @@ fn advance_frame(
             .into());
         }
         last = Some(st);
-        if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
-            acc.add_sample(c.time, c.dt, &c.depth, &c.speed);
-            gauges.add_sample(c.time, &c.depth, &c.speed);
+        if let (Some(record), Some(c)) = (flood.as_mut(), world.columns.as_ref()) {
+            record.add(c.time, c.dt, &c.depth, &c.speed);
         }
     }
     Ok((n as u32, iterations, last))
@@ -195,6 +167,9 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
 
 /// Bakes a prepared scene. `on_frame` sees each written frame; `stop` is
 /// polled between frames (Ctrl-C) and ends the bake with `Error::Interrupted`.
+///
+/// The pipeline, top to bottom: start (fresh, or from a checkpoint), then
+/// per frame advance, write, mesh, checkpoint; then the flood products.
 pub fn bake(
     gpu: &GpuContext,
     prep: &Prepared,
@@ -202,10 +177,35 @@ pub fn bake(
     stop: &AtomicBool,
     mut on_frame: impl FnMut(&FrameReport),
 ) -> Result<BakeSummary> {
+    let started = Instant::now();
+    let mut b = Bake::start(gpu, prep, opts)?;
+    let last = b.scene.output.frames;
+    for frame in b.first..=last {
+        let t0 = Instant::now();
+        let step = b.advance(frame)?;
+        let (entry, points) = b.write(frame, &step)?;
+        b.mesh(frame, &points)?;
+        b.record_last_frame(frame, &points);
+        b.checkpoint(frame)?;
+        kill_hook::at("after", frame);
+        on_frame(&FrameReport {
+            entry,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+            pressure_iterations_total: step.iterations_total,
+        });
+        if stop.load(Ordering::SeqCst) && frame < last {
+            return Err(Error::Interrupted);
+        }
+    }
+    b.finish(started)
+}
+
+/// The scene as this bake runs it (`--frames` applied).
+fn scene_for(prep: &Prepared, opts: &BakeOptions) -> Result<Scene> {
     let mut scene = prep.scene.clone();
     if let Some(n) = opts.frames {
         if n == 0 {
-            return Err(crate::error::SceneError::Invalid {
+            return Err(SceneError::Invalid {
                 path: opts.out.clone(),
                 field: "--frames".into(),
                 message: "must be at least 1".into(),
@@ -214,149 +214,182 @@ pub fn bake(
         }
         scene.output.frames = n;
     }
-    let grid = prep.solids.grid;
-    let ppc = scene.physics.particles_per_cell;
-    let started = Instant::now();
-    crate::budget::check(&scene, &gpu.limits)?;
-    let (mut world, mut writer, first) = match &opts.resume {
-        Some(c) => (
-            FlipWorld::restore(gpu, &scene, &prep.solids, &c.snapshot)?,
-            checkpoint::reopen(&opts.out, &scene, c)?,
-            c.frame + 1,
-        ),
-        None => (
-            FlipWorld::new(gpu, &scene, &prep.solids)?,
-            CacheWriter::create(&opts.out, &scene, opts.force)?,
-            1,
-        ),
-    };
-    if opts.profile {
-        world.enable_profiling();
-    }
-    let mut summary = BakeSummary {
-        particles: world.particle_count(),
-        adapter: gpu.describe(),
-        grid: grid.dims,
-        ..Default::default()
-    };
+    Ok(scene)
+}
 
-    let scene_dir =
-        std::fs::canonicalize(&prep.scene_dir).unwrap_or_else(|_| prep.scene_dir.clone());
-    writer.set_extra(
-        flood::from_cache::SCENE_DIR_KEY,
-        serde_json::Value::String(scene_dir.to_string_lossy().into_owned()),
-    )?;
-    let mut flood_acc = None;
-    if scene.flood.enabled {
-        world.enable_flood_columns();
-        let mut acc = FloodAccumulator::new(
-            grid,
-            flood::ground_from_solid(&prep.solids),
-            scene.flood.threshold,
-        );
-        let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
-        if let Some(c) = &opts.resume {
-            // A resumed bake continues the flood record of the checkpoint.
-            let saved = c
-                .extra
-                .iter()
-                .find(|(k, _)| k == "flood")
-                .map(|(_, v)| v.as_slice());
-            if saved
-                .and_then(|b| flood::state::decode(b, &mut acc, &mut gauges))
-                .is_none()
-            {
-                return Err(crate::error::CacheError::format(
-                    opts.out.join("checkpoints"),
-                    "the checkpoint holds no flood record for this scene; bake again without --resume",
-                )
-                .into());
-            }
-        }
-        flood_acc = Some((acc, gauges));
-    }
-    let mesh_ctx = MeshContext {
-        grid,
-        solid: Some(&prep.solids),
-        particle_radius: scene.particle_radius(),
-    };
+/// What one frame's advance did.
+#[derive(Debug, Clone, Copy, Default)]
+struct Advanced {
+    substeps: u32,
+    iterations_total: u64,
+    last: Option<StepStats>,
+}
 
-    let frame_dt = 1.0 / scene.output.fps;
-    let g = scene.physics.gravity;
-    let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    for frame in first..=scene.output.frames {
-        let t0 = Instant::now();
-        let (substeps, iterations_total, last) = if frame > 1 {
-            let done = advance_frame(&mut world, &scene, frame, frame_dt, g_norm, &mut flood_acc)?;
-            // Hit the frame time exactly, whatever rounding the substeps left.
-            world.time = (frame - 1) as f64 * frame_dt;
-            done
-        } else {
-            (0, 0, None)
+/// A bake under way: the world on the GPU, the cache being written and the
+/// state other stages keep between frames.
+struct Bake<'a> {
+    scene: Scene,
+    solids: &'a SolidField,
+    out: PathBuf,
+    world: FlipWorld<'a>,
+    writer: CacheWriter,
+    flood: Option<FloodRecord>,
+    mesh_ctx: MeshContext<'a>,
+    /// First frame this run writes (1, or the one after the checkpoint).
+    first: u32,
+    summary: BakeSummary,
+}
+
+impl<'a> Bake<'a> {
+    /// A fresh bake, or one continuing after `opts.resume`'s checkpoint.
+    fn start(gpu: &'a GpuContext, prep: &'a Prepared, opts: &BakeOptions) -> Result<Bake<'a>> {
+        let scene = scene_for(prep, opts)?;
+        crate::budget::check(&scene, &gpu.limits)?;
+        let solids = &prep.solids;
+        let (mut world, mut writer, first) = match &opts.resume {
+            Some(c) => (
+                FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
+                checkpoint::reopen(&opts.out, &scene, c)?,
+                c.frame + 1,
+            ),
+            None => (
+                FlipWorld::new(gpu, &scene, solids)?,
+                CacheWriter::create(&opts.out, &scene, opts.force)?,
+                1,
+            ),
         };
-        let points = world.read_particles()?;
+        if opts.profile {
+            world.enable_profiling();
+        }
+        writer.bundle_scene(&scene, &prep.scene_dir)?;
+        let flood = if scene.flood.enabled {
+            world.enable_flood_columns();
+            Some(match &opts.resume {
+                // A resumed bake continues the flood record of the checkpoint.
+                Some(c) => FloodRecord::resume(&scene, solids, c, &opts.out)?,
+                None => FloodRecord::new(&scene, solids),
+            })
+        } else {
+            None
+        };
+        let summary = BakeSummary {
+            particles: world.particle_count(),
+            adapter: gpu.describe(),
+            grid: solids.grid.dims,
+            ..Default::default()
+        };
+        Ok(Bake {
+            mesh_ctx: MeshContext {
+                grid: solids.grid,
+                solid: Some(solids),
+                particle_radius: scene.particle_radius(),
+            },
+            scene,
+            solids,
+            out: opts.out.clone(),
+            world,
+            writer,
+            flood,
+            first,
+            summary,
+        })
+    }
+
+    /// Simulates up to `frame` (nothing for frame 1, the initial state).
+    fn advance(&mut self, frame: u32) -> Result<Advanced> {
+        if frame == 1 {
+            return Ok(Advanced::default());
+        }
+        let frame_dt = 1.0 / self.scene.output.fps;
+        let g = self.scene.physics.gravity;
+        let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let (substeps, iterations_total, last) = advance_frame(
+            &mut self.world,
+            &self.scene,
+            frame,
+            frame_dt,
+            g_norm,
+            &mut self.flood,
+        )?;
+        // Hit the frame time exactly, whatever rounding the substeps left.
+        self.world.time = (frame - 1) as f64 * frame_dt;
+        Ok(Advanced {
+            substeps,
+            iterations_total,
+            last,
+        })
+    }
+
+    /// Reads the particles back and writes them as the frame (checked finite).
+    fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
+        let points = self.world.read_particles()?;
         if let Some(cause) = check_finite(&points) {
             return Err(GpuError::BlowUp {
                 frame,
-                time: world.time,
+                time: self.world.time,
                 cause,
             }
             .into());
         }
-        let mut entry = frame_entry(frame, world.time, &points, &grid, ppc);
-        entry.substeps = substeps;
-        if let Some(st) = last {
+        let grid = self.solids.grid;
+        let ppc = self.scene.physics.particles_per_cell;
+        let mut entry = frame_entry(frame, self.world.time, &points, &grid, ppc);
+        entry.substeps = step.substeps;
+        if let Some(st) = step.last {
             entry.pressure_iterations = st.pressure.iterations;
             entry.pressure_residual = st.pressure.residual;
         }
-        writer.write_frame(entry.clone(), &points)?;
-        if scene.output.mesh {
-            let surface = mesh::mesh_points(&points, &scene.mesh, &mesh_ctx);
-            let (rel, triangles) = mesh::remesh::write_mesh_file(writer.dir(), frame, &surface)?;
-            writer.set_mesh(frame, rel, triangles)?;
+        self.writer.write_frame(entry.clone(), &points)?;
+        let s = &mut self.summary;
+        s.frames = frame;
+        s.substeps += step.substeps as u64;
+        s.particle_steps += step.substeps as u64 * self.world.particle_count() as u64;
+        Ok((entry, points))
+    }
+
+    /// Meshes the frame's surface into the cache, when the scene asks.
+    fn mesh(&mut self, frame: u32, points: &PointFrame) -> Result<()> {
+        if self.scene.output.mesh {
+            let surface = mesh::mesh_points(points, &self.scene.mesh, &self.mesh_ctx);
+            let (rel, triangles) = mesh::write_mesh_file(self.writer.dir(), frame, &surface)?;
+            self.writer.set_mesh(frame, rel, triangles)?;
         }
-        if frame == scene.output.frames {
-            if let Some((acc, gauges)) = flood_acc.as_mut() {
-                // The last frame's state closes the record (no interval after it).
-                let (depth, speed) = flood::columns_from_points(&points, &grid, ppc);
-                acc.add_sample(world.time, 0.0, &depth, &speed);
-                gauges.add_sample(world.time, &depth, &speed);
+        Ok(())
+    }
+
+    /// The last frame's state closes the flood record.
+    fn record_last_frame(&mut self, frame: u32, points: &PointFrame) {
+        if frame == self.scene.output.frames {
+            if let Some(record) = self.flood.as_mut() {
+                let ppc = self.scene.physics.particles_per_cell;
+                record.close(self.world.time, points, ppc);
             }
         }
-        summary.frames = frame;
-        summary.substeps += substeps as u64;
-        summary.particle_steps += substeps as u64 * world.particle_count() as u64;
-        if checkpoint::due(&scene.output, frame) {
-            let extra = match &flood_acc {
-                Some((acc, gauges)) => {
-                    vec![("flood".to_owned(), flood::state::encode(acc, gauges))]
-                }
-                None => Vec::new(),
-            };
-            checkpoint::save_with(&opts.out, &scene, frame, world.snapshot()?, extra)?;
+    }
+
+    /// Saves the full state after `frame` when a checkpoint is due.
+    fn checkpoint(&mut self, frame: u32) -> Result<()> {
+        if checkpoint::due(&self.scene.output, frame) {
+            let extra = self.flood.iter().map(FloodRecord::section).collect();
+            checkpoint::save_with(&self.out, &self.scene, frame, self.world.snapshot()?, extra)?;
         }
-        kill_hook::at("after", frame);
-        on_frame(&FrameReport {
-            entry,
-            wall_seconds: t0.elapsed().as_secs_f64(),
-            pressure_iterations_total: iterations_total,
-        });
-        if stop.load(Ordering::SeqCst) && frame < scene.output.frames {
-            summary.wall_seconds = started.elapsed().as_secs_f64();
-            return Err(Error::Interrupted);
+        Ok(())
+    }
+
+    /// Writes the flood products and returns the summary.
+    fn finish(mut self, started: Instant) -> Result<BakeSummary> {
+        if let Some(record) = &self.flood {
+            // Written last: it rewrites cache.json with the flood entry.
+            record.write(self.writer.dir())?;
         }
+        if let Some(p) = &self.world.profiler {
+            self.summary.passes = p
+                .totals
+                .iter()
+                .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
+                .collect();
+        }
+        self.summary.wall_seconds = started.elapsed().as_secs_f64();
+        Ok(self.summary)
     }
-    if let Some((acc, gauges)) = &flood_acc {
-        // Written last: write_products rewrites cache.json with the flood entry.
-        flood::write_products(writer.dir(), acc, gauges)?;
-    }
-    if let Some(p) = &world.profiler {
-        summary.passes = p
-            .totals
-            .iter()
-            .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
-            .collect();
-    }
-    summary.wall_seconds = started.elapsed().as_secs_f64();
-    Ok(summary)
 }

@@ -1,7 +1,6 @@
 //! The simulation grid: cells of `cell_size` over the domain, x fastest.
-//! Shared by collision (CPU), the GPU passes and the cache readers.
-
-use crate::scene::Scene;
+//! Shared by collision (CPU), the GPU passes and the cache readers; it
+//! depends on nothing of ours (`collision::scene_grid` makes a scene's).
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
@@ -13,14 +12,6 @@ pub struct Grid {
 }
 
 impl Grid {
-    pub fn of_scene(scene: &Scene) -> Grid {
-        Grid {
-            origin: scene.domain.min,
-            cell_size: scene.domain.cell_size,
-            dims: scene.domain.grid(),
-        }
-    }
-
     pub fn cell_count(&self) -> usize {
         self.dims.iter().map(|&n| n as usize).product()
     }

@@ -1,17 +1,23 @@
 //! GPU FLIP fluid engine. The pipeline, in module order:
-//! scene -> collision -> sim (GPU passes) -> cache -> mesh -> inspect / flood.
+//! scene -> collision -> sim (GPU passes) -> cache -> mesh -> inspect / flood,
+//! with `bake` driving it. Layers only point down (tests/architecture.rs):
+//! `error`, `grid` and `frame` depend on nothing of ours, `scene` only on `error`;
+//! `metrics` and `plot` serve the tools above. The command line is not here: it
+//! is the binary's (`src/cli`).
 
 pub mod bake;
 pub mod budget;
 pub mod cache;
-pub mod cli;
 pub mod collision;
 pub mod error;
 pub mod flood;
+pub mod frame;
 pub mod gpu;
 pub mod grid;
 pub mod inspect;
 pub mod mesh;
+pub mod metrics;
+pub mod plot;
 pub mod scene;
 pub mod sim;
 

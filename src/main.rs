@@ -1,7 +1,10 @@
-//! Thin entry point: the work is in `flip::cli`; any error exits with code 1.
+//! The `flip` binary: the command line (`cli`, clap and anyhow) over the
+//! library's typed stages; any error exits with code 1.
+
+mod cli;
 
 fn main() {
-    if let Err(e) = flip::cli::run() {
+    if let Err(e) = cli::run() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }

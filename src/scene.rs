@@ -6,6 +6,9 @@ use crate::error::SceneError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+mod mesh;
+pub use mesh::MeshSettings;
+
 pub type Vec3 = [f64; 3];
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -28,7 +31,7 @@ pub struct Scene {
     /// How the liquid surface is meshed (used when `output.mesh` is on, and
     /// as `flip mesh`'s defaults).
     #[serde(default)]
-    pub mesh: crate::mesh::MeshSettings,
+    pub mesh: MeshSettings,
 }
 
 fn default_version() -> u32 {

@@ -1,8 +1,12 @@
 //! The `flip` binary as a user meets it: bad scenes are refused with the
 //! field named and no panic; output folders are protected; a missing GPU
-//! driver is explained.
+//! driver is explained; a cache moved to another folder re-meshes and
+//! re-maps byte for byte as where it was baked.
 
-use std::path::Path;
+#[path = "common/shapes.rs"]
+mod shapes;
+
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn flip() -> Command {
@@ -183,4 +187,98 @@ fn ctrl_c_stops_after_the_current_frame_with_a_valid_cache() {
     for e in &c.manifest.frames {
         assert_eq!(c.points(e.frame).unwrap().len() as u64, e.count);
     }
+}
+
+/// Every file under `dir`, relative to it, with its bytes.
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_owned();
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    for (rel, bytes) in tree(from) {
+        let p = to.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{cmd:?}: {err}");
+    err
+}
+
+#[test]
+fn a_moved_cache_re_meshes_and_re_maps_byte_identically() {
+    let t = tempfile::tempdir().unwrap();
+    // The STL sits beside the scene's folder, named with `..`.
+    let scenes = t.path().join("project/scenes");
+    let meshes = t.path().join("project/meshes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    std::fs::create_dir_all(&meshes).unwrap();
+    let block = shapes::cuboid([0.3, -0.1, -0.1], [0.41, 0.35, 0.1]);
+    std::fs::write(
+        meshes.join("block.stl"),
+        flip::collision::stl::to_binary_stl(&block),
+    )
+    .unwrap();
+    let scene = scenes.join("scene.json");
+    std::fs::write(
+        &scene,
+        GOOD.replace(
+            r#""output": { "frames": 2 }"#,
+            r#""obstacles": [ { "stl": "../meshes/block.stl" } ],
+  "output": { "frames": 3, "mesh": true }, "flood": { "enabled": true }"#,
+        ),
+    )
+    .unwrap();
+    let baked = t.path().join("project/cache");
+    run_ok(
+        flip()
+            .args(["bake", "-q"])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&baked),
+    );
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(baked.join("cache.json")).unwrap()).unwrap();
+    assert_eq!(m["scene_dir"], "scene", "{m}");
+    assert!(baked.join("scene/_up/meshes/block.stl").is_file());
+    assert!(baked.join("scene/scene.json").is_file());
+
+    // A copy in another folder, at another depth, and the sources gone.
+    let moved = t.path().join("render-node/caches/copy");
+    copy_tree(&baked, &moved);
+    std::fs::remove_dir_all(t.path().join("project/meshes")).unwrap();
+    std::fs::remove_dir_all(&scenes).unwrap();
+    for dir in [&baked, &moved] {
+        let err = run_ok(flip().args(["mesh", "--smoothing", "1"]).arg(dir));
+        assert!(!err.contains("warning"), "{err}");
+        run_ok(flip().arg("floodmap").arg(dir));
+    }
+    let (a, b) = (tree(&baked), tree(&moved));
+    assert_eq!(
+        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for ((rel, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{} differs between the caches", rel.display());
+    }
+    // The obstacle was cut out of the surface: the bundled copy was used.
+    assert!(a.iter().any(|(rel, _)| rel.starts_with("mesh")));
 }

@@ -84,7 +84,7 @@ fn write_cache(dir: &Path, frames: &[PointFrame]) {
 }
 
 fn grid() -> Grid {
-    Grid::of_scene(&scene(1))
+    flip::collision::scene_grid(&scene(1))
 }
 
 fn floodmap(dir: &Path, extra: &[&str]) -> std::process::Output {

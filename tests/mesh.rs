@@ -468,7 +468,7 @@ fn small_cache(dir: &Path) -> (Scene, Vec<PointFrame>) {
     // Meshed as the bake does: the scene's settings and obstacles.
     let solid = flip::collision::build(&scene, Path::new(".")).unwrap();
     let ctx = MeshContext {
-        grid: Grid::of_scene(&scene),
+        grid: flip::collision::scene_grid(&scene),
         solid: Some(&solid),
         particle_radius: scene.particle_radius(),
     };
@@ -538,7 +538,7 @@ fn flip_mesh_rewrites_a_cache_with_the_meshes_of_the_bake_and_of_mesh_points() {
         cache.manifest.frames[1].extra.get("note"),
         Some(&serde_json::json!("keep me"))
     );
-    let grid = Grid::of_scene(&scene);
+    let grid = flip::collision::scene_grid(&scene);
     let field = flip::collision::build(&scene, &dir).unwrap();
     let ctx = MeshContext {
         grid,

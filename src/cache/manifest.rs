@@ -8,6 +8,15 @@ use serde_json::{Map, Value};
 pub const FORMAT: &str = "flip-cache";
 pub const VERSION: u32 = 1;
 
+/// Top-level field naming the folder the scene's file paths are relative to:
+/// `"scene"` (the bundle inside the cache) since caches are self-contained,
+/// an absolute folder in older caches.
+pub const SCENE_DIR_KEY: &str = "scene_dir";
+/// Top-level field: the bundled scene file (`scene/scene.json`).
+pub const SCENE_FILE_KEY: &str = "scene_file";
+/// Top-level field listing the flood products and their summary.
+pub const FLOOD_KEY: &str = "flood";
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Generator {
     pub name: String,

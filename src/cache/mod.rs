@@ -1,6 +1,7 @@
 //! The cache folder: the contract every reader depends on (docs/cache-format.md).
 
 pub mod atomic;
+pub mod bundle;
 pub mod checkpoint;
 pub mod kill_hook;
 pub mod manifest;
@@ -10,7 +11,7 @@ pub mod writer;
 
 pub use manifest::{FrameEntry, Manifest};
 pub use ply::{MeshFrame, PointFrame};
-pub use reader::Cache;
+pub use reader::{Cache, SceneFiles};
 pub use writer::CacheWriter;
 
 /// File name of frame `n` (1-based), shared by points and meshes.

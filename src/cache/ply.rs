@@ -6,34 +6,9 @@
 //! that the file size cannot back, so a lying header cannot make it allocate.
 
 use crate::error::CacheError;
+pub use crate::frame::{MeshFrame, PointFrame};
 use std::io::Write;
 use std::path::Path;
-
-/// Particles of one frame, in id order.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct PointFrame {
-    pub positions: Vec<[f32; 3]>,
-    pub velocities: Vec<[f32; 3]>,
-    pub ids: Vec<u32>,
-}
-
-impl PointFrame {
-    pub fn len(&self) -> usize {
-        self.positions.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.positions.is_empty()
-    }
-}
-
-/// A triangle mesh with per-vertex normals and velocities.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct MeshFrame {
-    pub positions: Vec<[f32; 3]>,
-    pub normals: Vec<[f32; 3]>,
-    pub velocities: Vec<[f32; 3]>,
-    pub triangles: Vec<[u32; 3]>,
-}
 
 const POINT_PROPS: [&str; 7] = ["x", "y", "z", "vx", "vy", "vz", "id"];
 

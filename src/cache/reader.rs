@@ -1,13 +1,32 @@
-//! Opens a cache folder for the tools that read it (inspect, mesh, flood).
+//! Opens a cache folder for the tools that read it (inspect, mesh, flood):
+//! the one place that knows how a cache's manifest, grid, scene and solids
+//! are found again.
 
-use super::manifest::{Manifest, FORMAT, VERSION};
-use super::{ply, MeshFrame, PointFrame};
-use crate::error::CacheError;
+use super::manifest::{Manifest, FORMAT, SCENE_DIR_KEY, VERSION};
+use super::{bundle, ply, MeshFrame, PointFrame};
+use crate::collision::{self, SolidField};
+use crate::error::{CacheError, Result};
+use crate::grid::Grid;
+use crate::scene::{MeshSettings, Physics, Scene};
 use std::path::{Path, PathBuf};
 
 pub struct Cache {
     pub dir: PathBuf,
     pub manifest: Manifest,
+    /// The grid the frames were simulated on (from the manifest).
+    pub grid: Grid,
+}
+
+/// Where the files a cache's scene names are read from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SceneFiles {
+    /// The copies inside the cache (`scene/`, see [`bundle`]): what every
+    /// bake writes, wherever the cache has been moved since.
+    Bundled(PathBuf),
+    /// A folder the scene's relative paths are resolved against: one given
+    /// explicitly, the absolute `scene_dir` of an older cache, or (neither
+    /// given) the folder holding the cache.
+    Folder(PathBuf),
 }
 
 impl Cache {
@@ -25,17 +44,99 @@ impl Cache {
                 ),
             ));
         }
+        let grid = Grid {
+            origin: manifest.domain.min,
+            cell_size: manifest.cell_size,
+            dims: manifest.grid,
+        };
         Ok(Cache {
             dir: dir.to_owned(),
             manifest,
+            grid,
         })
+    }
+
+    pub fn manifest_path(&self) -> PathBuf {
+        self.dir.join("cache.json")
+    }
+
+    /// The scene the cache was baked from, parsed and validated (a
+    /// hand-edited manifest must not size anything).
+    pub fn scene(&self) -> Result<Scene> {
+        let path = self.manifest_path();
+        let scene: Scene = serde_json::from_value(self.manifest.scene.clone())
+            .map_err(|e| CacheError::format(&path, format!("scene: {e}")))?;
+        scene.validate(&path)?;
+        Ok(scene)
+    }
+
+    /// `physics.particles_per_cell` of the cache's scene, or the default.
+    pub fn particles_per_cell(&self) -> u32 {
+        self.manifest
+            .scene
+            .pointer("/physics/particles_per_cell")
+            .and_then(|v| v.as_u64())
+            .map(|v| v as u32)
+            .unwrap_or(Physics::default().particles_per_cell)
+    }
+
+    /// The mesh settings the cache was baked with (its scene's `mesh`
+    /// section), or the defaults.
+    pub fn mesh_settings(&self) -> MeshSettings {
+        self.manifest
+            .scene
+            .get("mesh")
+            .and_then(|m| serde_json::from_value::<MeshSettings>(m.clone()).ok())
+            .unwrap_or_default()
+    }
+
+    /// Where the scene's files are: `explicit` if given, else the bundle
+    /// (a relative `scene_dir`), else an older cache's absolute `scene_dir`,
+    /// else the folder holding the cache.
+    pub fn scene_files(&self, explicit: Option<&Path>) -> SceneFiles {
+        if let Some(d) = explicit {
+            return SceneFiles::Folder(d.to_owned());
+        }
+        match self
+            .manifest
+            .extra
+            .get(SCENE_DIR_KEY)
+            .and_then(|v| v.as_str())
+            .map(Path::new)
+        {
+            Some(d) if d.is_relative() => SceneFiles::Bundled(self.dir.join(d)),
+            Some(d) => SceneFiles::Folder(d.to_owned()),
+            None => {
+                let abs = std::fs::canonicalize(&self.dir).unwrap_or_else(|_| self.dir.clone());
+                SceneFiles::Folder(abs.parent().map(Path::to_owned).unwrap_or(abs))
+            }
+        }
+    }
+
+    /// Rebuilds the obstacles of `scene` (the cache's) on the cache's grid.
+    pub fn solids(&self, scene: &Scene, explicit_scene_dir: Option<&Path>) -> Result<SolidField> {
+        let field = match self.scene_files(explicit_scene_dir) {
+            SceneFiles::Bundled(root) => collision::build(&bundle::bundled_scene(scene), &root)?,
+            SceneFiles::Folder(dir) => collision::build(scene, &dir)?,
+        };
+        if field.grid != self.grid {
+            return Err(CacheError::format(
+                self.manifest_path(),
+                format!(
+                    "the scene's grid {:?} differs from the manifest's {:?}",
+                    field.grid.dims, self.grid.dims
+                ),
+            )
+            .into());
+        }
+        Ok(field)
     }
 
     /// Particles of a listed frame.
     pub fn points(&self, frame: u32) -> Result<PointFrame, CacheError> {
         let e = self.manifest.frame(frame).ok_or_else(|| {
             CacheError::format(
-                self.dir.join("cache.json"),
+                self.manifest_path(),
                 format!("frame {frame} is not in the cache"),
             )
         })?;

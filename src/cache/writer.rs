@@ -49,7 +49,13 @@ impl CacheWriter {
                             .into(),
                 });
             }
-            for sub in ["points", "mesh", "flood", super::checkpoint::DIR] {
+            for sub in [
+                "points",
+                "mesh",
+                "flood",
+                super::bundle::DIR,
+                super::checkpoint::DIR,
+            ] {
                 let p = dir.join(sub);
                 if p.is_dir() {
                     std::fs::remove_dir_all(&p).map_err(|e| CacheError::io(&p, e))?;
@@ -150,6 +156,21 @@ impl CacheWriter {
     pub fn set_extra(&mut self, key: &str, value: serde_json::Value) -> Result<(), CacheError> {
         self.manifest.extra.insert(key.to_owned(), value);
         self.write_manifest()
+    }
+
+    /// Bundles the scene into the cache (`scene/`, see [`super::bundle`]) and
+    /// points the manifest at it, so the cache no longer needs `scene_dir`,
+    /// the folder the scene's file paths are relative to.
+    pub fn bundle_scene(&mut self, scene: &Scene, scene_dir: &Path) -> Result<(), CacheError> {
+        super::bundle::write(&self.dir, scene, scene_dir)?;
+        self.manifest.extra.insert(
+            super::manifest::SCENE_DIR_KEY.into(),
+            super::bundle::DIR.into(),
+        );
+        self.set_extra(
+            super::manifest::SCENE_FILE_KEY,
+            super::bundle::SCENE_FILE.into(),
+        )
     }
 
     /// Attaches a mesh file that was written beside frame `frame`.

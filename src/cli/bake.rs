@@ -1,9 +1,9 @@
 //! `flip bake`: progress bar, per-frame figures, Ctrl-C between frames.
 
-use crate::bake::{self, BakeOptions};
-use crate::gpu::GpuContext;
 use anyhow::Context;
 use clap::Args;
+use flip::bake::{self, BakeOptions};
+use flip::gpu::GpuContext;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,26 +45,26 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         let mut scene = prep.scene.clone();
         scene.output.frames = frames;
         let mut notes = Vec::new();
-        let plan = crate::cache::checkpoint::plan(&a.out, &scene, &mut notes);
+        let plan = flip::cache::checkpoint::plan(&a.out, &scene, &mut notes);
         for n in &notes {
             eprintln!("resume: {n}");
         }
         match plan {
-            crate::cache::checkpoint::Plan::Complete => {
+            flip::cache::checkpoint::Plan::Complete => {
                 println!(
                     "{} already holds all {frames} frames of this scene; nothing to resume",
                     a.out.display()
                 );
                 return Ok(());
             }
-            crate::cache::checkpoint::Plan::From(c) => {
+            flip::cache::checkpoint::Plan::From(c) => {
                 eprintln!(
                     "resume: continuing after frame {} (t = {:.4} s)",
                     c.frame, c.snapshot.time
                 );
                 Some(Arc::new(*c))
             }
-            crate::cache::checkpoint::Plan::Fresh => None,
+            flip::cache::checkpoint::Plan::Fresh => None,
         }
     } else {
         None
@@ -104,7 +104,7 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
         );
         let mut scene = prep.scene.clone();
         scene.output.frames = frames;
-        println!("{}", crate::budget::estimate(&scene).describe(&gpu.limits));
+        println!("{}", flip::budget::estimate(&scene).describe(&gpu.limits));
         println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
     }
     let opts = BakeOptions {
@@ -178,7 +178,7 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Err(crate::Error::Interrupted) => {
+        Err(flip::Error::Interrupted) => {
             anyhow::bail!(
                 "interrupted: the cache in {} holds every frame finished so far (complete: false); add --resume to continue it",
                 a.out.display()

@@ -1,6 +1,6 @@
 //! `flip gpu`: which adapter the engine finds, and its limits.
 
-use crate::gpu::GpuContext;
+use flip::gpu::GpuContext;
 
 pub fn run_gpu() -> anyhow::Result<()> {
     let gpu = GpuContext::new()?;

@@ -1,8 +1,13 @@
-//! The `flip` command line: raw arguments to checked settings, then the
-//! library. Each subcommand's arguments live beside the code they drive.
+//! The `flip` command line, part of the binary only: raw arguments (clap) to
+//! checked settings, then the library's typed stages; errors gain context
+//! with `anyhow` here and nowhere in the library. One file per subcommand.
 
 mod bake;
+mod floodmap;
 mod gpu;
+mod inspect;
+mod mesh;
+mod voxelize;
 
 use clap::{Parser, Subcommand};
 
@@ -24,13 +29,13 @@ pub enum Command {
     /// Print the GPU adapter the engine would use, and its limits.
     Gpu,
     /// Voxelise a scene's obstacles and write the solid cells as a PLY point cloud.
-    Voxelize(crate::collision::cli::VoxelizeArgs),
+    Voxelize(voxelize::VoxelizeArgs),
     /// Re-mesh the liquid surface of an existing cache, without re-simulating.
-    Mesh(crate::mesh::cli::MeshArgs),
+    Mesh(mesh::MeshArgs),
     /// Maps of where the water went, how deep, how fast and when.
-    Floodmap(crate::flood::cli::FloodmapArgs),
+    Floodmap(floodmap::FloodmapArgs),
     /// Per-frame table of a cache; checks every file against the manifest.
-    Inspect(crate::inspect::cli::InspectArgs),
+    Inspect(inspect::InspectArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -38,9 +43,107 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Bake(a) => bake::run_bake(a),
         Command::Gpu => gpu::run_gpu(),
-        Command::Voxelize(a) => crate::collision::cli::run(a),
-        Command::Mesh(a) => crate::mesh::cli::run(a),
-        Command::Floodmap(a) => crate::flood::cli::run(a),
-        Command::Inspect(a) => crate::inspect::cli::run(a),
+        Command::Voxelize(a) => voxelize::run(a),
+        Command::Mesh(a) => mesh::run(a),
+        Command::Floodmap(a) => floodmap::run(a),
+        Command::Inspect(a) => inspect::run(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("flip").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn subcommands_parse_their_arguments() {
+        match parse(&["bake", "s.json", "-o", "out", "--frames", "3", "--resume"])
+            .unwrap()
+            .command
+        {
+            Command::Bake(a) => {
+                assert_eq!(a.scene, std::path::Path::new("s.json"));
+                assert_eq!(a.out, std::path::Path::new("out"));
+                assert_eq!(a.frames, Some(3));
+                assert!(a.resume && !a.force && !a.quiet && !a.stats);
+            }
+            c => panic!("{c:?}"),
+        }
+        match parse(&[
+            "mesh",
+            "c",
+            "--frames",
+            "2-5",
+            "--smoothing",
+            "0",
+            "--scene-dir",
+            "d",
+        ])
+        .unwrap()
+        .command
+        {
+            Command::Mesh(a) => {
+                let r = a.frames.unwrap();
+                assert_eq!((r.first, r.last), (2, 5));
+                assert_eq!(a.smoothing, Some(0));
+                assert_eq!(a.scene_dir.as_deref(), Some(std::path::Path::new("d")));
+            }
+            c => panic!("{c:?}"),
+        }
+        match parse(&["floodmap", "c", "--threshold", "0.05"])
+            .unwrap()
+            .command
+        {
+            Command::Floodmap(a) => assert_eq!(a.threshold, Some(0.05)),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["inspect", "c", "--frame", "4", "--json"])
+            .unwrap()
+            .command
+        {
+            Command::Inspect(a) => assert!(a.frame == Some(4) && a.json && a.plot.is_none()),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["voxelize", "s.json"]).unwrap().command {
+            Command::Voxelize(a) => assert_eq!(a.output, std::path::Path::new("walls.ply")),
+            c => panic!("{c:?}"),
+        }
+        assert!(matches!(parse(&["gpu"]).unwrap().command, Command::Gpu));
+    }
+
+    #[test]
+    fn bad_arguments_are_refused_by_the_parser() {
+        use clap::error::ErrorKind;
+        let kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(
+            kind(&["bake", "s.json"]),
+            ErrorKind::MissingRequiredArgument
+        );
+        assert_eq!(
+            kind(&["bake", "s.json", "-o", "o", "--frames", "x"]),
+            ErrorKind::ValueValidation
+        );
+        assert_eq!(
+            kind(&["mesh", "c", "--frames", "7-3"]),
+            ErrorKind::ValueValidation
+        );
+        assert_eq!(
+            kind(&["inspect", "c", "--frame", "-1"]),
+            ErrorKind::UnknownArgument
+        );
+        assert_eq!(kind(&["fly"]), ErrorKind::InvalidSubcommand);
+        assert_eq!(
+            kind(&[]),
+            ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+        );
     }
 }

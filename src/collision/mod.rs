@@ -6,10 +6,12 @@
 pub mod bins;
 pub mod boxes;
 pub mod bvh;
-pub mod cli;
 pub mod sdf;
 pub mod stl;
 pub mod voxelize;
+pub mod walls;
+
+pub use walls::walls_ply;
 
 use crate::error::Result;
 use crate::grid::Grid;
@@ -60,10 +62,19 @@ impl SolidField {
     }
 }
 
+/// The grid a scene is simulated on: its domain in whole cells.
+pub fn scene_grid(scene: &Scene) -> Grid {
+    Grid {
+        origin: scene.domain.min,
+        cell_size: scene.domain.cell_size,
+        dims: scene.domain.grid(),
+    }
+}
+
 /// Builds the solid field of every obstacle of the scene. `scene_dir` is the
 /// folder STL paths are relative to.
 pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
-    let grid = Grid::of_scene(scene);
+    let grid = scene_grid(scene);
     let mut field = SolidField::empty(grid);
     for (i, o) in scene.obstacles.iter().enumerate() {
         if let Some(b) = &o.aabb {

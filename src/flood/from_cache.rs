@@ -7,46 +7,12 @@ use super::products::{write_products, FloodSummary};
 use super::raster::FloodAccumulator;
 use crate::cache::Cache;
 use crate::error::{CacheError, Result};
-use crate::grid::Grid;
-use crate::scene::Scene;
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
-
-/// Manifest field a bake may set to the folder of its scene file, so STL
-/// paths (relative to the scene) still resolve when the cache is read later.
-pub const SCENE_DIR_KEY: &str = "scene_dir";
+use std::path::Path;
 
 /// Frames read at once: enough to keep every core busy, few enough that
 /// memory stays at a handful of frames.
 const BATCH: usize = 8;
-
-/// Where the scene's relative STL paths are resolved: `explicit` if given,
-/// else the manifest's `scene_dir`, else the folder holding the cache.
-pub fn scene_dir(cache: &Cache, explicit: Option<&Path>) -> PathBuf {
-    if let Some(d) = explicit {
-        return d.to_owned();
-    }
-    if let Some(d) = cache
-        .manifest
-        .extra
-        .get(SCENE_DIR_KEY)
-        .and_then(|v| v.as_str())
-    {
-        return PathBuf::from(d);
-    }
-    let abs = std::fs::canonicalize(&cache.dir).unwrap_or_else(|_| cache.dir.clone());
-    abs.parent().map(Path::to_owned).unwrap_or(abs)
-}
-
-/// The grid the manifest describes (what the frames were simulated on).
-pub fn manifest_grid(cache: &Cache) -> Grid {
-    let m = &cache.manifest;
-    Grid {
-        origin: m.domain.min,
-        cell_size: m.cell_size,
-        dims: m.grid,
-    }
-}
 
 /// Computes and writes the flood products of the cache in `dir`.
 /// `threshold` overrides the scene's `flood.threshold`.
@@ -56,23 +22,9 @@ pub fn floodmap(
     explicit_scene_dir: Option<&Path>,
 ) -> Result<FloodSummary> {
     let cache = Cache::open(dir)?;
-    let manifest_path = dir.join("cache.json");
-    let scene: Scene = serde_json::from_value(cache.manifest.scene.clone())
-        .map_err(|e| CacheError::format(&manifest_path, format!("scene: {e}")))?;
-    // A hand-edited manifest must not size the grids below.
-    scene.validate(&manifest_path)?;
-    let grid = manifest_grid(&cache);
-    let field = crate::collision::build(&scene, &scene_dir(&cache, explicit_scene_dir))?;
-    if field.grid.dims != grid.dims {
-        return Err(CacheError::format(
-            &manifest_path,
-            format!(
-                "the scene's grid {:?} differs from the manifest's {:?}",
-                field.grid.dims, grid.dims
-            ),
-        )
-        .into());
-    }
+    let scene = cache.scene()?;
+    let grid = cache.grid;
+    let field = cache.solids(&scene, explicit_scene_dir)?;
     let threshold = threshold.unwrap_or(scene.flood.threshold);
     let ppc = scene.physics.particles_per_cell;
     let dt = 1.0 / cache.manifest.fps;

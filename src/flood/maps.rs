@@ -2,11 +2,11 @@
 //! up, a colour bar with its unit, a scale bar in metres, and dry ground in
 //! grey shades of its elevation so the map can be read against the terrain.
 
-use super::canvas::{Anchor, Canvas, Rgb, TextSize, BLACK, WHITE};
-use super::colormap::{ground_grey, viridis};
 use super::raster::{FloodAccumulator, Layer, NODATA};
-use super::ticks::{label, nice_ticks};
 use crate::error::CacheError;
+use crate::plot::canvas::{Anchor, Canvas, Rgb, TextSize, BLACK, WHITE};
+use crate::plot::colormap::{ground_grey, viridis};
+use crate::plot::ticks::{label, nice_ticks};
 use std::path::Path;
 
 const TOP: u32 = 40;

@@ -8,20 +8,18 @@
 //! docs/flood.md defines every quantity.
 
 pub mod asc;
-pub mod canvas;
-pub mod cli;
-pub mod colormap;
 pub mod columns;
 pub mod from_cache;
 pub mod gauges;
 pub mod maps;
 pub mod products;
 pub mod raster;
+pub mod record;
 pub mod state;
-pub mod ticks;
 
 pub use columns::{column_count, columns_from_points, ground_from_solid};
 pub use from_cache::floodmap;
 pub use gauges::{GaugeRecorder, GaugeSeries};
 pub use products::{write_products, FloodSummary};
 pub use raster::{FloodAccumulator, Layer, NODATA};
+pub use record::FloodRecord;

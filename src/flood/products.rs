@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Key of the products in `cache.json`.
-pub const MANIFEST_KEY: &str = "flood";
+pub use crate::cache::manifest::FLOOD_KEY as MANIFEST_KEY;
 
 /// `flood/flood.json`: the headline figures and the files written.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -1,7 +1,6 @@
 //! `flip inspect`: what a cache holds, frame by frame, and whether every file
 //! keeps the contract of docs/cache-format.md.
 
-pub mod cli;
 pub mod plot;
 pub mod report;
 pub mod stats;
@@ -16,15 +15,6 @@ use std::path::Path;
 use validate::Problem;
 
 pub use report::table;
-
-/// particles_per_cell of the manifest's scene; 8 (the default) if absent.
-fn particles_per_cell(m: &crate::cache::Manifest) -> u32 {
-    m.scene
-        .pointer("/physics/particles_per_cell")
-        .and_then(|v| v.as_u64())
-        .map(|v| v as u32)
-        .unwrap_or(8)
-}
 
 /// Total bytes of the files under `dir`.
 fn disk_size(dir: &Path) -> u64 {
@@ -70,12 +60,8 @@ fn row(dir: &Path, e: &FrameEntry, grid: &Grid, ppc: u32) -> (FrameRow, Vec<Prob
 pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
     let cache = Cache::open(dir)?;
     let m = &cache.manifest;
-    let grid = Grid {
-        origin: m.domain.min,
-        cell_size: m.cell_size,
-        dims: m.grid,
-    };
-    let ppc = particles_per_cell(m);
+    let grid = cache.grid;
+    let ppc = cache.particles_per_cell();
     let entries: Vec<&FrameEntry> = match only {
         Some(n) => vec![m.frame(n).ok_or_else(|| {
             CacheError::format(
@@ -131,7 +117,7 @@ pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
         cell_size: m.cell_size,
         grid: m.grid,
         particles_per_cell: ppc,
-        particle_mass_kg: stats::WATER_DENSITY * m.cell_size.powi(3) / ppc.max(1) as f64,
+        particle_mass_kg: crate::metrics::particle_mass(m.cell_size, ppc),
         frames,
         summary,
         problems,

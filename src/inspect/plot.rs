@@ -3,8 +3,8 @@
 //! shows at a glance.
 
 use super::report::Report;
-use crate::flood::canvas::{Anchor, Canvas, Rgb, TextSize, BLACK, WHITE};
-use crate::flood::ticks::{label, nice_ticks};
+use crate::plot::canvas::{Anchor, Canvas, Rgb, TextSize, BLACK, WHITE};
+use crate::plot::ticks::{label, nice_ticks};
 
 const WIDTH: u32 = 820;
 const PANEL_H: u32 = 200;

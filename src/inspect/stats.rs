@@ -1,11 +1,11 @@
 //! What one frame's particles measure: extent, volume, speeds, energy.
 
-use crate::cache::PointFrame;
+use crate::frame::PointFrame;
 use crate::grid::Grid;
+use crate::metrics;
 use serde::Serialize;
 
-/// Density of water, kg/m^3.
-pub const WATER_DENSITY: f64 = 1000.0;
+pub use crate::metrics::WATER_DENSITY;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Measured {
@@ -14,7 +14,7 @@ pub struct Measured {
     pub bbox_min: Option<[f64; 3]>,
     pub bbox_max: Option<[f64; 3]>,
     /// Recomputed from the file with the engine's definition
-    /// (`bake::fluid_volume`: wall-clamped trilinear density, min(1, rho/rho0)
+    /// (`metrics::fluid_volume`: wall-clamped trilinear density, min(1, rho/rho0)
     /// per cell): a raw count per cell reads +-8% on an incompressible flow,
     /// which would drown real drift in noise.
     pub volume_m3: f64,
@@ -29,9 +29,7 @@ pub struct Measured {
 /// Measures `f` on `grid`; particles with non-finite values are left out
 /// (validation reports them).
 pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
-    let h = grid.cell_size;
-    let ppc = ppc.max(1) as f64;
-    let mass = WATER_DENSITY * h * h * h / ppc;
+    let mass = metrics::particle_mass(grid.cell_size, ppc);
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let (mut vmax, mut vsum, mut v2sum, mut good) = (0f64, 0f64, 0f64, 0u64);
     for (p, v) in f.positions.iter().zip(&f.velocities) {
@@ -61,7 +59,7 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         velocities: Vec::new(),
         ids: Vec::new(),
     };
-    let volume = crate::bake::fluid_volume(&finite, grid, ppc as u32);
+    let volume = metrics::fluid_volume(&finite, grid, ppc);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,

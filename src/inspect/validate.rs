@@ -255,7 +255,7 @@ pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
 /// Flood products the manifest names must exist.
 pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
     let mut out = Vec::new();
-    if let Some(flood) = m.extra.get(crate::flood::products::MANIFEST_KEY) {
+    if let Some(flood) = m.extra.get(crate::cache::manifest::FLOOD_KEY) {
         let mut rels = Vec::new();
         collect_strings(flood, &mut rels);
         for rel in rels {

@@ -5,18 +5,17 @@
 //! (`velocity`). `output` puts meshes in a cache; `remesh` redoes them for a
 //! finished cache.
 
-pub mod cli;
 pub mod levelset;
 pub mod marching_cubes;
 pub mod output;
 pub mod remesh;
-pub mod settings;
 pub mod smooth;
 pub mod velocity;
 
+/// The scene's `mesh` section, re-exported where the mesher is.
+pub use crate::scene::MeshSettings;
 pub use output::{mesh_into_cache, write_mesh_file};
 pub use remesh::{remesh_cache, FrameRange, RemeshReport};
-pub use settings::MeshSettings;
 
 use crate::cache::{MeshFrame, PointFrame};
 use crate::collision::SolidField;

@@ -3,15 +3,12 @@
 //! atomically and list it in `cache.json` (rewritten atomically after every
 //! frame, unknown fields kept), so an interrupted re-mesh leaves a valid cache.
 
-/// Also here, where the bake first found it.
-pub use super::output::write_mesh_file;
+use super::output::write_mesh_file;
 use super::{mesh_points, MeshContext, MeshSettings};
 use crate::cache::atomic::write_atomic;
-use crate::cache::{Cache, Manifest};
+use crate::cache::Cache;
 use crate::collision::SolidField;
 use crate::error::{CacheError, Error, Result};
-use crate::grid::Grid;
-use crate::scene::Scene;
 use std::path::Path;
 use std::str::FromStr;
 
@@ -67,33 +64,11 @@ pub struct RemeshReport {
     pub obstacle_warning: Option<String>,
 }
 
-/// The mesh settings a cache was baked with (its scene's `mesh` section), or
-/// the defaults.
-pub fn cache_settings(manifest: &Manifest) -> MeshSettings {
-    manifest
-        .scene
-        .get("mesh")
-        .and_then(|m| serde_json::from_value::<MeshSettings>(m.clone()).ok())
-        .unwrap_or_default()
-}
-
-/// The grid a cache was baked on.
-pub fn cache_grid(manifest: &Manifest) -> Grid {
-    Grid {
-        origin: manifest.domain.min,
-        cell_size: manifest.cell_size,
-        dims: manifest.grid,
-    }
-}
-
-/// Rebuilds the obstacles from the cache's scene; `Err` says why they are
-/// left out. STL paths are taken relative to the manifest's `scene_dir` when
-/// the bake recorded one, else to the cache folder.
-fn cache_obstacles(
-    manifest: &Manifest,
-    dir: &Path,
-) -> std::result::Result<Option<SolidField>, String> {
-    let has_obstacles = manifest
+/// The obstacles of the cache's scene, if it has any; `Err` says why they
+/// cannot be rebuilt.
+fn cache_obstacles(cache: &Cache, scene_dir: Option<&Path>) -> Result<Option<SolidField>> {
+    let has_obstacles = cache
+        .manifest
         .scene
         .get("obstacles")
         .and_then(|o| o.as_array())
@@ -101,17 +76,8 @@ fn cache_obstacles(
     if !has_obstacles {
         return Ok(None);
     }
-    let scene: Scene = serde_json::from_value(manifest.scene.clone())
-        .map_err(|e| format!("the scene in cache.json cannot be read ({e})"))?;
-    let base = match manifest.extra.get("scene_dir").and_then(|v| v.as_str()) {
-        Some(d) => dir.join(d),
-        None => dir.to_owned(),
-    };
-    let field = crate::collision::build(&scene, &base).map_err(|e| e.to_string())?;
-    if field.grid != cache_grid(manifest) {
-        return Err("the scene's grid differs from the cache's".into());
-    }
-    Ok(Some(field))
+    let scene = cache.scene()?;
+    cache.solids(&scene, scene_dir).map(Some)
 }
 
 pub fn remesh_cache(
@@ -119,14 +85,17 @@ pub fn remesh_cache(
     settings: &MeshSettings,
     frames: FrameRange,
 ) -> Result<RemeshReport> {
-    remesh_cache_with(dir, settings, frames, |_, _| {})
+    remesh_cache_with(dir, settings, frames, None, |_, _| {})
 }
 
-/// Like [`remesh_cache`], calling `done(frame, triangles)` after each frame.
+/// Like [`remesh_cache`], with the scene's files read from `scene_dir`
+/// (default: see [`Cache::scene_files`]), calling `done(frame, triangles)`
+/// after each frame.
 pub fn remesh_cache_with(
     dir: &Path,
     settings: &MeshSettings,
     frames: FrameRange,
+    scene_dir: Option<&Path>,
     mut done: impl FnMut(u32, u64),
 ) -> Result<RemeshReport> {
     if let Err((field, message)) = settings.check() {
@@ -155,7 +124,7 @@ pub fn remesh_cache_with(
         .into());
     }
     let mut report = RemeshReport::default();
-    let solid = match cache_obstacles(&manifest, dir) {
+    let solid = match cache_obstacles(&cache, scene_dir) {
         Ok(s) => s,
         Err(why) => {
             report.obstacle_warning = Some(format!("obstacles not cut out of the surface: {why}"));
@@ -163,7 +132,7 @@ pub fn remesh_cache_with(
         }
     };
     let ctx = MeshContext {
-        grid: cache_grid(&manifest),
+        grid: cache.grid,
         solid: solid.as_ref(),
         particle_radius: manifest.particle_radius,
     };

@@ -7,7 +7,6 @@
 use flip::collision::SolidField;
 use flip::gpu::readback::read_buffer;
 use flip::gpu::GpuContext;
-use flip::grid::Grid;
 use flip::scene::{Scene, Solver};
 use flip::sim::params::Params;
 use flip::sim::pressure::{PressureSolver, SolveReport};
@@ -156,7 +155,7 @@ pub fn state_for(gpu: &GpuContext, dims: [u32; 3], h: f64) -> (Params, SimState)
         dims[2] as f64 * h
     );
     let scene = Scene::parse(&text, Path::new("synthetic.json")).expect("synthetic scene parses");
-    let grid = Grid::of_scene(&scene);
+    let grid = flip::collision::scene_grid(&scene);
     assert_eq!(grid.dims, dims);
     let mut params = Params::new(&scene, &grid, 0);
     params.dt = 0.01;

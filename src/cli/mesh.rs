@@ -1,8 +1,9 @@
 //! `flip mesh CACHE_DIR`: re-mesh a finished cache. Settings start from the
 //! cache's own scene (`mesh` section) and the flags override them.
 
-use super::remesh::{cache_settings, remesh_cache_with, FrameRange};
 use anyhow::Context;
+use flip::cache::Cache;
+use flip::mesh::remesh::{remesh_cache_with, FrameRange};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -22,14 +23,17 @@ pub struct MeshArgs {
     /// Frames to mesh, `A-B` or `A` (default: every frame of the cache).
     #[arg(long)]
     pub frames: Option<FrameRange>,
+    /// Folder the scene's relative STL paths are resolved against (default:
+    /// the copies bundled in the cache, see docs/cache-format.md).
+    #[arg(long, value_name = "DIR")]
+    pub scene_dir: Option<PathBuf>,
 }
 
 pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     let dir = &args.cache_dir;
-    let cache = crate::cache::Cache::open(dir)
-        .with_context(|| format!("cannot open cache {}", dir.display()))?;
-    let mut s = cache_settings(&cache.manifest);
-    drop(cache);
+    let mut s = Cache::open(dir)
+        .with_context(|| format!("cannot open cache {}", dir.display()))?
+        .mesh_settings();
     if let Some(r) = args.resolution {
         s.resolution = r;
     }
@@ -44,6 +48,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         dir,
         &s,
         args.frames.unwrap_or(FrameRange::ALL),
+        args.scene_dir.as_deref(),
         |frame, tris| {
             println!("frame {frame}: {tris} triangles");
         },

@@ -21,15 +21,15 @@ pub struct InspectArgs {
 /// Prints the report; any problem makes the command fail (exit code 1) with
 /// the first problem in the error, every problem in the report.
 pub fn run(a: InspectArgs) -> anyhow::Result<()> {
-    let r = super::inspect(&a.cache_dir, a.frame)
+    let r = flip::inspect::inspect(&a.cache_dir, a.frame)
         .with_context(|| format!("inspecting {}", a.cache_dir.display()))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        print!("{}", super::table(&r));
+        print!("{}", flip::inspect::table(&r));
     }
     if let Some(out) = &a.plot {
-        super::plot::render(&r)
+        flip::inspect::plot::render(&r)
             .save_png(out)
             .with_context(|| format!("writing the plot {}", out.display()))?;
         eprintln!("plot written to {}", out.display());

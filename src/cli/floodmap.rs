@@ -12,7 +12,7 @@ pub struct FloodmapArgs {
     #[arg(long, value_name = "M")]
     pub threshold: Option<f64>,
     /// Folder the scene's relative STL paths are resolved against (default:
-    /// the manifest's scene_dir, else the folder holding the cache).
+    /// the copies bundled in the cache, see docs/cache-format.md).
     #[arg(long, value_name = "DIR")]
     pub scene_dir: Option<PathBuf>,
 }
@@ -23,7 +23,7 @@ pub fn run(a: FloodmapArgs) -> anyhow::Result<()> {
             bail!("--threshold must be a positive depth in metres, got {t}");
         }
     }
-    let s = super::floodmap(&a.cache_dir, a.threshold, a.scene_dir.as_deref())
+    let s = flip::flood::floodmap(&a.cache_dir, a.threshold, a.scene_dir.as_deref())
         .with_context(|| format!("flood maps of {}", a.cache_dir.display()))?;
     println!(
         "{} samples, threshold {} m: flooded area {:.3} m^2 ({} columns), max depth {:.3} m, max speed {:.3} m/s, last arrival {}",

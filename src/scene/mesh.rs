@@ -1,4 +1,4 @@
-//! The `mesh` section of a scene: how finely and how smoothly the liquid
+//! The `mesh` section of a scene (plain settings; `crate::mesh` uses them): how finely and how smoothly the liquid
 //! surface is rebuilt from the particles. The same settings drive the bake's
 //! meshing and `flip mesh`, so a re-mesh with the cache's own settings gives
 //! the bake's meshes.

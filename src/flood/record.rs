@@ -1,0 +1,84 @@
+//! The flood record a bake keeps: the accumulators and gauges fed every
+//! substep from the GPU's columns, carried through checkpoints (as the named
+//! section [`SECTION`]) and written as the flood products at the end.
+
+use super::columns::{columns_from_points, ground_from_solid};
+use super::gauges::GaugeRecorder;
+use super::products::{write_products, FloodSummary};
+use super::raster::FloodAccumulator;
+use crate::cache::checkpoint::Checkpoint;
+use crate::collision::SolidField;
+use crate::error::{CacheError, Result};
+use crate::frame::PointFrame;
+use crate::scene::Scene;
+use std::path::Path;
+
+/// Name of the checkpoint section holding the record.
+pub const SECTION: &str = "flood";
+
+pub struct FloodRecord {
+    pub acc: FloodAccumulator,
+    pub gauges: GaugeRecorder,
+}
+
+impl FloodRecord {
+    /// An empty record on the solids' grid, as the scene's `flood` and
+    /// `output.gauges` sections ask.
+    pub fn new(scene: &Scene, solids: &SolidField) -> FloodRecord {
+        let grid = solids.grid;
+        FloodRecord {
+            acc: FloodAccumulator::new(grid, ground_from_solid(solids), scene.flood.threshold),
+            gauges: GaugeRecorder::new(&scene.output.gauges, &grid),
+        }
+    }
+
+    /// The record a checkpoint carries; `cache_dir` names the cache in the
+    /// error when it carries none.
+    pub fn resume(
+        scene: &Scene,
+        solids: &SolidField,
+        c: &Checkpoint,
+        cache_dir: &Path,
+    ) -> Result<FloodRecord> {
+        let mut r = FloodRecord::new(scene, solids);
+        let saved = c
+            .extra
+            .iter()
+            .find(|(k, _)| k == SECTION)
+            .map(|(_, v)| v.as_slice());
+        match saved.and_then(|b| super::state::decode(b, &mut r.acc, &mut r.gauges)) {
+            Some(()) => Ok(r),
+            None => Err(CacheError::format(
+                cache_dir.join(crate::cache::checkpoint::DIR),
+                "the checkpoint holds no flood record for this scene; bake again without --resume",
+            )
+            .into()),
+        }
+    }
+
+    /// One sample of columns (depth, speed) at `time`, standing for `dt`.
+    pub fn add(&mut self, time: f64, dt: f64, depth: &[f32], speed: &[f32]) {
+        self.acc.add_sample(time, dt, depth, speed);
+        self.gauges.add_sample(time, depth, speed);
+    }
+
+    /// Closes the record with the last frame's particles (no interval after it).
+    pub fn close(&mut self, time: f64, points: &PointFrame, ppc: u32) {
+        let grid = *self.acc.grid();
+        let (depth, speed) = columns_from_points(points, &grid, ppc);
+        self.add(time, 0.0, &depth, &speed);
+    }
+
+    /// The checkpoint section `(SECTION, bytes)`.
+    pub fn section(&self) -> (String, Vec<u8>) {
+        (
+            SECTION.to_owned(),
+            super::state::encode(&self.acc, &self.gauges),
+        )
+    }
+
+    /// Writes the flood products into the cache (and lists them in cache.json).
+    pub fn write(&self, cache_dir: &Path) -> Result<FloodSummary> {
+        write_products(cache_dir, &self.acc, &self.gauges)
+    }
+}
