@@ -5,7 +5,7 @@
 use crate::cache::manifest::{Bounds, FrameEntry};
 use crate::cache::{checkpoint, kill_hook, CacheWriter};
 use crate::collision::{self, SolidField};
-use crate::error::{Error, GpuError, Result, SceneError};
+use crate::error::{Error, Result, SceneError, SimError};
 use crate::flood::FloodRecord;
 use crate::frame::PointFrame;
 use crate::gpu::GpuContext;
@@ -116,7 +116,7 @@ fn advance_frame(
     let cell = scene.domain.cell_size;
     let n = timestep::substeps(frame_dt, world.max_speed, cell, g_norm, scene.physics.cfl);
     if n > scene.physics.max_substeps as u64 {
-        return Err(GpuError::BlowUp {
+        return Err(SimError::BlowUp {
             frame,
             time: world.time,
             cause: format!(
@@ -132,7 +132,7 @@ fn advance_frame(
         let st = world.step(dt)?;
         iterations += st.pressure.iterations as u64;
         if !st.max_speed.is_finite() {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: world.time,
                 cause: "NaN or infinite particle velocity".into(),
@@ -324,7 +324,7 @@ impl<'a> Bake<'a> {
     fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
         let points = self.world.read_particles()?;
         if let Some(cause) = check_finite(&points) {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: self.world.time,
                 cause,

@@ -31,8 +31,12 @@ pub enum SceneError {
 /// An STL obstacle that cannot be loaded or voxelised.
 #[derive(Debug, thiserror::Error)]
 pub enum StlError {
-    #[error("cannot read STL file {path}: {message}")]
-    Read { path: PathBuf, message: String },
+    #[error("cannot read STL file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("STL file {path}: {message}")]
     Invalid { path: PathBuf, message: String },
 }
@@ -73,8 +77,15 @@ pub enum GpuError {
     #[error(
         "no GPU adapter found ({0}).\n  On a machine without a GPU install Mesa's software Vulkan driver:\n    sudo apt-get install mesa-vulkan-drivers libvulkan1   (Debian/Ubuntu)\n  On a machine with a GPU, install its vendor's Vulkan (or Metal/DX12) driver.\n  WGPU_BACKEND=vulkan|gl|metal|dx12 picks a backend."
     )]
-    NoAdapter(String),
-    #[error("cannot create the GPU device on {adapter}: {message}")]
+    NoAdapter(#[source] wgpu::RequestAdapterError),
+    #[error("cannot create the GPU device on {adapter}: {source}")]
+    RequestDevice {
+        adapter: String,
+        #[source]
+        source: wgpu::RequestDeviceError,
+    },
+    /// A device-side state that does not match what the caller holds.
+    #[error("GPU state on {adapter}: {message}")]
     Device { adapter: String, message: String },
     #[error("scene needs {needed} on the GPU but the adapter allows {limit} ({what}); try a larger domain.cell_size (memory grows as 1/cell_size^3)")]
     TooLarge {
@@ -92,7 +103,12 @@ pub enum GpuError {
         suggestion: String,
     },
     #[error("GPU readback failed: {0}")]
-    Readback(String),
+    Readback(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// The simulation itself failing (not the GPU under it).
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
     #[error("simulation blew up at frame {frame}, t = {time:.4} s: {cause}")]
     BlowUp {
         frame: u32,
@@ -111,6 +127,8 @@ pub enum Error {
     Cache(#[from] CacheError),
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
     #[error("interrupted")]
     Interrupted,
     /// Meshing settings out of range; `field` is relative to the `mesh` section.

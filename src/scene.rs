@@ -281,14 +281,12 @@ impl Scene {
     }
 
     /// Checks what the types cannot: positive sizes, boxes inside the domain.
+    /// Each section checks itself; the first problem found is returned, named
+    /// by its field.
     pub fn validate(&self, path: &Path) -> Result<(), SceneError> {
-        let bad = |field: &str, message: String| SceneError::Invalid {
-            path: path.to_owned(),
-            field: field.to_owned(),
-            message,
-        };
+        let bad = Invalid(path);
         if self.version != 1 {
-            return Err(bad(
+            return Err(bad.at(
                 "version",
                 format!(
                     "unsupported version {} (this program reads 1)",
@@ -296,149 +294,232 @@ impl Scene {
                 ),
             ));
         }
-        let d = &self.domain;
-        let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
-        if !finite(&d.min) || !finite(&d.max) {
-            return Err(bad("domain", "min and max must be finite numbers".into()));
+        self.domain.validate(&bad)?;
+        if self.fluid.is_empty() {
+            return Err(bad.at("fluid", "at least one fluid block is needed".into()));
         }
-        if !(d.cell_size.is_finite() && d.cell_size > 0.0) {
-            return Err(bad(
+        for (i, f) in self.fluid.iter().enumerate() {
+            f.validate(&format!("fluid[{i}]"), &self.domain, &bad)?;
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(&format!("obstacles[{i}]"), &bad)?;
+        }
+        self.physics.validate(&bad)?;
+        self.pressure.validate(&bad)?;
+        self.output.validate(&self.domain, &bad)?;
+        self.flood.validate(&bad)?;
+        if let Err((field, message)) = self.mesh.check() {
+            return Err(bad.at(&format!("mesh.{field}"), message));
+        }
+        Ok(())
+    }
+
+    /// Display radius of a particle: half the initial spacing.
+    pub fn particle_radius(&self) -> f64 {
+        0.5 * self.domain.cell_size / (self.physics.particles_per_cell as f64).cbrt()
+    }
+}
+
+/// Builds the `SceneError::Invalid` of a field of the scene file `.0`.
+struct Invalid<'a>(&'a Path);
+
+impl Invalid<'_> {
+    fn at(&self, field: &str, message: String) -> SceneError {
+        SceneError::Invalid {
+            path: self.0.to_owned(),
+            field: field.to_owned(),
+            message,
+        }
+    }
+}
+
+fn finite(v: &Vec3) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Aabb {
+    /// Finite, with max above min on every axis; `field` names the box.
+    fn validate(&self, field: &str, bad: &Invalid) -> Result<(), SceneError> {
+        if !finite(&self.min) || !finite(&self.max) {
+            return Err(bad.at(field, "min and max must be finite".into()));
+        }
+        for a in 0..3 {
+            if self.max[a] <= self.min[a] {
+                return Err(bad.at(
+                    &format!("{field}.max"),
+                    format!(
+                        "max[{a}] = {} must be greater than min[{a}] = {}",
+                        self.max[a], self.min[a]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Domain {
+    fn validate(&self, bad: &Invalid) -> Result<(), SceneError> {
+        if !finite(&self.min) || !finite(&self.max) {
+            return Err(bad.at("domain", "min and max must be finite numbers".into()));
+        }
+        if !(self.cell_size.is_finite() && self.cell_size > 0.0) {
+            return Err(bad.at(
                 "domain.cell_size",
-                format!("must be a positive number, got {}", d.cell_size),
+                format!("must be a positive number, got {}", self.cell_size),
             ));
         }
         for a in 0..3 {
-            if d.max[a] <= d.min[a] {
-                return Err(bad(
+            if self.max[a] <= self.min[a] {
+                return Err(bad.at(
                     "domain.max",
                     format!(
                         "max[{a}] = {} must be greater than min[{a}] = {}",
-                        d.max[a], d.min[a]
+                        self.max[a], self.min[a]
                     ),
                 ));
             }
-            let n = (d.max[a] - d.min[a]) / d.cell_size;
+            let n = (self.max[a] - self.min[a]) / self.cell_size;
             if n < 2.0 {
-                return Err(bad(
+                return Err(bad.at(
                     "domain.cell_size",
-                    format!("{} leaves fewer than 2 cells along axis {a}", d.cell_size),
+                    format!(
+                        "{} leaves fewer than 2 cells along axis {a}",
+                        self.cell_size
+                    ),
                 ));
             }
             if (n - n.round()).abs() > 1e-3 {
-                return Err(bad(
+                return Err(bad.at(
                     "domain.cell_size",
                     format!(
                         "domain size along axis {a} ({}) is not a whole number of cells of {}",
-                        d.max[a] - d.min[a],
-                        d.cell_size
+                        self.max[a] - self.min[a],
+                        self.cell_size
                     ),
                 ));
             }
         }
-        let cells: f64 = d.grid().iter().map(|&n| n as f64).product();
+        let cells: f64 = self.grid().iter().map(|&n| n as f64).product();
         if cells > 512.0 * 512.0 * 512.0 {
-            return Err(bad(
+            return Err(bad.at(
                 "domain.cell_size",
                 format!("{cells:.0} cells is more than this program handles (512^3)"),
             ));
         }
-        if self.fluid.is_empty() {
-            return Err(bad("fluid", "at least one fluid block is needed".into()));
-        }
-        let dom = d.aabb();
-        let eps = 1e-9 * d.cell_size.max(1.0);
-        for (i, f) in self.fluid.iter().enumerate() {
-            let b = &f.aabb;
-            check_box(b, &format!("fluid[{i}].box"), &bad)?;
-            for a in 0..3 {
-                if b.min[a] < dom.min[a] - eps || b.max[a] > dom.max[a] + eps {
-                    return Err(bad(
-                        &format!("fluid[{i}].box"),
-                        format!("extends outside the domain along axis {a} ([{}, {}] vs domain [{}, {}])", b.min[a], b.max[a], dom.min[a], dom.max[a]),
-                    ));
-                }
-            }
-            if !finite(&f.velocity) {
-                return Err(bad(
-                    &format!("fluid[{i}].velocity"),
-                    "must be finite".into(),
+        Ok(())
+    }
+}
+
+impl FluidBlock {
+    fn validate(&self, field: &str, domain: &Domain, bad: &Invalid) -> Result<(), SceneError> {
+        let b = &self.aabb;
+        let field_box = format!("{field}.box");
+        b.validate(&field_box, bad)?;
+        let dom = domain.aabb();
+        let eps = 1e-9 * domain.cell_size.max(1.0);
+        for a in 0..3 {
+            if b.min[a] < dom.min[a] - eps || b.max[a] > dom.max[a] + eps {
+                return Err(bad.at(
+                    &field_box,
+                    format!(
+                        "extends outside the domain along axis {a} ([{}, {}] vs domain [{}, {}])",
+                        b.min[a], b.max[a], dom.min[a], dom.max[a]
+                    ),
                 ));
             }
         }
-        for (i, o) in self.obstacles.iter().enumerate() {
-            let field = format!("obstacles[{i}]");
-            match (&o.aabb, &o.stl) {
-                (Some(b), None) => check_box(b, &format!("{field}.box"), &bad)?,
-                (None, Some(_)) => {
-                    if !(o.scale.is_finite() && o.scale > 0.0) {
-                        return Err(bad(
-                            &format!("{field}.scale"),
-                            format!("must be positive, got {}", o.scale),
-                        ));
-                    }
-                    if !finite(&o.rotate_deg) || !finite(&o.translate) {
-                        return Err(bad(
-                            &field,
-                            "rotate_deg and translate must be finite".into(),
-                        ));
-                    }
-                }
-                _ => return Err(bad(&field, "give exactly one of \"box\" or \"stl\"".into())),
-            }
+        if !finite(&self.velocity) {
+            return Err(bad.at(&format!("{field}.velocity"), "must be finite".into()));
         }
-        let p = &self.physics;
+        Ok(())
+    }
+}
+
+impl Obstacle {
+    fn validate(&self, field: &str, bad: &Invalid) -> Result<(), SceneError> {
+        match (&self.aabb, &self.stl) {
+            (Some(b), None) => b.validate(&format!("{field}.box"), bad),
+            (None, Some(_)) => {
+                if !(self.scale.is_finite() && self.scale > 0.0) {
+                    return Err(bad.at(
+                        &format!("{field}.scale"),
+                        format!("must be positive, got {}", self.scale),
+                    ));
+                }
+                if !finite(&self.rotate_deg) || !finite(&self.translate) {
+                    return Err(bad.at(field, "rotate_deg and translate must be finite".into()));
+                }
+                Ok(())
+            }
+            _ => Err(bad.at(field, "give exactly one of \"box\" or \"stl\"".into())),
+        }
+    }
+}
+
+impl Physics {
+    fn validate(&self, bad: &Invalid) -> Result<(), SceneError> {
+        let p = self;
         if !finite(&p.gravity) {
-            return Err(bad("physics.gravity", "must be finite".into()));
+            return Err(bad.at("physics.gravity", "must be finite".into()));
         }
         if !(0.0..=1.0).contains(&p.flip_ratio) {
-            return Err(bad(
+            return Err(bad.at(
                 "physics.flip_ratio",
                 format!("must be in [0, 1], got {}", p.flip_ratio),
             ));
         }
         if ![1, 8, 27, 64].contains(&p.particles_per_cell) {
-            return Err(bad(
+            return Err(bad.at(
                 "physics.particles_per_cell",
                 format!("must be 1, 8, 27 or 64, got {}", p.particles_per_cell),
             ));
         }
         if !(p.cfl.is_finite() && p.cfl > 0.0 && p.cfl <= 10.0) {
-            return Err(bad(
-                "physics.cfl",
-                format!("must be in (0, 10], got {}", p.cfl),
-            ));
+            return Err(bad.at("physics.cfl", format!("must be in (0, 10], got {}", p.cfl)));
         }
         if !(p.density_correction.is_finite() && (0.0..=10.0).contains(&p.density_correction)) {
-            return Err(bad(
+            return Err(bad.at(
                 "physics.density_correction",
                 format!("must be in [0, 10], got {}", p.density_correction),
             ));
         }
         if p.max_substeps == 0 {
-            return Err(bad("physics.max_substeps", "must be at least 1".into()));
+            return Err(bad.at("physics.max_substeps", "must be at least 1".into()));
         }
-        let pr = &self.pressure;
-        if !(pr.tolerance.is_finite() && pr.tolerance > 0.0 && pr.tolerance < 1.0) {
-            return Err(bad(
+        Ok(())
+    }
+}
+
+impl Pressure {
+    fn validate(&self, bad: &Invalid) -> Result<(), SceneError> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(bad.at(
                 "pressure.tolerance",
-                format!("must be in (0, 1), got {}", pr.tolerance),
+                format!("must be in (0, 1), got {}", self.tolerance),
             ));
         }
-        if pr.max_iterations == 0 {
-            return Err(bad("pressure.max_iterations", "must be at least 1".into()));
+        if self.max_iterations == 0 {
+            return Err(bad.at("pressure.max_iterations", "must be at least 1".into()));
         }
-        let o = &self.output;
+        Ok(())
+    }
+}
+
+impl Output {
+    fn validate(&self, d: &Domain, bad: &Invalid) -> Result<(), SceneError> {
+        let o = self;
         if !(o.fps.is_finite() && o.fps > 0.0 && o.fps <= 10_000.0) {
-            return Err(bad(
+            return Err(bad.at(
                 "output.fps",
                 format!("must be in (0, 10000], got {}", o.fps),
             ));
         }
         if o.frames == 0 {
-            return Err(bad("output.frames", "must be at least 1".into()));
+            return Err(bad.at("output.frames", "must be at least 1".into()));
         }
         if o.checkpoints_kept == 0 {
-            return Err(bad(
+            return Err(bad.at(
                 "output.checkpoints_kept",
                 "must be at least 1 (use output.checkpoint_every = 0 for no checkpoints)".into(),
             ));
@@ -451,7 +532,7 @@ impl Scene {
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
             if !name_ok {
-                return Err(bad(
+                return Err(bad.at(
                     &format!("{field}.name"),
                     format!(
                         "'{}' must be letters, digits, '-', '_' or '.' (it names a file)",
@@ -460,57 +541,33 @@ impl Scene {
                 ));
             }
             if o.gauges[..i].iter().any(|h| h.name == g.name) {
-                return Err(bad(
+                return Err(bad.at(
                     &format!("{field}.name"),
                     format!("'{}' is used by an earlier gauge", g.name),
                 ));
             }
             if !(g.x >= d.min[0] && g.x <= d.max[0] && g.y >= d.min[1] && g.y <= d.max[1]) {
-                return Err(bad(
+                return Err(bad.at(
                     &field,
                     format!("({}, {}) is outside the domain's plan", g.x, g.y),
                 ));
             }
         }
-        let t = self.flood.threshold;
+        Ok(())
+    }
+}
+
+impl Flood {
+    fn validate(&self, bad: &Invalid) -> Result<(), SceneError> {
+        let t = self.threshold;
         if !(t.is_finite() && t > 0.0) {
-            return Err(bad(
+            return Err(bad.at(
                 "flood.threshold",
                 format!("must be a positive depth in metres, got {t}"),
             ));
         }
-        if let Err((field, message)) = self.mesh.check() {
-            return Err(bad(&format!("mesh.{field}"), message));
-        }
         Ok(())
     }
-
-    /// Display radius of a particle: half the initial spacing.
-    pub fn particle_radius(&self) -> f64 {
-        0.5 * self.domain.cell_size / (self.physics.particles_per_cell as f64).cbrt()
-    }
-}
-
-fn check_box(
-    b: &Aabb,
-    field: &str,
-    bad: &dyn Fn(&str, String) -> SceneError,
-) -> Result<(), SceneError> {
-    if !b.min.iter().chain(b.max.iter()).all(|x| x.is_finite()) {
-        return Err(bad(field, "min and max must be finite".into()));
-    }
-    for a in 0..3 {
-        if b.max[a] <= b.min[a] {
-            return Err(bad(
-                &format!("{field}.max"),
-                format!(
-                    "max[{a}] = {} must be greater than min[{a}] = {}",
-                    b.max[a], b.min[a]
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -518,7 +575,7 @@ mod tests {
     use super::*;
 
     fn parse(s: &str) -> Result<Scene, SceneError> {
-        let p = Path::new("t.json");
+        let p = Path::new("s.json");
         let sc = Scene::parse(s, p)?;
         sc.validate(p)?;
         Ok(sc)
@@ -583,5 +640,211 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("flood.threshold"), "{e}");
+    }
+
+    /// The scene file of tests/bad_inputs.rs's table: valid, every section set.
+    const GOOD: &str = r#"{"domain":{"min":[0,0,0],"max":[1,0.5,0.5],"cell_size":0.0625},
+  "fluid":[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}],
+  "pressure":{"tolerance":1e-4,"max_iterations":200},
+  "output":{"fps":30,"frames":5,"checkpoint_every":3}}"#;
+
+    /// GOOD with one substring replaced.
+    fn with(from: &str, to: &str) -> String {
+        assert!(GOOD.contains(from), "test table: '{from}' is not in GOOD");
+        GOOD.replacen(from, to, 1)
+    }
+
+    /// GOOD with `extra` members added at the top level.
+    fn plus(extra: &str) -> String {
+        GOOD.replacen('{', &format!("{{{extra},"), 1)
+    }
+
+    #[test]
+    fn every_bad_scene_is_refused_naming_its_field() {
+        parse(GOOD).unwrap();
+        let cases: Vec<(&str, String, &str)> = vec![
+            ("empty file", String::new(), "EOF"),
+            ("unknown field", plus(r#""fluidd":[]"#), "fluidd"),
+            (
+                "cell size not dividing the domain",
+                with("0.0625", "0.07"),
+                "whole number of cells",
+            ),
+            (
+                "cell size of the wrong type",
+                with("0.0625", "\"fine\""),
+                "domain.cell_size",
+            ),
+            (
+                "cell size out of f64 range",
+                with("0.0625", "1e400"),
+                "domain.cell_size",
+            ),
+            (
+                "domain inverted",
+                with(r#""max":[1,0.5,0.5]"#, r#""max":[-1,0.5,0.5]"#),
+                "domain.max",
+            ),
+            (
+                "domain of two numbers",
+                with(r#""max":[1,0.5,0.5]"#, r#""max":[1,0.5]"#),
+                "domain.max",
+            ),
+            ("too many cells", with("0.0625", "0.0009765625"), "512^3"),
+            (
+                "fluid outside the domain",
+                with("[0.375,0.5,0.3125]", "[3,0.5,0.3125]"),
+                "fluid[0].box",
+            ),
+            (
+                "no fluid",
+                with(
+                    r#"[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}]"#,
+                    "[]",
+                ),
+                "at least one fluid block",
+            ),
+            (
+                "obstacle with box and stl",
+                plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#),
+                "exactly one",
+            ),
+            (
+                "stl obstacle with zero scale",
+                plus(r#""obstacles":[{"stl":"a.stl","scale":0}]"#),
+                "obstacles[0].scale",
+            ),
+            (
+                "particles per cell not a cube",
+                plus(r#""physics":{"particles_per_cell":5}"#),
+                "physics.particles_per_cell",
+            ),
+            (
+                "flip ratio above 1",
+                plus(r#""physics":{"flip_ratio":2}"#),
+                "physics.flip_ratio",
+            ),
+            ("cfl zero", plus(r#""physics":{"cfl":0}"#), "physics.cfl"),
+            (
+                "max substeps zero",
+                plus(r#""physics":{"max_substeps":0}"#),
+                "physics.max_substeps",
+            ),
+            (
+                "negative substeps",
+                plus(r#""physics":{"max_substeps":-3}"#),
+                "physics.max_substeps",
+            ),
+            (
+                "unknown solver",
+                with(
+                    r#""tolerance":1e-4"#,
+                    r#""solver":"magic","tolerance":1e-4"#,
+                ),
+                "pressure.solver",
+            ),
+            ("tolerance zero", with("1e-4", "0"), "pressure.tolerance"),
+            ("fps zero", with(r#""fps":30"#, r#""fps":0"#), "output.fps"),
+            (
+                "zero frames",
+                with(r#""frames":5"#, r#""frames":0"#),
+                "output.frames",
+            ),
+            (
+                "no checkpoints kept",
+                with(
+                    r#""checkpoint_every":3"#,
+                    r#""checkpoint_every":3,"checkpoints_kept":0"#,
+                ),
+                "output.checkpoints_kept",
+            ),
+            (
+                "gauge name with a slash",
+                with(
+                    r#""fps":30"#,
+                    r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#,
+                ),
+                "output.gauges[0].name",
+            ),
+            ("malformed JSON", with("\"fluid\":", "\"fluid\" "), "line"),
+            ("missing domain", with("\"domain\"", "\"domian\""), "domian"),
+            (
+                "frames of the wrong type",
+                with("\"frames\":5", "\"frames\":\"two\""),
+                "output.frames",
+            ),
+            ("zero cell size", with("0.0625", "0"), "domain.cell_size"),
+            (
+                "fluid block inverted",
+                with("[0.375,0.5,0.3125]", "[-0.375,0.5,0.3125]"),
+                "fluid[0].box.max",
+            ),
+            (
+                "fluid velocity of the wrong type",
+                with(
+                    "\"max\":[0.375,0.5,0.3125]}",
+                    "\"max\":[0.375,0.5,0.3125]},\"velocity\":[1]",
+                ),
+                "fluid[0].velocity",
+            ),
+            (
+                "obstacle box inverted",
+                plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[0,1,1]}}]"#),
+                "obstacles[0].box.max",
+            ),
+            (
+                "density correction above 10",
+                plus(r#""physics":{"density_correction":11}"#),
+                "physics.density_correction",
+            ),
+            (
+                "no pressure iterations",
+                with("\"max_iterations\":200", "\"max_iterations\":0"),
+                "pressure.max_iterations",
+            ),
+            (
+                "gauge outside the plan",
+                with(
+                    r#""fps":30"#,
+                    r#""gauges":[{"name":"a","x":5,"y":0.2}],"fps":30"#,
+                ),
+                "output.gauges[0]",
+            ),
+            (
+                "two gauges of one name",
+                with(
+                    r#""fps":30"#,
+                    r#""gauges":[{"name":"a","x":0.5,"y":0.2},{"name":"a","x":0.6,"y":0.2}],"fps":30"#,
+                ),
+                "earlier gauge",
+            ),
+            (
+                "flood threshold zero",
+                plus(r#""flood":{"threshold":0}"#),
+                "flood.threshold",
+            ),
+            (
+                "mesh resolution zero",
+                plus(r#""mesh":{"resolution":0}"#),
+                "mesh.resolution",
+            ),
+        ];
+        let path = Path::new("s.json");
+        let mut failures = Vec::new();
+        for (what, text, needle) in &cases {
+            match parse(text) {
+                Ok(_) => failures.push(format!("{what}: accepted")),
+                Err(e) => {
+                    let msg = e.to_string();
+                    if !msg.to_lowercase().contains(&needle.to_lowercase()) {
+                        failures.push(format!("{what}: does not name '{needle}': {msg}"));
+                    }
+                    if !msg.contains(&path.display().to_string()) {
+                        failures.push(format!("{what}: does not name the file: {msg}"));
+                    }
+                }
+            }
+        }
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
     }
 }

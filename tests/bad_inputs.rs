@@ -174,7 +174,8 @@ fn stl_case(name: &'static str, bytes: Option<Vec<u8>>, needle: &'static str) ->
 fn table() -> Vec<Case> {
     let g = || GOOD.to_string();
     vec![
-        // Scene files.
+        // Scene files: a few smoke cases through the binary (the whole table
+        // of scene checks runs in process, in scene.rs's unit tests).
         case(
             "scene file missing",
             g(),
@@ -182,129 +183,10 @@ fn table() -> Vec<Case> {
             "cannot read scene file",
         ),
         bake_scene("not JSON", "{domain: oops".into(), "key must be a string"),
-        bake_scene("empty file", String::new(), "EOF"),
-        bake_scene("unknown field", scene_plus(r#""fluidd":[]"#), "fluidd"),
         bake_scene(
             "negative cell size",
             scene_with("0.0625", "-1"),
             "domain.cell_size",
-        ),
-        bake_scene(
-            "cell size not dividing the domain",
-            scene_with("0.0625", "0.07"),
-            "whole number of cells",
-        ),
-        bake_scene(
-            "cell size of the wrong type",
-            scene_with("0.0625", "\"fine\""),
-            "domain.cell_size",
-        ),
-        bake_scene(
-            "cell size out of f64 range",
-            scene_with("0.0625", "1e400"),
-            "domain.cell_size",
-        ),
-        bake_scene(
-            "domain inverted",
-            scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[-1,0.5,0.5]"#),
-            "domain.max",
-        ),
-        bake_scene(
-            "domain of two numbers",
-            scene_with(r#""max":[1,0.5,0.5]"#, r#""max":[1,0.5]"#),
-            "domain.max",
-        ),
-        bake_scene(
-            "too many cells",
-            scene_with("0.0625", "0.0009765625"),
-            "512^3",
-        ),
-        bake_scene(
-            "fluid outside the domain",
-            scene_with("[0.375,0.5,0.3125]", "[3,0.5,0.3125]"),
-            "fluid[0].box",
-        ),
-        bake_scene(
-            "no fluid",
-            scene_with(
-                r#"[{"box":{"min":[0,0,0],"max":[0.375,0.5,0.3125]}}]"#,
-                "[]",
-            ),
-            "at least one fluid block",
-        ),
-        bake_scene(
-            "obstacle with box and stl",
-            scene_plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#),
-            "exactly one",
-        ),
-        bake_scene(
-            "stl obstacle with zero scale",
-            scene_plus(r#""obstacles":[{"stl":"a.stl","scale":0}]"#),
-            "obstacles[0].scale",
-        ),
-        bake_scene(
-            "particles per cell not a cube",
-            scene_plus(r#""physics":{"particles_per_cell":5}"#),
-            "physics.particles_per_cell",
-        ),
-        bake_scene(
-            "flip ratio above 1",
-            scene_plus(r#""physics":{"flip_ratio":2}"#),
-            "physics.flip_ratio",
-        ),
-        bake_scene(
-            "cfl zero",
-            scene_plus(r#""physics":{"cfl":0}"#),
-            "physics.cfl",
-        ),
-        bake_scene(
-            "max substeps zero",
-            scene_plus(r#""physics":{"max_substeps":0}"#),
-            "physics.max_substeps",
-        ),
-        bake_scene(
-            "negative substeps",
-            scene_plus(r#""physics":{"max_substeps":-3}"#),
-            "physics.max_substeps",
-        ),
-        bake_scene(
-            "unknown solver",
-            scene_with(
-                r#""tolerance":1e-4"#,
-                r#""solver":"magic","tolerance":1e-4"#,
-            ),
-            "pressure.solver",
-        ),
-        bake_scene(
-            "tolerance zero",
-            scene_with("1e-4", "0"),
-            "pressure.tolerance",
-        ),
-        bake_scene(
-            "fps zero",
-            scene_with(r#""fps":30"#, r#""fps":0"#),
-            "output.fps",
-        ),
-        bake_scene(
-            "zero frames",
-            scene_with(r#""frames":5"#, r#""frames":0"#),
-            "output.frames",
-        ),
-        bake_scene(
-            "no checkpoints kept",
-            scene_with(
-                r#""checkpoint_every":3"#,
-                r#""checkpoint_every":3,"checkpoints_kept":0"#,
-            ),
-            "output.checkpoints_kept",
-        ),
-        bake_scene(
-            "gauge name with a slash",
-            scene_with(
-                r#""fps":30"#,
-                r#""gauges":[{"name":"a/b","x":0.5,"y":0.2}],"fps":30"#,
-            ),
-            "output.gauges[0].name",
         ),
         bake_scene(
             "future version",
@@ -442,7 +324,7 @@ fn table() -> Vec<Case> {
 #[test]
 fn every_bad_input_fails_cleanly_naming_its_cause() {
     let cases = table();
-    assert!(cases.len() >= 25, "only {} cases", cases.len());
+    assert!(cases.len() >= 20, "only {} cases", cases.len());
     let mut failures = Vec::new();
     for c in &cases {
         let t = tempfile::tempdir().unwrap();

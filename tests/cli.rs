@@ -29,6 +29,9 @@ fn bake_scene(text: &str, dir: &Path) -> std::process::Output {
         .unwrap()
 }
 
+/// Smoke cases through the binary: every scene check is a unit test of
+/// `scene.rs`; here a refused scene must exit non-zero, name the field and
+/// the file, not panic and write nothing.
 #[test]
 fn bad_scenes_name_the_field_and_never_panic() {
     let cases: &[(&str, String, &str)] = &[
@@ -38,44 +41,9 @@ fn bad_scenes_name_the_field_and_never_panic() {
             "line",
         ),
         (
-            "unknown field",
-            GOOD.replace("\"cell_size\"", "\"cellsize\""),
-            "cellsize",
-        ),
-        (
-            "negative cell size",
-            GOOD.replace("0.0625", "-0.0625"),
-            "domain.cell_size",
-        ),
-        (
-            "zero cell size",
-            GOOD.replace("0.0625", "0"),
-            "domain.cell_size",
-        ),
-        (
             "fluid outside the domain",
             GOOD.replace("[0.125,0.25,0.125]", "[0.125,0.25,0.75]"),
             "fluid[0].box",
-        ),
-        (
-            "min > max",
-            GOOD.replace("\"max\": [0.5,0.25,0.25]", "\"max\": [-0.5,0.25,0.25]"),
-            "domain.max",
-        ),
-        (
-            "wrong type",
-            GOOD.replace("\"frames\": 2", "\"frames\": \"two\""),
-            "output.frames",
-        ),
-        (
-            "missing domain",
-            GOOD.replace("\"domain\"", "\"domian\""),
-            "domian",
-        ),
-        (
-            "flip ratio out of range",
-            GOOD.replace("\"output\"", "\"physics\": {\"flip_ratio\": 2}, \"output\""),
-            "physics.flip_ratio",
         ),
     ];
     for (what, text, needle) in cases {

@@ -26,9 +26,9 @@ const BINARY_TRIANGLE: usize = 50;
 impl Mesh {
     /// Reads an ASCII or binary STL file.
     pub fn load(path: &Path) -> Result<Mesh, StlError> {
-        let bytes = std::fs::read(path).map_err(|e| StlError::Read {
+        let bytes = std::fs::read(path).map_err(|source| StlError::Read {
             path: path.to_owned(),
-            message: e.to_string(),
+            source,
         })?;
         Mesh::from_bytes(&bytes, path)
     }

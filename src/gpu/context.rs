@@ -31,7 +31,7 @@ impl GpuContext {
                 apply_limit_buckets: false,
             })
             .await
-            .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+            .map_err(GpuError::NoAdapter)?;
         let info = adapter.get_info();
         let adapter_limits = adapter.limits();
         let wanted = wgpu::Features::TIMESTAMP_QUERY;
@@ -57,9 +57,9 @@ impl GpuContext {
                 trace: wgpu::Trace::Off,
             })
             .await
-            .map_err(|e| GpuError::Device {
+            .map_err(|source| GpuError::RequestDevice {
                 adapter: info.name.clone(),
-                message: e.to_string(),
+                source,
             })?;
         Ok(GpuContext {
             device,

@@ -68,13 +68,13 @@ pub fn map_staging(
     });
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
+        .map_err(|e| GpuError::Readback(Box::new(e)))?;
     rx.recv()
-        .map_err(|e| GpuError::Readback(e.to_string()))?
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
+        .map_err(|e| GpuError::Readback(Box::new(e)))?
+        .map_err(|e| GpuError::Readback(Box::new(e)))?;
     let bytes = slice
         .get_mapped_range()
-        .map_err(|e| GpuError::Readback(e.to_string()))?
+        .map_err(|e| GpuError::Readback(Box::new(e)))?
         .to_vec();
     staging.unmap();
     Ok(bytes)
