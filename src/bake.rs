@@ -3,7 +3,8 @@
 //! failed bake leaves every finished frame valid and listed.
 
 use crate::cache::manifest::{Bounds, FrameEntry};
-use crate::cache::{checkpoint, kill_hook, CacheWriter};
+use crate::cache::{checkpoint, CacheWriter};
+use crate::fault;
 use crate::collision::{self, SolidField};
 use crate::error::{Error, Result, SceneError, SimError};
 use crate::flood::FloodRecord;
@@ -187,7 +188,7 @@ pub fn bake(
         b.mesh(frame, &points)?;
         b.record_last_frame(frame, &points);
         b.checkpoint(frame)?;
-        kill_hook::at("after", frame);
+        fault::at("after", frame);
         on_frame(&FrameReport {
             entry,
             wall_seconds: t0.elapsed().as_secs_f64(),

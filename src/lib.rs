@@ -10,6 +10,7 @@ pub mod budget;
 pub mod cache;
 pub mod collision;
 pub mod error;
+pub mod fault;
 pub mod flood;
 pub mod frame;
 pub mod gpu;

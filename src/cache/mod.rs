@@ -3,7 +3,6 @@
 pub mod atomic;
 pub mod bundle;
 pub mod checkpoint;
-pub mod kill_hook;
 pub mod manifest;
 pub mod ply;
 pub mod reader;

@@ -137,13 +137,13 @@ impl CacheWriter {
         let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);
         write_atomic_with(&path, |w| {
             ply::write_points(w, points, &comment)?;
-            if super::kill_hook::armed("frame", entry.frame) {
+            if crate::fault::armed("frame", entry.frame) {
                 std::io::Write::flush(w)?;
-                super::kill_hook::at("frame", entry.frame);
+                crate::fault::at("frame", entry.frame);
             }
             Ok(())
         })?;
-        super::kill_hook::at("unlisted", entry.frame);
+        crate::fault::at("unlisted", entry.frame);
         entry.points = rel;
         self.manifest.frames.retain(|f| f.frame != entry.frame);
         self.manifest.frames.push(entry);
