@@ -4,9 +4,9 @@
 
 use crate::cache::manifest::{Bounds, FrameEntry};
 use crate::cache::{checkpoint, CacheWriter};
-use crate::fault;
 use crate::collision::{self, SolidField};
 use crate::error::{Error, Result, SceneError, SimError};
+use crate::fault;
 use crate::flood::FloodRecord;
 use crate::frame::PointFrame;
 use crate::gpu::GpuContext;

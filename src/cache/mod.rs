@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod bundle;
+pub mod bytes;
 pub mod checkpoint;
 pub mod manifest;
 pub mod ply;

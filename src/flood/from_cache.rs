@@ -1,10 +1,9 @@
 //! Flood products after the fact, from a finished (or interrupted) cache at
 //! frame resolution: every listed frame is one sample standing for 1/fps.
 
-use super::columns::{columns_from_points, ground_from_solid};
-use super::gauges::GaugeRecorder;
-use super::products::{write_products, FloodSummary};
-use super::raster::FloodAccumulator;
+use super::columns::columns_from_points;
+use super::products::FloodSummary;
+use super::record::FloodRecord;
 use crate::cache::Cache;
 use crate::error::{CacheError, Result};
 use rayon::prelude::*;
@@ -22,14 +21,15 @@ pub fn floodmap(
     explicit_scene_dir: Option<&Path>,
 ) -> Result<FloodSummary> {
     let cache = Cache::open(dir)?;
-    let scene = cache.scene()?;
+    let mut scene = cache.scene()?;
     let grid = cache.grid;
     let field = cache.solids(&scene, explicit_scene_dir)?;
-    let threshold = threshold.unwrap_or(scene.flood.threshold);
+    if let Some(t) = threshold {
+        scene.flood.threshold = t;
+    }
     let ppc = scene.physics.particles_per_cell;
     let dt = 1.0 / cache.manifest.fps;
-    let mut acc = FloodAccumulator::new(grid, ground_from_solid(&field), threshold);
-    let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
+    let mut record = FloodRecord::new(&scene, &field);
     let frames: Vec<(u32, f64)> = cache
         .manifest
         .frames
@@ -42,9 +42,8 @@ pub fn floodmap(
             .map(|&(n, _)| cache.points(n).map(|p| columns_from_points(&p, &grid, ppc)))
             .collect::<Result<_, CacheError>>()?;
         for (&(_, t), (depth, speed)) in batch.iter().zip(&columns) {
-            acc.add_sample(t, dt, depth, speed);
-            gauges.add_sample(t, depth, speed);
+            record.add(t, dt, depth, speed);
         }
     }
-    write_products(dir, &acc, &gauges)
+    record.write(dir)
 }

@@ -3,6 +3,7 @@
 
 use super::gauges::GaugeRecorder;
 use super::raster::FloodAccumulator;
+use crate::cache::bytes::ByteReader;
 
 fn put_f32s(b: &mut Vec<u8>, v: &[f32]) {
     b.extend_from_slice(&(v.len() as u64).to_le_bytes());
@@ -15,50 +16,6 @@ fn put_f64s(b: &mut Vec<u8>, v: &[f64]) {
     b.extend_from_slice(&(v.len() as u64).to_le_bytes());
     for x in v {
         b.extend_from_slice(&x.to_le_bytes());
-    }
-}
-
-struct Reader<'a>(&'a [u8]);
-
-impl Reader<'_> {
-    fn take(&mut self, n: usize) -> Option<&[u8]> {
-        if n > self.0.len() {
-            return None;
-        }
-        let (a, b) = self.0.split_at(n);
-        self.0 = b;
-        Some(a)
-    }
-    fn u64(&mut self) -> Option<u64> {
-        self.take(8)
-            .and_then(|b| b.try_into().ok())
-            .map(u64::from_le_bytes)
-    }
-    fn f64(&mut self) -> Option<f64> {
-        self.u64().map(f64::from_bits)
-    }
-    fn len(&mut self, width: usize) -> Option<usize> {
-        let n = self.u64()? as usize;
-        // Never trust a length the remaining bytes cannot hold.
-        (n.checked_mul(width)? <= self.0.len()).then_some(n)
-    }
-    fn f32s(&mut self) -> Option<Vec<f32>> {
-        let n = self.len(4)?;
-        let raw = self.take(n * 4)?;
-        Some(
-            raw.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect(),
-        )
-    }
-    fn f64s(&mut self) -> Option<Vec<f64>> {
-        let n = self.len(8)?;
-        let raw = self.take(n * 8)?;
-        Some(
-            raw.chunks_exact(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-                .collect(),
-        )
     }
 }
 
@@ -94,7 +51,7 @@ pub fn encode(acc: &FloodAccumulator, gauges: &GaugeRecorder) -> Vec<u8> {
 /// Restores state written by [`encode`] into fresh accumulators of the same
 /// scene; `None` when the bytes do not fit them.
 pub fn decode(bytes: &[u8], acc: &mut FloodAccumulator, gauges: &mut GaugeRecorder) -> Option<()> {
-    let mut r = Reader(bytes);
+    let mut r = ByteReader::new(bytes);
     let max_depth = r.f32s()?;
     let arrival = r.f64s()?;
     let max_speed = r.f32s()?;

@@ -4,6 +4,7 @@
 
 use super::hash::fnv1a64;
 use super::Checkpoint;
+use crate::cache::bytes::ByteReader;
 use crate::error::CacheError;
 use crate::sim::world::Snapshot;
 use std::path::Path;
@@ -39,35 +40,6 @@ pub fn encode(c: &Checkpoint) -> Vec<u8> {
     b
 }
 
-/// Reads bytes in order, refusing any length the remaining bytes cannot hold
-/// (so a lying header never makes it allocate).
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: u64) -> Option<&'a [u8]> {
-        let n = usize::try_from(n).ok()?;
-        let end = self.at.checked_add(n).filter(|&e| e <= self.b.len())?;
-        let s = &self.b[self.at..end];
-        self.at = end;
-        Some(s)
-    }
-    fn u32(&mut self) -> Option<u32> {
-        self.take(4)
-            .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        self.take(8)
-            .and_then(|s| s.try_into().ok())
-            .map(u64::from_le_bytes)
-    }
-    fn f64(&mut self) -> Option<f64> {
-        self.u64().map(f64::from_bits)
-    }
-}
-
 pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
     let bad = |m: &str| CacheError::format(path, m.to_owned());
     if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
@@ -75,7 +47,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
     }
     let (body, tail) = bytes.split_at(bytes.len() - 8);
     let stored = u64::from_le_bytes(tail.try_into().map_err(|_| bad("truncated"))?);
-    let mut r = Reader { b: body, at: 8 };
+    let mut r = ByteReader::new(body);
+    r.take(8).ok_or_else(|| bad("truncated header"))?;
     let version = r.u32().ok_or_else(|| bad("truncated header"))?;
     if version != VERSION {
         return Err(bad(&format!(
@@ -106,7 +79,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CacheError> {
         let len = r.u64().ok_or_else(trunc)?;
         extra.push((name, r.take(len).ok_or_else(trunc)?.to_vec()));
     }
-    if r.at != body.len() {
+    if r.position() != body.len() {
         return Err(bad("trailing bytes after the last section"));
     }
     if !(time.is_finite() && max_speed.is_finite()) {

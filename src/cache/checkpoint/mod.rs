@@ -24,8 +24,8 @@ pub use hash::{fnv1a64, scene_hash, Fnv};
 pub use resume::{plan, reopen, Plan};
 
 use super::atomic;
-use crate::fault;
 use crate::error::CacheError;
+use crate::fault;
 use crate::scene::{Output, Scene};
 use crate::sim::world::Snapshot;
 use std::io::Write;
