@@ -1,18 +1,21 @@
 //! Products of a real bake (GPU path): flood maps accumulated at every
 //! substep, gauges, and meshes written during the bake versus `flip mesh`.
 
+#[path = "common/gpu.rs"]
+mod shared_gpu;
+
 use flip::bake::{self, BakeOptions, Prepared};
 use flip::cache::Cache;
 use flip::collision;
 use flip::flood::asc::read_asc;
-use flip::gpu::GpuContext;
 use flip::scene::Scene;
 use flip::sim::FlipWorld;
+use shared_gpu::gpu;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 fn bake_to(json: &str, dir: &Path) -> Cache {
-    let gpu = GpuContext::new().unwrap();
+    let gpu = gpu();
     let scene = Scene::parse(json, Path::new("t.json")).unwrap();
     scene.validate(Path::new("t.json")).unwrap();
     let solids = collision::build(&scene, Path::new(".")).unwrap();
@@ -28,7 +31,7 @@ fn bake_to(json: &str, dir: &Path) -> Cache {
         profile: false,
         resume: None,
     };
-    bake::bake(&gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
+    bake::bake(gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
     Cache::open(dir).unwrap()
 }
 
@@ -133,7 +136,7 @@ fn dam_break_arrival_grows_with_distance_and_never_beats_ritter() {
 
 #[test]
 fn gpu_columns_match_the_cpu_definition() {
-    let gpu = GpuContext::new().unwrap();
+    let gpu = gpu();
     let scene = Scene::parse(
         r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.25], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.25,0.125] }, "velocity": [0.5, 0, 0] } ] }"#,
@@ -141,7 +144,7 @@ fn gpu_columns_match_the_cpu_definition() {
     )
     .unwrap();
     let solids = collision::build(&scene, Path::new(".")).unwrap();
-    let mut world = FlipWorld::new(&gpu, &scene, &solids).unwrap();
+    let mut world = FlipWorld::new(gpu, &scene, &solids).unwrap();
     world.enable_flood_columns();
     for _ in 0..5 {
         let before = world.read_particles().unwrap();

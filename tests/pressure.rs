@@ -6,18 +6,17 @@
 //! `cargo test --release --test pressure -- --ignored`).
 
 mod pressure_support;
+#[path = "common/gpu.rs"]
+mod shared_gpu;
 
 use flip::gpu::GpuContext;
 use flip::scene::{Scene, Solver};
 use flip::sim::FlipWorld;
 use pressure_support::*;
+use shared_gpu::gpu;
 use std::path::Path;
 
 const SOLVERS: [Solver; 3] = [Solver::Jacobi, Solver::Cg, Solver::Mgpcg];
-
-fn gpu() -> GpuContext {
-    GpuContext::new().expect("a GPU adapter (lavapipe: apt-get install mesa-vulkan-drivers)")
-}
 
 #[test]
 fn new_pressure_shaders_validate_with_naga() {
@@ -89,7 +88,7 @@ fn manufactured_poisson_error_falls_at_second_order_for_every_solver() {
             .iter()
             .map(|&m| {
                 let (p, exact, h) = manufactured(m);
-                let (report, q) = solve(&gpu, &p, h, solver, MANUFACTURED_TOL, 20_000);
+                let (report, q) = solve(gpu, &p, h, solver, MANUFACTURED_TOL, 20_000);
                 assert!(
                     report.residual <= MANUFACTURED_TOL,
                     "{solver:?} at m = {m}: {report:?}"
@@ -137,8 +136,8 @@ fn mgpcg_on_dam_break(gpu: &GpuContext, n: u32) -> u32 {
 #[test]
 fn mgpcg_iterations_do_not_grow_with_resolution_on_a_dam_break_frame() {
     let gpu = gpu();
-    let it32 = mgpcg_on_dam_break(&gpu, 32);
-    let it64 = mgpcg_on_dam_break(&gpu, 64);
+    let it32 = mgpcg_on_dam_break(gpu, 32);
+    let it64 = mgpcg_on_dam_break(gpu, 64);
     assert!(it64 <= it32 + 4, "32^3: {it32} iterations, 64^3: {it64}");
 }
 
@@ -147,8 +146,8 @@ fn mgpcg_iterations_do_not_grow_with_resolution_on_a_dam_break_frame() {
 #[ignore]
 fn mgpcg_converges_at_128_cubed_in_as_many_iterations() {
     let gpu = gpu();
-    let it32 = mgpcg_on_dam_break(&gpu, 32);
-    let it128 = mgpcg_on_dam_break(&gpu, 128);
+    let it32 = mgpcg_on_dam_break(gpu, 32);
+    let it128 = mgpcg_on_dam_break(gpu, 128);
     assert!(it128 <= it32 + 4, "32^3: {it32} iterations, 128^3: {it128}");
 }
 
@@ -167,11 +166,11 @@ fn jacobi_cg_and_mgpcg_give_the_same_pressure() {
         rhs,
     };
     let h = 1.0 / n as f64;
-    let (rj, qj) = solve(&gpu, &p, h, Solver::Jacobi, TIGHT, 30_000);
+    let (rj, qj) = solve(gpu, &p, h, Solver::Jacobi, TIGHT, 30_000);
     let scale = qj.iter().fold(0.0f32, |m, q| m.max(q.abs())) as f64;
     assert!(rj.residual <= TIGHT && scale > 1.0, "{rj:?}, max q {scale}");
     for solver in [Solver::Cg, Solver::Mgpcg] {
-        let (r, q) = solve(&gpu, &p, h, solver, TIGHT, 2000);
+        let (r, q) = solve(gpu, &p, h, solver, TIGHT, 2000);
         assert!(r.residual <= TIGHT, "{solver:?}: {r:?}");
         let diff = (0..q.len())
             .map(|i| (q[i] - qj[i]).abs() as f64)
@@ -199,7 +198,7 @@ fn a_dam_break_step_with_mgpcg_is_divergence_free() {
     let scene = Scene::parse(text, Path::new("dam.json")).expect("scene");
     assert_eq!(scene.pressure.solver, Solver::Mgpcg, "MGPCG is the default");
     let solids = flip::collision::build(&scene, Path::new(".")).expect("solids");
-    let mut world = FlipWorld::new(&gpu, &scene, &solids).expect("world");
+    let mut world = FlipWorld::new(gpu, &scene, &solids).expect("world");
     let dt = 0.01;
     let mut stats = world.step(dt).expect("step");
     // A second step: moving liquid, warm-started pressure.
