@@ -237,17 +237,7 @@ fn table() -> Vec<Case> {
             args: vec!["bake", "s.json", "-o", "out", "-q"],
             needle: "not a folder",
         },
-        Case {
-            name: "output folder holds other files",
-            files: vec![
-                ("s.json", g().into_bytes()),
-                ("out/thesis.txt", b"precious".to_vec()),
-            ],
-            cache: false,
-            tamper: |_| {},
-            args: vec!["bake", "s.json", "-o", "out", "-q"],
-            needle: "--force",
-        },
+        // (A folder holding other files: tests/cli.rs, which also checks they survive.)
         // Caches read back.
         reader(
             "inspect a folder with no cache",

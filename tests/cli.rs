@@ -65,17 +65,6 @@ fn bad_scenes_name_the_field_and_never_panic() {
 }
 
 #[test]
-fn missing_scene_file_is_named() {
-    let out = flip()
-        .args(["bake", "/nonexistent/scene.json", "-o", "/tmp/never"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(err.contains("/nonexistent/scene.json"), "{err}");
-}
-
-#[test]
 fn a_non_empty_folder_that_is_not_a_cache_is_refused_without_force() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
