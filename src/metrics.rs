@@ -1,6 +1,6 @@
 //! What a frame's particles measure, defined once: the liquid volume the bake
-//! writes into `cache.json` and `flip inspect` recomputes from the files, and
-//! the kinetic energy inspect reports.
+//! writes into `cache.json` and `flip inspect` recomputes from the files, the
+//! particle mass and the kinetic energy.
 
 use crate::frame::PointFrame;
 use crate::grid::Grid;
@@ -39,4 +39,16 @@ pub fn fluid_volume(points: &PointFrame, grid: &Grid, ppc: u32) -> f64 {
 /// Mass of one particle, kg: water filling a cell, shared by `ppc` particles.
 pub fn particle_mass(cell_size: f64, ppc: u32) -> f64 {
     WATER_DENSITY * cell_size * cell_size * cell_size / ppc.max(1) as f64
+}
+
+/// |v|^2 of one particle, in f64.
+pub fn speed_squared(v: &[f32; 3]) -> f64 {
+    v.iter().map(|&x| (x as f64) * (x as f64)).sum()
+}
+
+/// Kinetic energy, J: 0.5 * m * |v|^2 summed over the particles, with the
+/// mass of [`particle_mass`].
+pub fn kinetic_energy(points: &PointFrame, cell_size: f64, ppc: u32) -> f64 {
+    let v2: f64 = points.velocities.iter().map(speed_squared).sum();
+    0.5 * particle_mass(cell_size, ppc) * v2
 }

@@ -29,9 +29,8 @@ pub struct Measured {
 /// Measures `f` on `grid`; particles with non-finite values are left out
 /// (validation reports them).
 pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
-    let mass = metrics::particle_mass(grid.cell_size, ppc);
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    let (mut vmax, mut vsum, mut v2sum, mut good) = (0f64, 0f64, 0f64, 0u64);
+    let (mut vmax, mut vsum, mut good) = (0f64, 0f64, 0u64);
     for (p, v) in f.positions.iter().zip(&f.velocities) {
         if !p.iter().chain(v.iter()).all(|x| x.is_finite()) {
             continue;
@@ -41,22 +40,20 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
             lo[a] = lo[a].min(p[a]);
             hi[a] = hi[a].max(p[a]);
         }
-        let v2: f64 = v.iter().map(|&x| (x as f64) * (x as f64)).sum();
-        let s = v2.sqrt();
+        let s = metrics::speed_squared(v).sqrt();
         vmax = vmax.max(s);
         vsum += s;
-        v2sum += v2;
         good += 1;
     }
+    let (positions, velocities) = f
+        .positions
+        .iter()
+        .zip(&f.velocities)
+        .filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite()))
+        .unzip();
     let finite = PointFrame {
-        positions: f
-            .positions
-            .iter()
-            .zip(&f.velocities)
-            .filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite()))
-            .map(|(p, _)| *p)
-            .collect(),
-        velocities: Vec::new(),
+        positions,
+        velocities,
         ids: Vec::new(),
     };
     let volume = metrics::fluid_volume(&finite, grid, ppc);
@@ -68,7 +65,7 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         volume_m3: volume,
         max_speed: vmax,
         mean_speed: if some { vsum / good as f64 } else { 0.0 },
-        kinetic_energy_j: 0.5 * mass * v2sum,
+        kinetic_energy_j: metrics::kinetic_energy(&finite, grid.cell_size, ppc),
         front_x: some.then_some(hi[0]),
     }
 }
