@@ -331,6 +331,14 @@ impl Invalid<'_> {
             message,
         }
     }
+
+    /// A count that must be at least 1.
+    fn count(&self, field: &str, n: u32) -> Result<(), SceneError> {
+        if n == 0 {
+            return Err(self.at(field, "must be at least 1".into()));
+        }
+        Ok(())
+    }
 }
 
 fn finite(v: &Vec3) -> bool {
@@ -484,9 +492,7 @@ impl Physics {
                 format!("must be in [0, 10], got {}", p.density_correction),
             ));
         }
-        if p.max_substeps == 0 {
-            return Err(bad.at("physics.max_substeps", "must be at least 1".into()));
-        }
+        bad.count("physics.max_substeps", p.max_substeps)?;
         Ok(())
     }
 }
@@ -499,9 +505,7 @@ impl Pressure {
                 format!("must be in (0, 1), got {}", self.tolerance),
             ));
         }
-        if self.max_iterations == 0 {
-            return Err(bad.at("pressure.max_iterations", "must be at least 1".into()));
-        }
+        bad.count("pressure.max_iterations", self.max_iterations)?;
         Ok(())
     }
 }
@@ -515,9 +519,7 @@ impl Output {
                 format!("must be in (0, 10000], got {}", o.fps),
             ));
         }
-        if o.frames == 0 {
-            return Err(bad.at("output.frames", "must be at least 1".into()));
-        }
+        bad.count("output.frames", o.frames)?;
         if o.checkpoints_kept == 0 {
             return Err(bad.at(
                 "output.checkpoints_kept",
