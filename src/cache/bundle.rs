@@ -48,29 +48,50 @@ pub fn bundled_scene(scene: &Scene) -> Scene {
 }
 
 /// Writes `cache_dir/scene/`: the resolved scene and a copy of each file it
-/// names, read from `scene_dir` (the folder the scene's paths are relative to).
+/// names, read from `scene_dir` (the folder the scene's paths are relative
+/// to). Files are replaced atomically in place, each read before it is
+/// written, so a scene baked from a cache's own bundle (`flip bake
+/// CACHE/scene/scene.json -o CACHE`) bundles itself; files of an earlier
+/// bundle that this scene does not name are removed.
 pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), CacheError> {
     let root = cache_dir.join(DIR);
-    if root.is_dir() {
-        std::fs::remove_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
-    }
-    std::fs::create_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
+    let mut keep = vec![cache_dir.join(SCENE_FILE)];
     for rel in scene.obstacles.iter().filter_map(|o| o.stl.as_ref()) {
         let from = scene_dir.join(rel);
         let to = root.join(bundled_name(rel));
-        if to.is_file() {
+        if keep.contains(&to) {
             continue;
         }
+        let bytes = std::fs::read(&from).map_err(|e| CacheError::io(&from, e))?;
         if let Some(parent) = to.parent() {
             std::fs::create_dir_all(parent).map_err(|e| CacheError::io(parent, e))?;
         }
-        let bytes = std::fs::read(&from).map_err(|e| CacheError::io(&from, e))?;
         write_atomic(&to, &bytes)?;
+        keep.push(to);
     }
+    std::fs::create_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
     let path = cache_dir.join(SCENE_FILE);
     let text = serde_json::to_vec_pretty(&bundled_scene(scene))
         .map_err(|e| CacheError::format(&path, e.to_string()))?;
-    write_atomic(&path, &text)
+    write_atomic(&path, &text)?;
+    remove_others(&root, &keep)
+}
+
+/// Deletes the files under `dir` that are not in `keep` (and folders left empty).
+fn remove_others(dir: &Path, keep: &[PathBuf]) -> Result<(), CacheError> {
+    for e in std::fs::read_dir(dir)
+        .map_err(|e| CacheError::io(dir, e))?
+        .flatten()
+    {
+        let p = e.path();
+        if p.is_dir() {
+            remove_others(&p, keep)?;
+            let _ = std::fs::remove_dir(&p);
+        } else if !keep.contains(&p) {
+            std::fs::remove_file(&p).map_err(|e| CacheError::io(&p, e))?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -89,5 +110,55 @@ mod tests {
             bundled_name(Path::new("/abs/b.stl")),
             Path::new("_abs/abs/b.stl")
         );
+    }
+
+    fn scene_naming(stl: &str) -> Scene {
+        let text = format!(
+            r#"{{"domain":{{"min":[0,0,0],"max":[1,1,1],"cell_size":0.25}},
+                "fluid":[{{"box":{{"min":[0,0,0],"max":[0.5,0.5,0.5]}}}}],
+                "obstacles":[{{"stl":"{stl}"}}]}}"#
+        );
+        Scene::parse(&text, Path::new("s.json")).unwrap()
+    }
+
+    #[test]
+    fn a_bundle_holds_the_scene_and_its_files_and_can_bundle_itself() {
+        let t = tempfile::tempdir().unwrap();
+        let scenes = t.path().join("scenes");
+        std::fs::create_dir_all(t.path().join("m")).unwrap();
+        std::fs::create_dir_all(&scenes).unwrap();
+        std::fs::write(t.path().join("m/a.stl"), b"solid a").unwrap();
+        std::fs::write(scenes.join("b.stl"), b"solid b").unwrap();
+        let cache = t.path().join("cache");
+        write(&cache, &scene_naming("../m/a.stl"), &scenes).unwrap();
+        assert_eq!(
+            std::fs::read(cache.join("scene/_up/m/a.stl")).unwrap(),
+            b"solid a"
+        );
+        let bundled: Scene =
+            serde_json::from_slice(&std::fs::read(cache.join(SCENE_FILE)).unwrap()).unwrap();
+        assert_eq!(bundled, bundled_scene(&scene_naming("../m/a.stl")));
+        // Baked again from its own bundle: the files stay.
+        write(&cache, &bundled, &cache.join(DIR)).unwrap();
+        assert_eq!(
+            std::fs::read(cache.join("scene/_up/m/a.stl")).unwrap(),
+            b"solid a"
+        );
+        // Another scene: its file comes in, the old one goes.
+        write(&cache, &scene_naming("b.stl"), &scenes).unwrap();
+        assert!(cache.join("scene/b.stl").is_file());
+        assert!(!cache.join("scene/_up").exists());
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_cache_keeps_its_own_scene_folder() {
+        let t = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(t.path().join("scene")).unwrap();
+        std::fs::write(t.path().join("scene/mine.stl"), b"precious").unwrap();
+        let e = crate::cache::CacheWriter::create(t.path(), &scene_naming("x.stl"), true)
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("scene bundle"), "{e}");
+        assert!(t.path().join("scene/mine.stl").is_file());
     }
 }

@@ -41,7 +41,8 @@ impl CacheWriter {
                 .map_err(|e| CacheError::io(dir, e))?
                 .next()
                 .is_some();
-            if non_empty && !force && !is_cache(dir) {
+            let cache = is_cache(dir);
+            if non_empty && !force && !cache {
                 return Err(CacheError::Refused {
                     path: dir.into(),
                     message:
@@ -49,13 +50,16 @@ impl CacheWriter {
                             .into(),
                 });
             }
-            for sub in [
-                "points",
-                "mesh",
-                "flood",
-                super::bundle::DIR,
-                super::checkpoint::DIR,
-            ] {
+            let bundle = dir.join(super::bundle::DIR);
+            if !cache && bundle.exists() {
+                return Err(CacheError::Refused {
+                    path: bundle,
+                    message: "the cache's scene bundle would be written into this folder, which is not a flip cache's; choose another output folder".into(),
+                });
+            }
+            // The scene bundle is not removed: its files are replaced in place
+            // (a scene may name files inside it, see `bundle::write`).
+            for sub in ["points", "mesh", "flood", super::checkpoint::DIR] {
                 let p = dir.join(sub);
                 if p.is_dir() {
                     std::fs::remove_dir_all(&p).map_err(|e| CacheError::io(&p, e))?;
