@@ -2,6 +2,9 @@
 //! rest, a synthetic dam-break front, gauges, the .asc and PNG files, and the
 //! `flip floodmap` command.
 
+#[path = "common/shapes.rs"]
+mod shapes;
+
 use flip::cache::manifest::Bounds;
 use flip::cache::{CacheWriter, FrameEntry, PointFrame};
 use flip::flood::asc::read_asc;
@@ -326,38 +329,80 @@ fn floodmap_keeps_unknown_manifest_fields() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--threshold"));
 }
 
-#[test]
-fn ground_comes_from_the_scene_obstacles() {
-    let t = tmp();
-    let dir = cache_dir(&t);
+/// A one-frame cache of a scene with `obstacles` (JSON), its floodmap'd ground.
+fn ground_of(dir: &Path, obstacles: &str, scene_dir: Option<&Path>, args: &[&str]) -> Vec<f64> {
     let text = format!(
         r#"{{"domain":{{"min":[0,0,-0.5],"max":[2,1,0.5],"cell_size":{H}}},
             "fluid":[{{"box":{{"min":[0,0,-0.5],"max":[0.5,1,0]}}}}],
-            "obstacles":[{{"box":{{"min":[1,0,-0.5],"max":[1.5,0.5,-0.25]}}}}],
+            "obstacles":{obstacles},
             "output":{{"fps":{FPS},"frames":1}}}}"#
     );
     let s = Scene::parse(&text, Path::new("g.json")).unwrap();
-    let mut w = CacheWriter::create(&dir, &s, false).unwrap();
+    let mut w = CacheWriter::create(dir, &s, false).unwrap();
+    if let Some(d) = scene_dir {
+        w.set_extra("scene_dir", d.to_string_lossy().into_owned().into())
+            .unwrap();
+    }
     let f = PointFrame {
         positions: vec![[0.1, 0.1, -0.4]],
         velocities: vec![[0.0; 3]],
         ids: vec![0],
     };
     w.write_frame(entry(1, &f), &f).unwrap();
-    let out = floodmap(&dir, &[]);
+    let out = floodmap(dir, args);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     let ground = read_asc(&dir.join("flood/ground.asc")).unwrap();
+    (0..8)
+        .flat_map(|j| (0..16).map(move |i| (i, j)))
+        .map(|(i, j)| ground.at(i, j).unwrap())
+        .collect()
+}
+
+#[test]
+fn ground_comes_from_the_scene_obstacles() {
+    let t = tmp();
+    let ground = ground_of(
+        &cache_dir(&t),
+        r#"[{"box":{"min":[1,0,-0.5],"max":[1.5,0.5,-0.25]}}]"#,
+        None,
+        &[],
+    );
     for j in 0..8 {
         for i in 0..16 {
             let on_box = (8..12).contains(&i) && j < 4;
             let want = if on_box { -0.25 } else { -0.5 };
-            assert_eq!(ground.at(i, j), Some(want), "ground at ({i}, {j})");
+            assert_eq!(ground[j * 16 + i], want, "ground at ({i}, {j})");
         }
     }
+}
+
+#[test]
+fn an_older_cache_s_absolute_scene_dir_and_scene_dir_flag_find_the_stl() {
+    let t = tmp();
+    let project = t.path().join("project");
+    std::fs::create_dir_all(&project).unwrap();
+    let block = shapes::cuboid([1.0, -0.1, -0.6], [1.5, 0.5, -0.25]);
+    std::fs::write(
+        project.join("block.stl"),
+        flip::collision::stl::to_binary_stl(&block),
+    )
+    .unwrap();
+    let as_box = ground_of(
+        &t.path().join("a"),
+        r#"[{"box":{"min":[1,0,-0.5],"max":[1.5,0.5,-0.25]}}]"#,
+        None,
+        &[],
+    );
+    let stl = r#"[{"stl":"block.stl"}]"#;
+    let old = ground_of(&t.path().join("b"), stl, Some(&project), &[]);
+    assert_eq!(old, as_box);
+    let p = project.to_string_lossy().into_owned();
+    let flag = ground_of(&t.path().join("c"), stl, None, &["--scene-dir", &p]);
+    assert_eq!(flag, as_box);
 }
 
 #[test]

@@ -159,3 +159,50 @@ impl Cache {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cache::CacheWriter;
+
+    #[test]
+    fn one_rule_finds_a_cache_s_scene_files() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("cache");
+        let text = r#"{"domain":{"min":[0,0,0],"max":[1,1,1],"cell_size":0.25},
+            "fluid":[{"box":{"min":[0,0,0],"max":[0.5,0.5,0.5]}}]}"#;
+        let scene = Scene::parse(text, Path::new("s.json")).unwrap();
+        let mut w = CacheWriter::create(&dir, &scene, false).unwrap();
+        let open = || Cache::open(&dir).unwrap();
+        // No scene_dir (a cache written by hand): the folder holding it.
+        let parent = std::fs::canonicalize(t.path()).unwrap();
+        assert_eq!(open().scene_files(None), SceneFiles::Folder(parent));
+        // An older bake's absolute folder.
+        w.set_extra(SCENE_DIR_KEY, "/projects/dam".into()).unwrap();
+        assert_eq!(
+            open().scene_files(None),
+            SceneFiles::Folder("/projects/dam".into())
+        );
+        // A bake's bundle, wherever the cache now is.
+        w.bundle_scene(&scene, t.path()).unwrap();
+        assert_eq!(
+            open().scene_files(None),
+            SceneFiles::Bundled(dir.join("scene"))
+        );
+        // An explicit folder wins.
+        assert_eq!(
+            open().scene_files(Some(Path::new("/elsewhere"))),
+            SceneFiles::Folder("/elsewhere".into())
+        );
+        let c = open();
+        assert_eq!(c.grid.dims, [4, 4, 4]);
+        assert_eq!(c.particles_per_cell(), 8);
+        assert_eq!(c.scene().unwrap(), scene);
+        assert!(c
+            .solids(&scene, None)
+            .unwrap()
+            .solid
+            .iter()
+            .all(|&s| s == 0));
+    }
+}
