@@ -50,6 +50,24 @@ pub fn run() -> anyhow::Result<()> {
     }
 }
 
+/// The error and its causes on one line, `context: error: cause`. A cause
+/// that an error's own message already shows (the library's errors name their
+/// cause and also return it as `source`) is not repeated.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -57,6 +75,20 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("flip").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn error_messages_name_each_cause_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::from(flip::Error::from(flip::error::StlError::Read {
+            path: "a.stl".into(),
+            source: io,
+        }))
+        .context("baking s.json");
+        assert_eq!(
+            message(&e),
+            "baking s.json: cannot read STL file a.stl: no such file"
+        );
     }
 
     #[test]
