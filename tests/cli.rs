@@ -236,6 +236,11 @@ fn a_moved_cache_re_meshes_and_re_maps_byte_identically() {
     for ((rel, x), (_, y)) in a.iter().zip(&b) {
         assert!(x == y, "{} differs between the caches", rel.display());
     }
-    // The obstacle was cut out of the surface: the bundled copy was used.
     assert!(a.iter().any(|(rel, _)| rel.starts_with("mesh")));
+    // inspect checks the bundle too.
+    run_ok(flip().arg("inspect").arg(&moved));
+    std::fs::remove_file(moved.join("scene/_up/meshes/block.stl")).unwrap();
+    let out = flip().arg("inspect").arg(&moved).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("bundled scene file"), "{err}");
 }

@@ -252,9 +252,32 @@ pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
     }
 }
 
-/// Flood products the manifest names must exist.
+/// Flood products and the scene bundle the manifest names must exist.
 pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
+    use crate::cache::{bundle, manifest};
     let mut out = Vec::new();
+    let text = |key: &str| m.extra.get(key).and_then(|v| v.as_str());
+    if let Some(rel) = text(manifest::SCENE_FILE_KEY) {
+        if !dir.join(rel).is_file() {
+            out.push(cache_problem(format!("bundled scene {rel} is missing")));
+        }
+    }
+    if let Some(root) = text(manifest::SCENE_DIR_KEY).filter(|d| Path::new(d).is_relative()) {
+        let obstacles = m.scene.get("obstacles").and_then(|o| o.as_array());
+        for stl in obstacles
+            .into_iter()
+            .flatten()
+            .filter_map(|o| o.get("stl")?.as_str())
+        {
+            let rel = Path::new(root).join(bundle::bundled_name(Path::new(stl)));
+            if !dir.join(&rel).is_file() {
+                out.push(cache_problem(format!(
+                    "bundled scene file {} (for {stl}) is missing",
+                    rel.display()
+                )));
+            }
+        }
+    }
     if let Some(flood) = m.extra.get(crate::cache::manifest::FLOOD_KEY) {
         let mut rels = Vec::new();
         collect_strings(flood, &mut rels);
