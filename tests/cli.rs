@@ -242,5 +242,8 @@ fn a_moved_cache_re_meshes_and_re_maps_byte_identically() {
     std::fs::remove_file(moved.join("scene/_up/meshes/block.stl")).unwrap();
     let out = flip().arg("inspect").arg(&moved).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("bundled scene file"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("bundled scene file"),
+        "{err}"
+    );
 }

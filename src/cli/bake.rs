@@ -3,6 +3,7 @@
 use anyhow::Context;
 use clap::Args;
 use flip::bake::{self, BakeOptions};
+use flip::cache::checkpoint::{self, Plan};
 use flip::gpu::GpuContext;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -41,71 +42,27 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
     }
     let gpu = GpuContext::new()?;
     let frames = a.frames.unwrap_or(prep.scene.output.frames);
-    let resume = if a.resume {
-        let mut scene = prep.scene.clone();
-        scene.output.frames = frames;
-        let mut notes = Vec::new();
-        let plan = flip::cache::checkpoint::plan(&a.out, &scene, &mut notes);
-        for n in &notes {
-            eprintln!("resume: {n}");
+    let resume = match a.resume.then(|| resume_plan(&a, &prep, frames)) {
+        None | Some(Plan::Fresh) => None,
+        Some(Plan::Complete) => {
+            println!(
+                "{} already holds all {frames} frames of this scene; nothing to resume",
+                a.out.display()
+            );
+            return Ok(());
         }
-        match plan {
-            flip::cache::checkpoint::Plan::Complete => {
-                println!(
-                    "{} already holds all {frames} frames of this scene; nothing to resume",
-                    a.out.display()
-                );
-                return Ok(());
-            }
-            flip::cache::checkpoint::Plan::From(c) => {
-                eprintln!(
-                    "resume: continuing after frame {} (t = {:.4} s)",
-                    c.frame, c.snapshot.time
-                );
-                Some(Arc::new(*c))
-            }
-            flip::cache::checkpoint::Plan::Fresh => None,
+        Some(Plan::From(c)) => {
+            eprintln!(
+                "resume: continuing after frame {} (t = {:.4} s)",
+                c.frame, c.snapshot.time
+            );
+            Some(Arc::new(*c))
         }
-    } else {
-        None
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C while finishing a frame kills the process as usual.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-    }
-    let bar = if a.quiet || a.stats {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(frames as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} frame {pos}/{len} [{bar:30}] {elapsed} ETA {eta} {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        b
-    };
+    let stop = ctrl_c_flag();
+    let bar = progress_bar(&a, frames);
     if a.stats {
-        println!("adapter: {}", gpu.describe());
-        println!(
-            "grid {}x{}x{} cells, cell {} m, solid cells {}",
-            prep.solids.grid.dims[0],
-            prep.solids.grid.dims[1],
-            prep.solids.grid.dims[2],
-            prep.solids.grid.cell_size,
-            prep.solids.solid_count()
-        );
-        let mut scene = prep.scene.clone();
-        scene.output.frames = frames;
-        println!("{}", flip::budget::estimate(&scene).describe(&gpu.limits));
-        println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
+        print_stats_header(&gpu, &prep, frames);
     }
     let opts = BakeOptions {
         out: a.out.clone(),
@@ -122,17 +79,7 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
             e.substeps, r.pressure_iterations_total
         ));
         if a.stats {
-            println!(
-                "{:5} {:9.4} {:9} {:8} {:11.3e} {:10.4} {:10.6} {:9.1}",
-                e.frame,
-                e.time,
-                e.substeps,
-                e.pressure_iterations,
-                e.pressure_residual,
-                e.max_speed,
-                e.fluid_volume,
-                r.wall_seconds * 1000.0
-            );
+            print_frame(r);
         }
     });
     bar.finish_and_clear();
@@ -151,30 +98,7 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
                 );
             }
             if a.stats {
-                println!(
-                    "summary: {} frames, {} particles, grid {}x{}x{}, {} substeps, wall {:.2} s, {:.3e} particle-steps/s",
-                    s.frames, s.particles, s.grid[0], s.grid[1], s.grid[2], s.substeps, s.wall_seconds,
-                    s.particle_steps as f64 / s.wall_seconds.max(1e-9)
-                );
-                if s.passes.is_empty() {
-                    println!("per-pass GPU time: the adapter has no timestamp queries");
-                } else {
-                    let total: f64 = s.passes.iter().map(|p| p.1).sum();
-                    println!(
-                        "{:28} {:>10} {:>8} {:>10} {:>6}",
-                        "pass", "total_ms", "count", "mean_us", "share"
-                    );
-                    for (name, secs, n) in &s.passes {
-                        println!(
-                            "{:28} {:10.1} {:8} {:10.1} {:5.1}%",
-                            name,
-                            secs * 1e3,
-                            n,
-                            secs * 1e6 / (*n).max(1) as f64,
-                            100.0 * secs / total.max(1e-12)
-                        );
-                    }
-                }
+                print_summary(&s);
             }
             Ok(())
         }
@@ -185,5 +109,104 @@ pub fn run_bake(a: BakeArgs) -> anyhow::Result<()> {
             )
         }
         Err(e) => Err(e).with_context(|| format!("baking {}", a.scene.display())),
+    }
+}
+
+/// What `--resume` finds in the output folder, its notes printed.
+fn resume_plan(a: &BakeArgs, prep: &bake::Prepared, frames: u32) -> Plan {
+    let mut scene = prep.scene.clone();
+    scene.output.frames = frames;
+    let mut notes = Vec::new();
+    let plan = checkpoint::plan(&a.out, &scene, &mut notes);
+    for n in &notes {
+        eprintln!("resume: {n}");
+    }
+    plan
+}
+
+/// Set by the first Ctrl-C (the bake stops after the current frame); a
+/// second one while finishing the frame kills the process as usual.
+fn ctrl_c_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    stop
+}
+
+fn progress_bar(a: &BakeArgs, frames: u32) -> ProgressBar {
+    if a.quiet || a.stats {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(frames as u64);
+    b.set_style(
+        ProgressStyle::with_template(
+            "{spinner} frame {pos}/{len} [{bar:30}] {elapsed} ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b
+}
+
+fn print_stats_header(gpu: &GpuContext, prep: &bake::Prepared, frames: u32) {
+    let g = &prep.solids.grid;
+    println!("adapter: {}", gpu.describe());
+    println!(
+        "grid {}x{}x{} cells, cell {} m, solid cells {}",
+        g.dims[0],
+        g.dims[1],
+        g.dims[2],
+        g.cell_size,
+        prep.solids.solid_count()
+    );
+    let mut scene = prep.scene.clone();
+    scene.output.frames = frames;
+    println!("{}", flip::budget::estimate(&scene).describe(&gpu.limits));
+    println!("frame      time  substeps  p_iters  p_residual  max_speed  volume_m3   wall_ms");
+}
+
+fn print_frame(r: &bake::FrameReport) {
+    let e = &r.entry;
+    println!(
+        "{:5} {:9.4} {:9} {:8} {:11.3e} {:10.4} {:10.6} {:9.1}",
+        e.frame,
+        e.time,
+        e.substeps,
+        e.pressure_iterations,
+        e.pressure_residual,
+        e.max_speed,
+        e.fluid_volume,
+        r.wall_seconds * 1000.0
+    );
+}
+
+fn print_summary(s: &bake::BakeSummary) {
+    println!(
+        "summary: {} frames, {} particles, grid {}x{}x{}, {} substeps, wall {:.2} s, {:.3e} particle-steps/s",
+        s.frames, s.particles, s.grid[0], s.grid[1], s.grid[2], s.substeps, s.wall_seconds,
+        s.particle_steps as f64 / s.wall_seconds.max(1e-9)
+    );
+    if s.passes.is_empty() {
+        println!("per-pass GPU time: the adapter has no timestamp queries");
+        return;
+    }
+    let total: f64 = s.passes.iter().map(|p| p.1).sum();
+    println!(
+        "{:28} {:>10} {:>8} {:>10} {:>6}",
+        "pass", "total_ms", "count", "mean_us", "share"
+    );
+    for (name, secs, n) in &s.passes {
+        println!(
+            "{:28} {:10.1} {:8} {:10.1} {:5.1}%",
+            name,
+            secs * 1e3,
+            n,
+            secs * 1e6 / (*n).max(1) as f64,
+            100.0 * secs / total.max(1e-12)
+        );
     }
 }
