@@ -66,15 +66,24 @@ pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), Ca
         if let Some(parent) = to.parent() {
             std::fs::create_dir_all(parent).map_err(|e| CacheError::io(parent, e))?;
         }
-        write_atomic(&to, &bytes)?;
+        write_if_changed(&to, &bytes)?;
         keep.push(to);
     }
     std::fs::create_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
     let path = cache_dir.join(SCENE_FILE);
     let text = serde_json::to_vec_pretty(&bundled_scene(scene))
         .map_err(|e| CacheError::format(&path, e.to_string()))?;
-    write_atomic(&path, &text)?;
+    write_if_changed(&path, &text)?;
     remove_others(&root, &keep)
+}
+
+/// Writes `bytes` atomically unless the file already holds them (a re-bake
+/// or a resume of the same scene touches nothing).
+fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
+    if std::fs::read(path).is_ok_and(|old| old == bytes) {
+        return Ok(());
+    }
+    write_atomic(path, bytes)
 }
 
 /// Deletes the files under `dir` that are not in `keep` (and folders left empty).

@@ -185,6 +185,7 @@ mod tests {
         );
         // A bake's bundle, wherever the cache now is.
         w.bundle_scene(&scene, t.path()).unwrap();
+        w.write_manifest().unwrap();
         assert_eq!(
             open().scene_files(None),
             SceneFiles::Bundled(dir.join("scene"))

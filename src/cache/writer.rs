@@ -163,18 +163,20 @@ impl CacheWriter {
     }
 
     /// Bundles the scene into the cache (`scene/`, see [`super::bundle`]) and
-    /// points the manifest at it, so the cache no longer needs `scene_dir`,
-    /// the folder the scene's file paths are relative to.
+    /// points the manifest at it (from its next write, the first frame's), so
+    /// the cache no longer needs the folder the scene's paths are relative to.
     pub fn bundle_scene(&mut self, scene: &Scene, scene_dir: &Path) -> Result<(), CacheError> {
         super::bundle::write(&self.dir, scene, scene_dir)?;
-        self.manifest.extra.insert(
+        let extra = &mut self.manifest.extra;
+        extra.insert(
             super::manifest::SCENE_DIR_KEY.into(),
             super::bundle::DIR.into(),
         );
-        self.set_extra(
-            super::manifest::SCENE_FILE_KEY,
+        extra.insert(
+            super::manifest::SCENE_FILE_KEY.into(),
             super::bundle::SCENE_FILE.into(),
-        )
+        );
+        Ok(())
     }
 
     /// Attaches a mesh file that was written beside frame `frame`.
