@@ -200,7 +200,7 @@ fn a_moved_cache_re_meshes_and_re_maps_byte_identically() {
         GOOD.replace(
             r#""output": { "frames": 2 }"#,
             r#""obstacles": [ { "stl": "../meshes/block.stl" } ],
-  "output": { "frames": 3, "mesh": true }, "flood": { "enabled": true }"#,
+  "output": { "frames": 3 }"#,
         ),
     )
     .unwrap();
