@@ -351,9 +351,8 @@ impl<'a> Bake<'a> {
     /// Meshes the frame's surface into the cache, when the scene asks.
     fn mesh(&mut self, frame: u32, points: &PointFrame) -> Result<()> {
         if self.scene.output.mesh {
-            let surface = mesh::mesh_points(points, &self.scene.mesh, &self.mesh_ctx);
-            let (rel, triangles) = mesh::write_mesh_file(self.writer.dir(), frame, &surface)?;
-            self.writer.set_mesh(frame, rel, triangles)?;
+            let (settings, ctx) = (&self.scene.mesh, &self.mesh_ctx);
+            mesh::mesh_into_cache(&mut self.writer, frame, points, settings, ctx)?;
         }
         Ok(())
     }
