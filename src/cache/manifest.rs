@@ -2,8 +2,10 @@
 //! a tool rewriting the manifest (re-meshing, flood maps) never drops what a
 //! newer tool added.
 
+use crate::error::CacheError;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
+use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "flip-cache";
 pub const VERSION: u32 = 1;
@@ -82,5 +84,19 @@ pub struct FrameEntry {
 impl Manifest {
     pub fn frame(&self, n: u32) -> Option<&FrameEntry> {
         self.frames.iter().find(|f| f.frame == n)
+    }
+
+    /// `cache.json` of the cache in `dir`.
+    pub fn path(dir: &Path) -> PathBuf {
+        dir.join("cache.json")
+    }
+
+    /// Writes `dir/cache.json` atomically (the one writer of the manifest;
+    /// `Cache::open` is its one reader).
+    pub fn write(&self, dir: &Path) -> Result<(), CacheError> {
+        let path = Manifest::path(dir);
+        let text = serde_json::to_vec_pretty(self)
+            .map_err(|e| CacheError::format(&path, e.to_string()))?;
+        super::atomic::write_atomic(&path, &text)
     }
 }

@@ -31,7 +31,7 @@ pub enum SceneFiles {
 
 impl Cache {
     pub fn open(dir: &Path) -> Result<Cache, CacheError> {
-        let path = dir.join("cache.json");
+        let path = Manifest::path(dir);
         let bytes = std::fs::read(&path).map_err(|e| CacheError::io(&path, e))?;
         let manifest: Manifest = serde_json::from_slice(&bytes)
             .map_err(|e| CacheError::format(&path, format!("not a valid manifest: {e}")))?;
@@ -57,7 +57,7 @@ impl Cache {
     }
 
     pub fn manifest_path(&self) -> PathBuf {
-        self.dir.join("cache.json")
+        Manifest::path(&self.dir)
     }
 
     /// The scene the cache was baked from, parsed and validated (a

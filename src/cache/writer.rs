@@ -15,7 +15,7 @@ pub struct CacheWriter {
 
 /// Is `dir` an existing flip cache (has a readable manifest of our format)?
 pub fn is_cache(dir: &Path) -> bool {
-    std::fs::read(dir.join("cache.json"))
+    std::fs::read(Manifest::path(dir))
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
         .and_then(|v| {
@@ -124,10 +124,7 @@ impl CacheWriter {
     }
 
     pub fn write_manifest(&self) -> Result<(), CacheError> {
-        let path = self.dir.join("cache.json");
-        let text = serde_json::to_vec_pretty(&self.manifest)
-            .map_err(|e| CacheError::format(&path, e.to_string()))?;
-        write_atomic_with(&path, |w| std::io::Write::write_all(w, &text))
+        self.manifest.write(&self.dir)
     }
 
     /// Writes the particle file of `entry.frame`, then lists it in the manifest.

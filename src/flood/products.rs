@@ -7,7 +7,7 @@ use super::gauges::{save_csv, GaugeRecorder};
 use super::maps::save_map;
 use super::raster::{FloodAccumulator, Layer};
 use crate::cache::atomic::write_atomic;
-use crate::cache::Manifest;
+use crate::cache::Cache;
 use crate::error::{CacheError, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -171,12 +171,7 @@ pub fn write_products(
 /// read as our type, whose `extra` map carries fields this version does not
 /// know, so nothing else changes.
 fn list_in_manifest(cache_dir: &Path, entry: serde_json::Value) -> Result<(), CacheError> {
-    let path = cache_dir.join("cache.json");
-    let bytes = std::fs::read(&path).map_err(|e| CacheError::io(&path, e))?;
-    let mut m: Manifest = serde_json::from_slice(&bytes)
-        .map_err(|e| CacheError::format(&path, format!("not a valid manifest: {e}")))?;
+    let mut m = Cache::open(cache_dir)?.manifest;
     m.extra.insert(MANIFEST_KEY.into(), entry);
-    let text =
-        serde_json::to_vec_pretty(&m).map_err(|e| CacheError::format(&path, e.to_string()))?;
-    write_atomic(&path, &text)
+    m.write(cache_dir)
 }

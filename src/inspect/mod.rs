@@ -65,7 +65,7 @@ pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
     let entries: Vec<&FrameEntry> = match only {
         Some(n) => vec![m.frame(n).ok_or_else(|| {
             CacheError::format(
-                dir.join("cache.json"),
+                cache.manifest_path(),
                 format!("frame {n} is not in the cache"),
             )
         })?],

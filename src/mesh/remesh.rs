@@ -5,7 +5,6 @@
 
 use super::output::write_mesh_file;
 use super::{mesh_points, MeshContext, MeshSettings};
-use crate::cache::atomic::write_atomic;
 use crate::cache::Cache;
 use crate::collision::SolidField;
 use crate::error::{CacheError, Error, Result};
@@ -106,7 +105,7 @@ pub fn remesh_cache_with(
     }
     let cache = Cache::open(dir)?;
     let mut manifest = cache.manifest.clone();
-    let manifest_path = dir.join("cache.json");
+    let manifest_path = cache.manifest_path();
     let todo: Vec<u32> = manifest
         .frames
         .iter()
@@ -144,9 +143,7 @@ pub fn remesh_cache_with(
             e.mesh = Some(rel);
             e.triangles = Some(triangles);
         }
-        let text = serde_json::to_vec_pretty(&manifest)
-            .map_err(|e| CacheError::format(&manifest_path, e.to_string()))?;
-        write_atomic(&manifest_path, &text)?;
+        manifest.write(dir)?;
         report.frames.push((frame, triangles));
         done(frame, triangles);
     }
