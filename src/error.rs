@@ -1,32 +1,12 @@
-//! Errors of each pipeline stage. The library returns these; the CLI adds
-//! context with `anyhow` and maps them to exit code 1.
+//! Errors of each pipeline stage, combined into [`Error`] with `#[from]`.
+//! The library returns these; the CLI adds context with `anyhow` and maps
+//! them to exit code 1. `SceneError` lives beside the scene (re-exported
+//! here) so that `scene` depends on nothing of ours.
 
 use std::path::PathBuf;
 
-/// A scene file that cannot be read, parsed or accepted.
-#[derive(Debug, thiserror::Error)]
-pub enum SceneError {
-    #[error("cannot read scene file {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Malformed JSON or a value of the wrong type; `field` is the JSON path.
-    #[error("{path}: {field}: {message}")]
-    Parse {
-        path: PathBuf,
-        field: String,
-        message: String,
-    },
-    /// Well-formed JSON that describes an impossible scene.
-    #[error("{path}: {field}: {message}")]
-    Invalid {
-        path: PathBuf,
-        field: String,
-        message: String,
-    },
-}
+/// Beside the scene it describes (the scene depends on nothing of ours).
+pub use crate::scene::SceneError;
 
 /// An STL obstacle that cannot be loaded or voxelised.
 #[derive(Debug, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! GPU FLIP fluid engine. The pipeline, in module order:
 //! scene -> collision -> sim (GPU passes) -> cache -> mesh -> inspect / flood,
 //! with `bake` driving it. Layers only point down (tests/architecture.rs):
-//! `error`, `grid` and `frame` depend on nothing of ours, `scene` only on `error`;
+//! `scene`, `grid` and `frame` depend on nothing of ours, `error` only on `scene`;
 //! `metrics` and `plot` serve the tools above. The command line is not here: it
 //! is the binary's (`src/cli`).
 

@@ -2,12 +2,36 @@
 //! reports the JSON path of a bad value; `validate` then checks the physics
 //! (positive sizes, fluid inside the domain...) and names the offending field.
 
-use crate::error::SceneError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 mod mesh;
 pub use mesh::MeshSettings;
+
+/// A scene file that cannot be read, parsed or accepted.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Malformed JSON or a value of the wrong type; `field` is the JSON path.
+    #[error("{path}: {field}: {message}")]
+    Parse {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    /// Well-formed JSON that describes an impossible scene.
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
 
 pub type Vec3 = [f64; 3];
 

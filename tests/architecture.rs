@@ -180,10 +180,10 @@ fn library_modules_form_no_cycle() {
 fn the_lowest_layers_depend_on_nothing_above_them() {
     let g = module_graph();
     let allowed: &[(&str, &[&str])] = &[
-        ("error", &[]),
+        ("error", &["scene"]),
         ("grid", &[]),
         ("frame", &[]),
-        ("scene", &["error"]),
+        ("scene", &[]),
         ("metrics", &["frame", "grid"]),
     ];
     for (m, ok) in allowed {

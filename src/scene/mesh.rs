@@ -1,5 +1,6 @@
-//! The `mesh` section of a scene (plain settings; `crate::mesh` uses them): how finely and how smoothly the liquid
-//! surface is rebuilt from the particles. The same settings drive the bake's
+//! The `mesh` section of a scene: how finely and how smoothly the liquid
+//! surface is rebuilt from the particles. Plain settings, kept with the
+//! scene; `crate::mesh` uses them. The same settings drive the bake's
 //! meshing and `flip mesh`, so a re-mesh with the cache's own settings gives
 //! the bake's meshes.
 
