@@ -59,10 +59,20 @@ pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), Ca
     for rel in scene.obstacles.iter().filter_map(|o| o.stl.as_ref()) {
         let from = scene_dir.join(rel);
         let to = root.join(bundled_name(rel));
+        let bytes = std::fs::read(&from).map_err(|e| CacheError::io(&from, e))?;
         if keep.contains(&to) {
+            // Named twice, perhaps spelt differently: it must be one file.
+            if std::fs::read(&to).is_ok_and(|b| b != bytes) {
+                return Err(CacheError::Refused {
+                    path: from,
+                    message: format!(
+                        "two different files of the scene would be bundled as {}; rename one",
+                        to.display()
+                    ),
+                });
+            }
             continue;
         }
-        let bytes = std::fs::read(&from).map_err(|e| CacheError::io(&from, e))?;
         if let Some(parent) = to.parent() {
             std::fs::create_dir_all(parent).map_err(|e| CacheError::io(parent, e))?;
         }
@@ -169,5 +179,27 @@ mod tests {
             .expect("refused");
         assert!(e.to_string().contains("scene bundle"), "{e}");
         assert!(t.path().join("scene/mine.stl").is_file());
+    }
+
+    #[test]
+    fn two_files_of_one_bundled_name_are_refused() {
+        let t = tempfile::tempdir().unwrap();
+        let scenes = t.path().join("scenes");
+        std::fs::create_dir_all(scenes.join("_up")).unwrap();
+        std::fs::write(t.path().join("a.stl"), b"solid outside").unwrap();
+        std::fs::write(scenes.join("_up/a.stl"), b"solid inside").unwrap();
+        let mut scene = scene_naming("../a.stl");
+        let mut twin = scene.obstacles[0].clone();
+        twin.stl = Some("_up/a.stl".into());
+        scene.obstacles.push(twin);
+        let e = write(&t.path().join("cache"), &scene, &scenes).unwrap_err();
+        assert!(e.to_string().contains("rename one"), "{e}");
+        // The same file named twice is fine.
+        let mut same = scene_naming("./b.stl");
+        std::fs::write(scenes.join("b.stl"), b"solid b").unwrap();
+        let mut twin = same.obstacles[0].clone();
+        twin.stl = Some("b.stl".into());
+        same.obstacles.push(twin);
+        write(&t.path().join("cache2"), &same, &scenes).unwrap();
     }
 }
