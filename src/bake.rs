@@ -10,8 +10,8 @@ use crate::fault;
 use crate::flood::FloodRecord;
 use crate::frame::PointFrame;
 use crate::gpu::GpuContext;
-use crate::grid::Grid;
 use crate::mesh::{self, MeshContext};
+use crate::metrics;
 use crate::scene::Scene;
 use crate::sim::{timestep, FlipWorld, StepStats};
 use std::path::{Path, PathBuf};
@@ -56,9 +56,13 @@ pub fn frame_entry(
     frame: u32,
     time: f64,
     points: &PointFrame,
-    grid: &Grid,
-    ppc: u32,
+    solids: &SolidField,
+    physics: &crate::scene::Physics,
 ) -> FrameEntry {
+    let grid = &solids.grid;
+    let ppc = physics.particles_per_cell;
+    let mass = metrics::particle_mass(grid.cell_size, ppc, physics.density);
+    let energy = metrics::energy(&points.positions, &points.velocities, mass, physics.gravity);
     let mut bbox = Bounds {
         min: [f64::INFINITY; 3],
         max: [f64::NEG_INFINITY; 3],
@@ -84,7 +88,9 @@ pub fn frame_entry(
         substeps: 0,
         pressure_iterations: 0,
         pressure_residual: 0.0,
-        fluid_volume: crate::metrics::fluid_volume(points, grid, ppc),
+        fluid_volume: metrics::level_set_volume(&points.positions, grid, ppc, Some(&solids.solid)),
+        kinetic_energy: energy.kinetic,
+        potential_energy: energy.potential,
         mesh: None,
         triangles: None,
         extra: Default::default(),
@@ -103,9 +109,10 @@ fn check_finite(points: &PointFrame) -> Option<String> {
     None
 }
 
-/// Simulates from frame `frame - 1` to `frame` in equal CFL substeps,
-/// feeding the flood record; returns (substeps, pressure iterations, last
-/// step's figures). A CFL explosion or a NaN stops it with the frame named.
+/// Simulates from frame `frame - 1` to `frame` in CFL substeps chosen from
+/// the current speed before each one, feeding the flood record; returns
+/// (substeps, pressure iterations, last step's figures). A CFL explosion, a
+/// NaN or a fixed-point overflow stops it with the frame named.
 fn advance_frame(
     world: &mut FlipWorld<'_>,
     scene: &Scene,
@@ -115,22 +122,60 @@ fn advance_frame(
     flood: &mut Option<FloodRecord>,
 ) -> Result<(u32, u64, Option<StepStats>)> {
     let cell = scene.domain.cell_size;
-    let n = timestep::substeps(frame_dt, world.max_speed, cell, g_norm, scene.physics.cfl);
-    if n > scene.physics.max_substeps as u64 {
+    let cfl = scene.physics.cfl;
+    let end = (frame - 1) as f64 * frame_dt;
+    // The frame's substeps at today's speed; far too many is a blow-up
+    // before any is taken (the substep is still re-chosen before each one).
+    let planned =
+        ((end - world.time) / timestep::max_dt(world.max_speed, cell, g_norm, cfl)).ceil();
+    if !(planned <= scene.physics.max_substeps as f64) {
         return Err(SimError::BlowUp {
             frame,
             time: world.time,
             cause: format!(
-                "CFL explosion: max speed {:.3e} m/s would need {n} substeps (physics.max_substeps = {})",
+                "CFL explosion: max speed {:.3e} m/s would need {planned} substeps (physics.max_substeps = {})",
                 world.max_speed, scene.physics.max_substeps
             ),
         }
         .into());
     }
-    let dt = frame_dt / n as f64;
-    let (mut iterations, mut last) = (0u64, None);
-    for _ in 0..n {
+    let (mut n, mut iterations, mut last) = (0u64, 0u64, None);
+    while end - world.time > 1e-9 * frame_dt {
+        if n >= scene.physics.max_substeps as u64 {
+            return Err(SimError::BlowUp {
+                frame,
+                time: world.time,
+                cause: format!(
+                    "CFL explosion: max speed {:.3e} m/s, {n} substeps and the frame not done (physics.max_substeps = {})",
+                    world.max_speed, scene.physics.max_substeps
+                ),
+            }
+            .into());
+        }
+        let dt = timestep::next_dt(end - world.time, world.max_speed, cell, g_norm, cfl);
+        if dt <= 0.0 {
+            return Err(SimError::BlowUp {
+                frame,
+                time: world.time,
+                cause: format!("non-finite max speed {}", world.max_speed),
+            }
+            .into());
+        }
         let st = world.step(dt)?;
+        n += 1;
+        if st.overflow != 0 {
+            let what = if st.overflow == 1 {
+                "a P2G fixed-point sum left the i32 range (too many fast particles on one face)"
+            } else {
+                "a particle is faster than 1000 m/s, the most the P2G fixed point takes"
+            };
+            return Err(SimError::BlowUp {
+                frame,
+                time: world.time,
+                cause: what.into(),
+            }
+            .into());
+        }
         iterations += st.pressure.iterations as u64;
         if !st.max_speed.is_finite() {
             return Err(SimError::BlowUp {
@@ -332,9 +377,8 @@ impl<'a> Bake<'a> {
             }
             .into());
         }
-        let grid = self.solids.grid;
-        let ppc = self.scene.physics.particles_per_cell;
-        let mut entry = frame_entry(frame, self.world.time, &points, &grid, ppc);
+        let (solids, physics) = (self.solids, &self.scene.physics);
+        let mut entry = frame_entry(frame, self.world.time, &points, solids, physics);
         entry.substeps = step.substeps;
         if let Some(st) = step.last {
             entry.pressure_iterations = st.pressure.iterations;

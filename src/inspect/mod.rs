@@ -117,7 +117,7 @@ pub fn inspect(dir: &Path, only: Option<u32>) -> Result<Report> {
         cell_size: m.cell_size,
         grid: m.grid,
         particles_per_cell: ppc,
-        particle_mass_kg: crate::metrics::particle_mass(m.cell_size, ppc),
+        particle_mass_kg: crate::metrics::particle_mass(m.cell_size, ppc, stats::WATER_DENSITY),
         frames,
         summary,
         problems,

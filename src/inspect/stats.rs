@@ -5,7 +5,8 @@ use crate::grid::Grid;
 use crate::metrics;
 use serde::Serialize;
 
-pub use crate::metrics::WATER_DENSITY;
+/// Density of water, kg/m^3 (the mass behind the energies inspect reports).
+pub const WATER_DENSITY: f64 = 1000.0;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Measured {
@@ -14,9 +15,8 @@ pub struct Measured {
     pub bbox_min: Option<[f64; 3]>,
     pub bbox_max: Option<[f64; 3]>,
     /// Recomputed from the file with the engine's definition
-    /// (`metrics::fluid_volume`: wall-clamped trilinear density, min(1, rho/rho0)
-    /// per cell): a raw count per cell reads +-8% on an incompressible flow,
-    /// which would drown real drift in noise.
+    /// (`metrics::level_set_volume`, without obstacles: inside the
+    /// rho/rho0 = 1/2 level set): it sees expansion as well as compression.
     pub volume_m3: f64,
     pub max_speed: f64,
     pub mean_speed: f64,
@@ -29,6 +29,7 @@ pub struct Measured {
 /// Measures `f` on `grid`; particles with non-finite values are left out
 /// (validation reports them).
 pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
+    let mass = metrics::particle_mass(grid.cell_size, ppc, WATER_DENSITY);
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let (mut vmax, mut vsum, mut good) = (0f64, 0f64, 0u64);
     for (p, v) in f.positions.iter().zip(&f.velocities) {
@@ -40,7 +41,11 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
             lo[a] = lo[a].min(p[a]);
             hi[a] = hi[a].max(p[a]);
         }
-        let s = metrics::speed_squared(v).sqrt();
+        let s = v
+            .iter()
+            .map(|&x| (x as f64) * (x as f64))
+            .sum::<f64>()
+            .sqrt();
         vmax = vmax.max(s);
         vsum += s;
         good += 1;
@@ -56,7 +61,7 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         velocities,
         ids: Vec::new(),
     };
-    let volume = metrics::fluid_volume(&finite, grid, ppc);
+    let volume = metrics::level_set_volume(&finite.positions, grid, ppc, None);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,
@@ -65,7 +70,8 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         volume_m3: volume,
         max_speed: vmax,
         mean_speed: if some { vsum / good as f64 } else { 0.0 },
-        kinetic_energy_j: metrics::kinetic_energy(&finite, grid.cell_size, ppc),
+        kinetic_energy_j: metrics::energy(&finite.positions, &finite.velocities, mass, [0.0; 3])
+            .kinetic,
         front_x: some.then_some(hi[0]),
     }
 }
@@ -94,7 +100,7 @@ mod tests {
         let m = measure(&f, &g, 2);
         let mass = 1000.0 * 0.001 / 2.0;
         assert!((m.kinetic_energy_j - 0.5 * mass * 26.0).abs() < 1e-9);
-        assert!((m.volume_m3 - 1.5e-3).abs() < 1e-12, "{}", m.volume_m3);
+        assert!((m.volume_m3 - 1.5e-3).abs() < 1e-9, "{}", m.volume_m3);
         assert_eq!(m.max_speed, 5.0);
         assert!((m.mean_speed - 2.0).abs() < 1e-12);
         assert!((m.front_x.unwrap() - 0.55).abs() < 1e-6);
