@@ -889,6 +889,21 @@ mod tests {
                 "flood.threshold",
             ),
             (
+                "jitter above 0.9",
+                plus(r#""physics":{"jitter":1}"#),
+                "physics.jitter",
+            ),
+            (
+                "liquid density zero",
+                plus(r#""physics":{"density":0}"#),
+                "physics.density",
+            ),
+            (
+                "unknown free surface",
+                plus(r#""physics":{"free_surface":"foam"}"#),
+                "physics.free_surface",
+            ),
+            (
                 "mesh resolution zero",
                 plus(r#""mesh":{"resolution":0}"#),
                 "mesh.resolution",
