@@ -49,6 +49,8 @@ pub struct BakeSummary {
     pub grid: [u32; 3],
     /// Pass name -> (total seconds, count), when profiling.
     pub passes: Vec<(String, f64, u64)>,
+    /// Dispatches, submits, GPU waits and bytes read back over the bake.
+    pub gpu: crate::gpu::counters::Counts,
 }
 
 /// Manifest entry of a frame from its particles.
@@ -224,6 +226,7 @@ pub fn bake(
     mut on_frame: impl FnMut(&FrameReport),
 ) -> Result<BakeSummary> {
     let started = Instant::now();
+    let counts0 = crate::gpu::counters::now();
     let mut b = Bake::start(gpu, prep, opts)?;
     let last = b.scene.output.frames;
     for frame in b.first..=last {
@@ -243,7 +246,7 @@ pub fn bake(
             return Err(Error::Interrupted);
         }
     }
-    b.finish(started)
+    b.finish(started, counts0)
 }
 
 /// The scene as this bake runs it (`--frames` applied).
@@ -420,8 +423,13 @@ impl<'a> Bake<'a> {
         Ok(())
     }
 
-    /// Writes the flood products and returns the summary.
-    fn finish(mut self, started: Instant) -> Result<BakeSummary> {
+    /// Writes the flood products and returns the summary (wall time and GPU
+    /// counters since `started` / `counts0`).
+    fn finish(
+        mut self,
+        started: Instant,
+        counts0: crate::gpu::counters::Counts,
+    ) -> Result<BakeSummary> {
         if let Some(record) = &self.flood {
             // Written last: it rewrites cache.json with the flood entry.
             record.write(self.writer.dir())?;
@@ -434,6 +442,7 @@ impl<'a> Bake<'a> {
                 .collect();
         }
         self.summary.wall_seconds = started.elapsed().as_secs_f64();
+        self.summary.gpu = crate::gpu::counters::now() - counts0;
         Ok(self.summary)
     }
 }

@@ -26,7 +26,7 @@
 //! blocks cost nothing); a node shared by two blocks gets the same value in
 //! both, bit for bit, because both sum the same particles in the same order.
 
-use crate::cache::PointFrame;
+use crate::frame::PointFrame;
 use crate::collision::boxes::box_sdf;
 use crate::collision::SolidField;
 use crate::grid::Grid;
