@@ -3,10 +3,12 @@
 //! failed bake leaves every finished frame valid and listed.
 
 use crate::cache::manifest::{Bounds, FrameEntry};
-use crate::cache::{checkpoint, kill_hook, CacheWriter, PointFrame};
+use crate::cache::{checkpoint, CacheWriter};
 use crate::collision::{self, SolidField};
-use crate::error::{Error, GpuError, Result};
-use crate::flood::{self, FloodAccumulator, GaugeRecorder};
+use crate::error::{Error, Result, SceneError, SimError};
+use crate::fault;
+use crate::flood::FloodRecord;
+use crate::frame::PointFrame;
 use crate::gpu::GpuContext;
 use crate::mesh::{self, MeshContext};
 use crate::metrics;
@@ -119,7 +121,7 @@ fn advance_frame(
     frame: u32,
     frame_dt: f64,
     g_norm: f64,
-    flood_acc: &mut Option<(FloodAccumulator, GaugeRecorder)>,
+    flood: &mut Option<FloodRecord>,
 ) -> Result<(u32, u64, Option<StepStats>)> {
     let cell = scene.domain.cell_size;
     let cfl = scene.physics.cfl;
@@ -129,7 +131,7 @@ fn advance_frame(
     let planned =
         ((end - world.time) / timestep::max_dt(world.max_speed, cell, g_norm, cfl)).ceil();
     if !(planned <= scene.physics.max_substeps as f64) {
-        return Err(GpuError::BlowUp {
+        return Err(SimError::BlowUp {
             frame,
             time: world.time,
             cause: format!(
@@ -142,7 +144,7 @@ fn advance_frame(
     let (mut n, mut iterations, mut last) = (0u64, 0u64, None);
     while end - world.time > 1e-9 * frame_dt {
         if n >= scene.physics.max_substeps as u64 {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: world.time,
                 cause: format!(
@@ -154,7 +156,7 @@ fn advance_frame(
         }
         let dt = timestep::next_dt(end - world.time, world.max_speed, cell, g_norm, cfl);
         if dt <= 0.0 {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: world.time,
                 cause: format!("non-finite max speed {}", world.max_speed),
@@ -169,7 +171,7 @@ fn advance_frame(
             } else {
                 "a particle is faster than 1000 m/s, the most the P2G fixed point takes"
             };
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: world.time,
                 cause: what.into(),
@@ -178,7 +180,7 @@ fn advance_frame(
         }
         iterations += st.pressure.iterations as u64;
         if !st.max_speed.is_finite() {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
                 time: world.time,
                 cause: "NaN or infinite particle velocity".into(),
@@ -186,9 +188,8 @@ fn advance_frame(
             .into());
         }
         last = Some(st);
-        if let (Some((acc, gauges)), Some(c)) = (flood_acc.as_mut(), world.columns.as_ref()) {
-            acc.add_sample(c.time, c.dt, &c.depth, &c.speed);
-            gauges.add_sample(c.time, &c.depth, &c.speed);
+        if let (Some(record), Some(c)) = (flood.as_mut(), world.columns.as_ref()) {
+            record.add(c.time, c.dt, &c.depth, &c.speed);
         }
     }
     Ok((n as u32, iterations, last))
@@ -214,6 +215,9 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
 
 /// Bakes a prepared scene. `on_frame` sees each written frame; `stop` is
 /// polled between frames (Ctrl-C) and ends the bake with `Error::Interrupted`.
+///
+/// The pipeline, top to bottom: start (fresh, or from a checkpoint), then
+/// per frame advance, write, mesh, checkpoint; then the flood products.
 pub fn bake(
     gpu: &GpuContext,
     prep: &Prepared,
@@ -221,10 +225,36 @@ pub fn bake(
     stop: &AtomicBool,
     mut on_frame: impl FnMut(&FrameReport),
 ) -> Result<BakeSummary> {
+    let started = Instant::now();
+    let counts0 = crate::gpu::counters::now();
+    let mut b = Bake::start(gpu, prep, opts)?;
+    let last = b.scene.output.frames;
+    for frame in b.first..=last {
+        let t0 = Instant::now();
+        let step = b.advance(frame)?;
+        let (entry, points) = b.write(frame, &step)?;
+        b.mesh(frame, &points)?;
+        b.record_last_frame(frame, &points);
+        b.checkpoint(frame)?;
+        fault::at("after", frame);
+        on_frame(&FrameReport {
+            entry,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+            pressure_iterations_total: step.iterations_total,
+        });
+        if stop.load(Ordering::SeqCst) && frame < last {
+            return Err(Error::Interrupted);
+        }
+    }
+    b.finish(started, counts0)
+}
+
+/// The scene as this bake runs it (`--frames` applied).
+fn scene_for(prep: &Prepared, opts: &BakeOptions) -> Result<Scene> {
     let mut scene = prep.scene.clone();
     if let Some(n) = opts.frames {
         if n == 0 {
-            return Err(crate::error::SceneError::Invalid {
+            return Err(SceneError::Invalid {
                 path: opts.out.clone(),
                 field: "--frames".into(),
                 message: "must be at least 1".into(),
@@ -233,152 +263,186 @@ pub fn bake(
         }
         scene.output.frames = n;
     }
-    let grid = prep.solids.grid;
-    let ppc = scene.physics.particles_per_cell;
-    let started = Instant::now();
-    let counts0 = crate::gpu::counters::now();
-    crate::budget::check(&scene, &gpu.limits)?;
-    let (mut world, mut writer, first) = match &opts.resume {
-        Some(c) => (
-            FlipWorld::restore(gpu, &scene, &prep.solids, &c.snapshot)?,
-            checkpoint::reopen(&opts.out, &scene, c)?,
-            c.frame + 1,
-        ),
-        None => (
-            FlipWorld::new(gpu, &scene, &prep.solids)?,
-            CacheWriter::create(&opts.out, &scene, opts.force)?,
-            1,
-        ),
-    };
-    if opts.profile {
-        world.enable_profiling();
-    }
-    let mut summary = BakeSummary {
-        particles: world.particle_count(),
-        adapter: gpu.describe(),
-        grid: grid.dims,
-        ..Default::default()
-    };
+    Ok(scene)
+}
 
-    let scene_dir =
-        std::fs::canonicalize(&prep.scene_dir).unwrap_or_else(|_| prep.scene_dir.clone());
-    writer.set_extra(
-        flood::from_cache::SCENE_DIR_KEY,
-        serde_json::Value::String(scene_dir.to_string_lossy().into_owned()),
-    )?;
-    let mut flood_acc = None;
-    if scene.flood.enabled {
-        world.enable_flood_columns();
-        let mut acc = FloodAccumulator::new(
-            grid,
-            flood::ground_from_solid(&prep.solids),
-            scene.flood.threshold,
-        );
-        let mut gauges = GaugeRecorder::new(&scene.output.gauges, &grid);
-        if let Some(c) = &opts.resume {
-            // A resumed bake continues the flood record of the checkpoint.
-            let saved = c
-                .extra
-                .iter()
-                .find(|(k, _)| k == "flood")
-                .map(|(_, v)| v.as_slice());
-            if saved
-                .and_then(|b| flood::state::decode(b, &mut acc, &mut gauges))
-                .is_none()
-            {
-                return Err(crate::error::CacheError::format(
-                    opts.out.join("checkpoints"),
-                    "the checkpoint holds no flood record for this scene; bake again without --resume",
-                )
-                .into());
-            }
-        }
-        flood_acc = Some((acc, gauges));
-    }
-    let mesh_ctx = MeshContext {
-        grid,
-        solid: Some(&prep.solids),
-        particle_radius: scene.particle_radius(),
-    };
+/// What one frame's advance did.
+#[derive(Debug, Clone, Copy, Default)]
+struct Advanced {
+    substeps: u32,
+    iterations_total: u64,
+    last: Option<StepStats>,
+}
 
-    let frame_dt = 1.0 / scene.output.fps;
-    let g = scene.physics.gravity;
-    let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    for frame in first..=scene.output.frames {
-        let t0 = Instant::now();
-        let (substeps, iterations_total, last) = if frame > 1 {
-            let done = advance_frame(&mut world, &scene, frame, frame_dt, g_norm, &mut flood_acc)?;
-            // Hit the frame time exactly, whatever rounding the substeps left.
-            world.time = (frame - 1) as f64 * frame_dt;
-            done
-        } else {
-            (0, 0, None)
+/// A bake under way: the world on the GPU, the cache being written and the
+/// state other stages keep between frames.
+struct Bake<'a> {
+    scene: Scene,
+    solids: &'a SolidField,
+    out: PathBuf,
+    world: FlipWorld<'a>,
+    writer: CacheWriter,
+    flood: Option<FloodRecord>,
+    mesh_ctx: MeshContext<'a>,
+    /// First frame this run writes (1, or the one after the checkpoint).
+    first: u32,
+    summary: BakeSummary,
+}
+
+impl<'a> Bake<'a> {
+    /// A fresh bake, or one continuing after `opts.resume`'s checkpoint.
+    fn start(gpu: &'a GpuContext, prep: &'a Prepared, opts: &BakeOptions) -> Result<Bake<'a>> {
+        let scene = scene_for(prep, opts)?;
+        crate::budget::check(&scene, &gpu.limits)?;
+        let solids = &prep.solids;
+        let (mut world, mut writer, first) = match &opts.resume {
+            Some(c) => (
+                FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
+                checkpoint::reopen(&opts.out, &scene, c)?,
+                c.frame + 1,
+            ),
+            None => (
+                FlipWorld::new(gpu, &scene, solids)?,
+                CacheWriter::create(&opts.out, &scene, opts.force)?,
+                1,
+            ),
         };
-        let points = world.read_particles()?;
+        if opts.profile {
+            world.enable_profiling();
+        }
+        writer.bundle_scene(&scene, &prep.scene_dir)?;
+        let flood = if scene.flood.enabled {
+            world.enable_flood_columns();
+            Some(match &opts.resume {
+                // A resumed bake continues the flood record of the checkpoint.
+                Some(c) => FloodRecord::resume(&scene, solids, c, &opts.out)?,
+                None => FloodRecord::new(&scene, solids),
+            })
+        } else {
+            None
+        };
+        let summary = BakeSummary {
+            particles: world.particle_count(),
+            adapter: gpu.describe(),
+            grid: solids.grid.dims,
+            ..Default::default()
+        };
+        Ok(Bake {
+            mesh_ctx: MeshContext {
+                grid: solids.grid,
+                solid: Some(solids),
+                particle_radius: scene.particle_radius(),
+            },
+            scene,
+            solids,
+            out: opts.out.clone(),
+            world,
+            writer,
+            flood,
+            first,
+            summary,
+        })
+    }
+
+    /// Simulates up to `frame` (nothing for frame 1, the initial state).
+    fn advance(&mut self, frame: u32) -> Result<Advanced> {
+        if frame == 1 {
+            return Ok(Advanced::default());
+        }
+        let frame_dt = 1.0 / self.scene.output.fps;
+        let g = self.scene.physics.gravity;
+        let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let (substeps, iterations_total, last) = advance_frame(
+            &mut self.world,
+            &self.scene,
+            frame,
+            frame_dt,
+            g_norm,
+            &mut self.flood,
+        )?;
+        // Hit the frame time exactly, whatever rounding the substeps left.
+        self.world.time = (frame - 1) as f64 * frame_dt;
+        Ok(Advanced {
+            substeps,
+            iterations_total,
+            last,
+        })
+    }
+
+    /// Reads the particles back and writes them as the frame (checked finite).
+    fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
+        let points = self.world.read_particles()?;
         if let Some(cause) = check_finite(&points) {
-            return Err(GpuError::BlowUp {
+            return Err(SimError::BlowUp {
                 frame,
-                time: world.time,
+                time: self.world.time,
                 cause,
             }
             .into());
         }
-        let mut entry = frame_entry(frame, world.time, &points, &prep.solids, &scene.physics);
-        entry.substeps = substeps;
-        if let Some(st) = last {
+        let (solids, physics) = (self.solids, &self.scene.physics);
+        let mut entry = frame_entry(frame, self.world.time, &points, solids, physics);
+        entry.substeps = step.substeps;
+        if let Some(st) = step.last {
             entry.pressure_iterations = st.pressure.iterations;
             entry.pressure_residual = st.pressure.residual;
         }
-        writer.write_frame(entry.clone(), &points)?;
-        if scene.output.mesh {
-            let surface = mesh::mesh_points(&points, &scene.mesh, &mesh_ctx);
-            let (rel, triangles) = mesh::remesh::write_mesh_file(writer.dir(), frame, &surface)?;
-            writer.set_mesh(frame, rel, triangles)?;
+        self.writer.write_frame(entry.clone(), &points)?;
+        let s = &mut self.summary;
+        s.frames = frame;
+        s.substeps += step.substeps as u64;
+        s.particle_steps += step.substeps as u64 * self.world.particle_count() as u64;
+        Ok((entry, points))
+    }
+
+    /// Meshes the frame's surface into the cache, when the scene asks.
+    fn mesh(&mut self, frame: u32, points: &PointFrame) -> Result<()> {
+        if self.scene.output.mesh {
+            let (settings, ctx) = (&self.scene.mesh, &self.mesh_ctx);
+            mesh::mesh_into_cache(&mut self.writer, frame, points, settings, ctx)?;
         }
-        if frame == scene.output.frames {
-            if let Some((acc, gauges)) = flood_acc.as_mut() {
-                // The last frame's state closes the record (no interval after it).
-                let (depth, speed) = flood::columns_from_points(&points, &grid, ppc);
-                acc.add_sample(world.time, 0.0, &depth, &speed);
-                gauges.add_sample(world.time, &depth, &speed);
+        Ok(())
+    }
+
+    /// The last frame's state closes the flood record.
+    fn record_last_frame(&mut self, frame: u32, points: &PointFrame) {
+        if frame == self.scene.output.frames {
+            if let Some(record) = self.flood.as_mut() {
+                let ppc = self.scene.physics.particles_per_cell;
+                record.close(self.world.time, points, ppc);
             }
         }
-        summary.frames = frame;
-        summary.substeps += substeps as u64;
-        summary.particle_steps += substeps as u64 * world.particle_count() as u64;
-        if checkpoint::due(&scene.output, frame) {
-            let extra = match &flood_acc {
-                Some((acc, gauges)) => {
-                    vec![("flood".to_owned(), flood::state::encode(acc, gauges))]
-                }
-                None => Vec::new(),
-            };
-            checkpoint::save_with(&opts.out, &scene, frame, world.snapshot()?, extra)?;
+    }
+
+    /// Saves the full state after `frame` when a checkpoint is due.
+    fn checkpoint(&mut self, frame: u32) -> Result<()> {
+        if checkpoint::due(&self.scene.output, frame) {
+            let extra = self.flood.iter().map(FloodRecord::section).collect();
+            checkpoint::save_with(&self.out, &self.scene, frame, self.world.snapshot()?, extra)?;
         }
-        kill_hook::at("after", frame);
-        on_frame(&FrameReport {
-            entry,
-            wall_seconds: t0.elapsed().as_secs_f64(),
-            pressure_iterations_total: iterations_total,
-        });
-        if stop.load(Ordering::SeqCst) && frame < scene.output.frames {
-            summary.wall_seconds = started.elapsed().as_secs_f64();
-            summary.gpu = crate::gpu::counters::now() - counts0;
-            return Err(Error::Interrupted);
+        Ok(())
+    }
+
+    /// Writes the flood products and returns the summary (wall time and GPU
+    /// counters since `started` / `counts0`).
+    fn finish(
+        mut self,
+        started: Instant,
+        counts0: crate::gpu::counters::Counts,
+    ) -> Result<BakeSummary> {
+        if let Some(record) = &self.flood {
+            // Written last: it rewrites cache.json with the flood entry.
+            record.write(self.writer.dir())?;
         }
+        if let Some(p) = &self.world.profiler {
+            self.summary.passes = p
+                .totals
+                .iter()
+                .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
+                .collect();
+        }
+        self.summary.wall_seconds = started.elapsed().as_secs_f64();
+        self.summary.gpu = crate::gpu::counters::now() - counts0;
+        Ok(self.summary)
     }
-    if let Some((acc, gauges)) = &flood_acc {
-        // Written last: write_products rewrites cache.json with the flood entry.
-        flood::write_products(writer.dir(), acc, gauges)?;
-    }
-    if let Some(p) = &world.profiler {
-        summary.passes = p
-            .totals
-            .iter()
-            .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
-            .collect();
-    }
-    summary.wall_seconds = started.elapsed().as_secs_f64();
-    summary.gpu = crate::gpu::counters::now() - counts0;
-    Ok(summary)
 }

@@ -1,38 +1,22 @@
-//! Errors of each pipeline stage. The library returns these; the CLI adds
-//! context with `anyhow` and maps them to exit code 1.
+//! Errors of each pipeline stage, combined into [`Error`] with `#[from]`.
+//! The library returns these; the CLI adds context with `anyhow` and maps
+//! them to exit code 1. `SceneError` lives beside the scene (re-exported
+//! here) so that `scene` depends on nothing of ours.
 
 use std::path::PathBuf;
 
-/// A scene file that cannot be read, parsed or accepted.
-#[derive(Debug, thiserror::Error)]
-pub enum SceneError {
-    #[error("cannot read scene file {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Malformed JSON or a value of the wrong type; `field` is the JSON path.
-    #[error("{path}: {field}: {message}")]
-    Parse {
-        path: PathBuf,
-        field: String,
-        message: String,
-    },
-    /// Well-formed JSON that describes an impossible scene.
-    #[error("{path}: {field}: {message}")]
-    Invalid {
-        path: PathBuf,
-        field: String,
-        message: String,
-    },
-}
+/// Beside the scene it describes (the scene depends on nothing of ours).
+pub use crate::scene::SceneError;
 
 /// An STL obstacle that cannot be loaded or voxelised.
 #[derive(Debug, thiserror::Error)]
 pub enum StlError {
-    #[error("cannot read STL file {path}: {message}")]
-    Read { path: PathBuf, message: String },
+    #[error("cannot read STL file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("STL file {path}: {message}")]
     Invalid { path: PathBuf, message: String },
 }
@@ -73,8 +57,15 @@ pub enum GpuError {
     #[error(
         "no GPU adapter found ({0}).\n  On a machine without a GPU install Mesa's software Vulkan driver:\n    sudo apt-get install mesa-vulkan-drivers libvulkan1   (Debian/Ubuntu)\n  On a machine with a GPU, install its vendor's Vulkan (or Metal/DX12) driver.\n  WGPU_BACKEND=vulkan|gl|metal|dx12 picks a backend."
     )]
-    NoAdapter(String),
-    #[error("cannot create the GPU device on {adapter}: {message}")]
+    NoAdapter(#[source] wgpu::RequestAdapterError),
+    #[error("cannot create the GPU device on {adapter}: {source}")]
+    RequestDevice {
+        adapter: String,
+        #[source]
+        source: wgpu::RequestDeviceError,
+    },
+    /// A device-side state that does not match what the caller holds.
+    #[error("GPU state on {adapter}: {message}")]
     Device { adapter: String, message: String },
     #[error("scene needs {needed} on the GPU but the adapter allows {limit} ({what}); try a larger domain.cell_size (memory grows as 1/cell_size^3)")]
     TooLarge {
@@ -92,7 +83,12 @@ pub enum GpuError {
         suggestion: String,
     },
     #[error("GPU readback failed: {0}")]
-    Readback(String),
+    Readback(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// The simulation itself failing (not the GPU under it).
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
     #[error("simulation blew up at frame {frame}, t = {time:.4} s: {cause}")]
     BlowUp {
         frame: u32,
@@ -111,6 +107,8 @@ pub enum Error {
     Cache(#[from] CacheError),
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
     #[error("interrupted")]
     Interrupted,
     /// Meshing settings out of range; `field` is relative to the `mesh` section.

@@ -15,7 +15,7 @@ pub struct CacheWriter {
 
 /// Is `dir` an existing flip cache (has a readable manifest of our format)?
 pub fn is_cache(dir: &Path) -> bool {
-    std::fs::read(dir.join("cache.json"))
+    std::fs::read(Manifest::path(dir))
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
         .and_then(|v| {
@@ -41,7 +41,8 @@ impl CacheWriter {
                 .map_err(|e| CacheError::io(dir, e))?
                 .next()
                 .is_some();
-            if non_empty && !force && !is_cache(dir) {
+            let cache = is_cache(dir);
+            if non_empty && !force && !cache {
                 return Err(CacheError::Refused {
                     path: dir.into(),
                     message:
@@ -49,6 +50,15 @@ impl CacheWriter {
                             .into(),
                 });
             }
+            let bundle = dir.join(super::bundle::DIR);
+            if !cache && bundle.exists() {
+                return Err(CacheError::Refused {
+                    path: bundle,
+                    message: "the cache's scene bundle would be written into this folder, which is not a flip cache's; choose another output folder".into(),
+                });
+            }
+            // The scene bundle is not removed: its files are replaced in place
+            // (a scene may name files inside it, see `bundle::write`).
             for sub in ["points", "mesh", "flood", super::checkpoint::DIR] {
                 let p = dir.join(sub);
                 if p.is_dir() {
@@ -114,10 +124,7 @@ impl CacheWriter {
     }
 
     pub fn write_manifest(&self) -> Result<(), CacheError> {
-        let path = self.dir.join("cache.json");
-        let text = serde_json::to_vec_pretty(&self.manifest)
-            .map_err(|e| CacheError::format(&path, e.to_string()))?;
-        write_atomic_with(&path, |w| std::io::Write::write_all(w, &text))
+        self.manifest.write(&self.dir)
     }
 
     /// Writes the particle file of `entry.frame`, then lists it in the manifest.
@@ -131,13 +138,13 @@ impl CacheWriter {
         let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);
         write_atomic_with(&path, |w| {
             ply::write_points(w, points, &comment)?;
-            if super::kill_hook::armed("frame", entry.frame) {
+            if crate::fault::armed("frame", entry.frame) {
                 std::io::Write::flush(w)?;
-                super::kill_hook::at("frame", entry.frame);
+                crate::fault::at("frame", entry.frame);
             }
             Ok(())
         })?;
-        super::kill_hook::at("unlisted", entry.frame);
+        crate::fault::at("unlisted", entry.frame);
         entry.points = rel;
         self.manifest.frames.retain(|f| f.frame != entry.frame);
         self.manifest.frames.push(entry);
@@ -150,6 +157,23 @@ impl CacheWriter {
     pub fn set_extra(&mut self, key: &str, value: serde_json::Value) -> Result<(), CacheError> {
         self.manifest.extra.insert(key.to_owned(), value);
         self.write_manifest()
+    }
+
+    /// Bundles the scene into the cache (`scene/`, see [`super::bundle`]) and
+    /// points the manifest at it (from its next write, the first frame's), so
+    /// the cache no longer needs the folder the scene's paths are relative to.
+    pub fn bundle_scene(&mut self, scene: &Scene, scene_dir: &Path) -> Result<(), CacheError> {
+        super::bundle::write(&self.dir, scene, scene_dir)?;
+        let extra = &mut self.manifest.extra;
+        extra.insert(
+            super::manifest::SCENE_DIR_KEY.into(),
+            super::bundle::DIR.into(),
+        );
+        extra.insert(
+            super::manifest::SCENE_FILE_KEY.into(),
+            super::bundle::SCENE_FILE.into(),
+        );
+        Ok(())
     }
 
     /// Attaches a mesh file that was written beside frame `frame`.

@@ -3,7 +3,7 @@
 //! path computes the same quantities (docs/flood.md gives the definitions);
 //! this is the CPU path used by `flip floodmap` and the tests.
 
-use crate::cache::PointFrame;
+use crate::frame::PointFrame;
 use crate::collision::SolidField;
 use crate::grid::Grid;
 

@@ -1,10 +1,11 @@
 //! What one frame's particles measure: extent, volume, speeds, energy.
 
-use crate::cache::PointFrame;
+use crate::frame::PointFrame;
 use crate::grid::Grid;
+use crate::metrics;
 use serde::Serialize;
 
-/// Density of water, kg/m^3.
+/// Density of water, kg/m^3 (the mass behind the energies inspect reports).
 pub const WATER_DENSITY: f64 = 1000.0;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -28,11 +29,9 @@ pub struct Measured {
 /// Measures `f` on `grid`; particles with non-finite values are left out
 /// (validation reports them).
 pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
-    let h = grid.cell_size;
-    let ppc = ppc.max(1) as f64;
-    let mass = WATER_DENSITY * h * h * h / ppc;
+    let mass = metrics::particle_mass(grid.cell_size, ppc, WATER_DENSITY);
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    let (mut vmax, mut vsum, mut v2sum, mut good) = (0f64, 0f64, 0f64, 0u64);
+    let (mut vmax, mut vsum, mut good) = (0f64, 0f64, 0u64);
     for (p, v) in f.positions.iter().zip(&f.velocities) {
         if !p.iter().chain(v.iter()).all(|x| x.is_finite()) {
             continue;
@@ -42,25 +41,27 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
             lo[a] = lo[a].min(p[a]);
             hi[a] = hi[a].max(p[a]);
         }
-        let v2: f64 = v.iter().map(|&x| (x as f64) * (x as f64)).sum();
-        let s = v2.sqrt();
+        let s = v
+            .iter()
+            .map(|&x| (x as f64) * (x as f64))
+            .sum::<f64>()
+            .sqrt();
         vmax = vmax.max(s);
         vsum += s;
-        v2sum += v2;
         good += 1;
     }
+    let (positions, velocities) = f
+        .positions
+        .iter()
+        .zip(&f.velocities)
+        .filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite()))
+        .unzip();
     let finite = PointFrame {
-        positions: f
-            .positions
-            .iter()
-            .zip(&f.velocities)
-            .filter(|(p, v)| p.iter().chain(v.iter()).all(|x| x.is_finite()))
-            .map(|(p, _)| *p)
-            .collect(),
-        velocities: Vec::new(),
+        positions,
+        velocities,
         ids: Vec::new(),
     };
-    let volume = crate::metrics::level_set_volume(&finite.positions, grid, ppc as u32, None);
+    let volume = metrics::level_set_volume(&finite.positions, grid, ppc, None);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,
@@ -69,7 +70,8 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         volume_m3: volume,
         max_speed: vmax,
         mean_speed: if some { vsum / good as f64 } else { 0.0 },
-        kinetic_energy_j: 0.5 * mass * v2sum,
+        kinetic_energy_j: metrics::energy(&finite.positions, &finite.velocities, mass, [0.0; 3])
+            .kinetic,
         front_x: some.then_some(hi[0]),
     }
 }
