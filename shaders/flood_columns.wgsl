@@ -1,4 +1,5 @@
-// Flood columns, part 2: per column, depth = h * sum_k min(1, n_k / ppc)
+// Flood columns, part 2: per column, depth = h * sum_k n_k / ppc (the
+// column's liquid volume over its area)
 // and speed = |mean particle velocity| (docs/flood.md).
 
 @group(0) @binding(1) var<storage, read> count: array<u32>;
@@ -15,7 +16,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let j = i32(col / P.dims.x);
     var fill = 0.0;
     for (var k = 0; k < i32(P.dims.z); k = k + 1) {
-        fill = fill + min(1.0, f32(count[cell_index(vec3<i32>(i, j, k))]) / P.rest_density);
+        fill = fill + f32(count[cell_index(vec3<i32>(i, j, k))]) / P.rest_density;
     }
     let n = col_n[col];
     var speed = 0.0;

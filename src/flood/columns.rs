@@ -14,9 +14,11 @@ pub fn column_count(grid: &Grid) -> usize {
 
 /// Depth (m) and depth-averaged speed (m/s) of every column.
 ///
-/// depth = h * sum_k min(1, n(i,j,k) / ppc): a cell holding its seeded share
-/// of particles counts as full, a sparser one as partly full, so a thin sheet
-/// of splash does not read as a cell of water.
+/// depth = h * sum_k n(i,j,k) / ppc: the liquid volume of the column (each
+/// particle carries h^3 / ppc) over its area, so a sparse sheet of splash
+/// counts in proportion. Not min(1, n / ppc) per cell: with jittered seeding
+/// the counts per cell scatter around ppc, and the cap read that scatter as
+/// 6% of the water missing (a 0.25 m tank read 0.234 m).
 /// speed = |sum of velocities| / count over the column's particles (0 when
 /// none): the magnitude of the mean velocity, as a flood model's depth-averaged
 /// velocity. Particles with a non-finite position or velocity are left out.
@@ -27,9 +29,7 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
         grid.dims[2] as usize,
     );
     let cols = nx * ny;
-    // Counts saturate at 255: ppc is at most 64, so min(1, n / ppc) is exact,
-    // and a byte per cell keeps a 512^3 grid at 128 MiB.
-    let mut count = vec![0u8; cols * nz];
+    let mut count = vec![0u32; cols * nz];
     let mut vsum = vec![[0f64; 3]; cols];
     let mut vcount = vec![0u32; cols];
     for (p, v) in frame.positions.iter().zip(&frame.velocities) {
@@ -39,7 +39,7 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
         let [i, j, k] = grid.cell_of([p[0] as f64, p[1] as f64, p[2] as f64]);
         let col = i as usize + nx * j as usize;
         let c = &mut count[col + cols * k as usize];
-        *c = c.saturating_add(1);
+        *c += 1;
         for a in 0..3 {
             vsum[col][a] += v[a] as f64;
         }
@@ -51,7 +51,7 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
     let mut speed = vec![0f32; cols];
     for col in 0..cols {
         let fill: f64 = (0..nz)
-            .map(|k| (count[col + cols * k] as f64 / ppc).min(1.0))
+            .map(|k| count[col + cols * k] as f64 / ppc)
             .sum();
         depth[col] = (h * fill) as f32;
         if vcount[col] > 0 {
