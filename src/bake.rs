@@ -130,7 +130,8 @@ fn advance_frame(
     // before any is taken (the substep is still re-chosen before each one).
     let planned =
         ((end - world.time) / timestep::max_dt(world.max_speed, cell, g_norm, cfl)).ceil();
-    if !(planned <= scene.physics.max_substeps as f64) {
+    // (A NaN speed plans NaN substeps: a blow-up too.)
+    if planned.is_nan() || planned > scene.physics.max_substeps as f64 {
         return Err(SimError::BlowUp {
             frame,
             time: world.time,

@@ -39,6 +39,8 @@ const G: f64 = 9.81;
 
 #[test]
 fn tank_at_rest_maps_its_depth_and_gauge_reads_it() {
+    // A regular lattice (jitter 0): this checks the maps' plumbing to 1e-4;
+    // with jittered seeding a column's count scatters by a particle or two.
     let dir = tempfile::tempdir().unwrap();
     let h = 0.0625;
     bake_to(
@@ -46,6 +48,7 @@ fn tank_at_rest_maps_its_depth_and_gauge_reads_it() {
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.5,0.25] } } ],
              "obstacles": [ { "box": { "min": [0.5,0,0], "max": [1,0.5,0.375] } } ],
              "flood": { "enabled": true },
+             "physics": { "jitter": 0 },
              "output": { "fps": 30, "frames": 6, "gauges": [ { "name": "inside", "x": 0.2, "y": 0.2 } ] } }"#,
         dir.path(),
     );

@@ -3,8 +3,8 @@
 //! path computes the same quantities (docs/flood.md gives the definitions);
 //! this is the CPU path used by `flip floodmap` and the tests.
 
-use crate::frame::PointFrame;
 use crate::collision::SolidField;
+use crate::frame::PointFrame;
 use crate::grid::Grid;
 
 /// Number of columns of `grid` (one per (i, j)), x fastest.
@@ -50,9 +50,7 @@ pub fn columns_from_points(frame: &PointFrame, grid: &Grid, ppc: u32) -> (Vec<f3
     let mut depth = vec![0f32; cols];
     let mut speed = vec![0f32; cols];
     for col in 0..cols {
-        let fill: f64 = (0..nz)
-            .map(|k| count[col + cols * k] as f64 / ppc)
-            .sum();
+        let fill: f64 = (0..nz).map(|k| count[col + cols * k] as f64 / ppc).sum();
         depth[col] = (h * fill) as f32;
         if vcount[col] > 0 {
             let s = vsum[col].iter().map(|x| x * x).sum::<f64>().sqrt();

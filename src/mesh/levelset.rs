@@ -26,9 +26,9 @@
 //! blocks cost nothing); a node shared by two blocks gets the same value in
 //! both, bit for bit, because both sum the same particles in the same order.
 
-use crate::frame::PointFrame;
 use crate::collision::boxes::box_sdf;
 use crate::collision::SolidField;
+use crate::frame::PointFrame;
 use crate::grid::Grid;
 use rayon::prelude::*;
 

@@ -139,9 +139,9 @@ impl<'a> FlipWorld<'a> {
                 let x0 = [p0[0] as f64, p0[1] as f64, p0[2] as f64];
                 if let Some(b) = scene.fluid.iter().find(|b| b.aabb.contains(x0)) {
                     let pad = 1e-4 * solids.grid.cell_size;
-                    for a in 0..3 {
+                    for (a, x) in p.iter_mut().take(3).enumerate() {
                         let (lo, hi) = (b.aabb.min[a] + pad, b.aabb.max[a] - pad);
-                        p[a] = (p[a] as f64).clamp(lo, hi.max(lo)) as f32;
+                        *x = (*x as f64).clamp(lo, hi.max(lo)) as f32;
                     }
                 }
             }
