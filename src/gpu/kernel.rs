@@ -3,8 +3,9 @@
 //! buffers follow in order. Bind groups are built once, not per dispatch.
 
 use super::shaders;
+use std::sync::Mutex;
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Binding {
     Uniform,
     Storage { read_only: bool },
@@ -19,6 +20,17 @@ pub struct Kernel {
     layout: wgpu::BindGroupLayout,
 }
 
+/// Every (kernel, bindings 0..) pair built in this process: the Rust side's
+/// declaration of each WGSL file's bindings, which tests/shaders.rs checks
+/// against the shader itself (naga), binding by binding and access by access.
+static DECLARED: Mutex<Vec<(&'static str, Vec<Binding>)>> = Mutex::new(Vec::new());
+
+/// The bindings each kernel was built with so far (binding 0, the uniform,
+/// included), one entry per distinct (name, list).
+pub fn declared() -> Vec<(&'static str, Vec<Binding>)> {
+    DECLARED.lock().map(|d| d.clone()).unwrap_or_default()
+}
+
 /// Threads per workgroup of every kernel (matches `WG` in common.wgsl).
 pub const WORKGROUP: u32 = 64;
 const MAX_GROUPS: u32 = 65535;
@@ -26,6 +38,14 @@ const MAX_GROUPS: u32 = 65535;
 impl Kernel {
     /// `buffers` lists bindings 1.. (binding 0, the uniform, is implied).
     pub fn new(device: &wgpu::Device, name: &'static str, buffers: &[Binding]) -> Kernel {
+        let all: Vec<Binding> = std::iter::once(Binding::Uniform)
+            .chain(buffers.iter().copied())
+            .collect();
+        if let Ok(mut d) = DECLARED.lock() {
+            if !d.iter().any(|(n, b)| *n == name && *b == all) {
+                d.push((name, all));
+            }
+        }
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
             source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
