@@ -43,14 +43,7 @@ fn main() {
             "\ncell 2/{cells} m: grid {:?}, {} particles, {} frames, {} substeps, wall {:.2} s, {:.3e} particle-steps/s",
             s.grid, s.particles, s.frames, s.substeps, s.wall_seconds, rate
         );
-        let per = |x: u64| x as f64 / s.substeps.max(1) as f64;
-        println!(
-            "  per substep: {:.1} dispatches, {:.1} submits, {:.1} GPU waits, {:.0} bytes read back",
-            per(s.gpu.dispatches),
-            per(s.gpu.submits),
-            per(s.gpu.syncs),
-            per(s.gpu.readback_bytes)
-        );
+        println!("  {}", s.gpu.per_substep(s.substeps));
         println!(
             "  {:28} {:>10} {:>10} {:>6}",
             "pass", "total_ms", "mean_us", "share"

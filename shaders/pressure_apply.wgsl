@@ -12,11 +12,6 @@
 @group(0) @binding(4) var<storage, read> q: array<f32>;
 @group(0) @binding(5) var<storage, read> density: array<i32>;
 
-fn type_at(c: vec3<i32>) -> u32 {
-    if (!cell_inside(c)) { return SOLID; }
-    return cell_type[cell_index(c)];
-}
-
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {

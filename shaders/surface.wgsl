@@ -10,6 +10,12 @@
 // seeding, spray) is damped before it becomes a pressure difference
 // between neighbouring columns.
 
+// Type of cell c; outside the grid is solid.
+fn type_at(c: vec3<i32>) -> u32 {
+    if (!cell_inside(c)) { return SOLID; }
+    return cell_type[cell_index(c)];
+}
+
 fn tangential_density(c: vec3<i32>, axis: u32) -> f32 {
     let t1 = unit((axis + 1u) % 3u);
     let t2 = unit((axis + 2u) % 3u);

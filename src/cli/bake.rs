@@ -190,14 +190,7 @@ fn print_summary(s: &bake::BakeSummary) {
         s.frames, s.particles, s.grid[0], s.grid[1], s.grid[2], s.substeps, s.wall_seconds,
         s.particle_steps as f64 / s.wall_seconds.max(1e-9)
     );
-    let per = |x: u64| x as f64 / s.substeps.max(1) as f64;
-    println!(
-        "per substep: {:.1} dispatches, {:.1} submits, {:.1} GPU waits, {:.0} bytes read back (frames' particles included)",
-        per(s.gpu.dispatches),
-        per(s.gpu.submits),
-        per(s.gpu.syncs),
-        per(s.gpu.readback_bytes)
-    );
+    println!("{}", s.gpu.per_substep(s.substeps));
     if s.passes.is_empty() {
         println!("per-pass GPU time: the adapter has no timestamp queries");
         return;

@@ -32,6 +32,20 @@ impl std::ops::Sub for Counts {
     }
 }
 
+impl Counts {
+    /// One line of these counts divided by `substeps`.
+    pub fn per_substep(&self, substeps: u64) -> String {
+        let per = |x: u64| x as f64 / substeps.max(1) as f64;
+        format!(
+            "per substep: {:.1} dispatches, {:.1} submits, {:.1} GPU waits, {:.0} bytes read back (frames' particles included)",
+            per(self.dispatches),
+            per(self.submits),
+            per(self.syncs),
+            per(self.readback_bytes)
+        )
+    }
+}
+
 pub fn now() -> Counts {
     Counts {
         dispatches: DISPATCHES.load(Ordering::Relaxed),

@@ -1,22 +1,13 @@
-//! One type per GPU pass, each pairing with `shaders/<name>.wgsl`: it owns its
-//! pipeline, layout and (built once) bind groups, and records its dispatch.
+//! The GPU passes of a step, each pairing with `shaders/<name>.wgsl`. The
+//! single-dispatch ones are rows of one table (`single`), named like their
+//! shaders; the two that need more have types named like their shaders too
+//! (`faces_extrapolate`: ping-pong layers; `flood_columns`: scatter then
+//! reduce). Pipelines, layouts and bind groups are built once.
 
-mod advect;
-mod boundary;
-mod classify;
-mod extrapolate;
-mod flood;
-mod forces;
-mod g2p;
-mod p2g;
-mod pressure_apply;
+mod faces_extrapolate;
+mod flood_columns;
+pub mod single;
 
-pub use advect::{FacesPsiGradient, ParticlesAdvect};
-pub use boundary::BoundaryEnforce;
-pub use classify::{CellsClassify, CellsGhost};
-pub use extrapolate::FacesExtrapolate;
-pub use flood::FloodColumns;
-pub use forces::ForcesApply;
-pub use g2p::G2pGather;
-pub use p2g::{P2gNormalize, P2gScatter};
-pub use pressure_apply::PressureApply;
+pub use faces_extrapolate::FacesExtrapolate;
+pub use flood_columns::FloodColumns;
+pub use single::{Over, SinglePass};

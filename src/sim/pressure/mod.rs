@@ -1,5 +1,5 @@
 //! The pressure projection's linear solve. The right-hand side is built by
-//! `PressureRhs`; a solver then brings `state.pressure` to A q = b. Jacobi is
+//! `kernels::single::pressure_rhs` (and `density_rhs`); a solver then brings `state.pressure` to A q = b. Jacobi is
 //! the seed's method; CG is the unpreconditioned baseline; MGPCG (CG with a
 //! multigrid V-cycle preconditioner) is the default, converging in a number
 //! of iterations that does not grow with the resolution (docs/pressure.md).
@@ -9,12 +9,10 @@ mod jacobi;
 mod mgpcg;
 mod multigrid;
 mod reduce;
-mod rhs;
 
 pub use cg::CgSolver;
 pub use jacobi::JacobiSolver;
 pub use multigrid::level_dims;
-pub use rhs::{DensityRhs, PressureRhs};
 
 use super::params::Params;
 use super::state::SimState;
