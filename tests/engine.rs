@@ -2,18 +2,18 @@
 //! hydrostatics, projection, free fall, Ritter's dam-break front, volume,
 //! determinism, and the cache read back by an independent PLY reader.
 
+#[path = "common/gpu.rs"]
+mod shared_gpu;
+
 use flip::bake::{self, BakeOptions, Prepared};
 use flip::cache::{Cache, PointFrame};
 use flip::collision;
 use flip::gpu::GpuContext;
 use flip::scene::Scene;
 use flip::sim::FlipWorld;
+use shared_gpu::gpu;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
-
-fn gpu() -> GpuContext {
-    GpuContext::new().expect("a GPU adapter (lavapipe: apt-get install mesa-vulkan-drivers)")
-}
 
 fn scene(json: &str) -> Scene {
     let s = Scene::parse(json, Path::new("test.json")).unwrap();
@@ -59,7 +59,7 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
     // Half-full tank, 0.25 m of water, jittered seeding (the default), 2 s.
     let h = 0.03125;
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.25,0.25] } } ],
              "pressure": { "tolerance": 1e-5, "max_iterations": 3000 },
@@ -122,7 +122,7 @@ fn free_fall_follows_z0_minus_half_g_t_squared() {
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.5,1.0], "cell_size": 0.0625 },
              "fluid": [ { "box": { "min": [0.1875,0.1875,0.6875], "max": [0.3125,0.3125,0.8125] } } ],
              "output": { "fps": 30, "frames": 10 } }"#,
@@ -148,7 +148,7 @@ fn dam_break_respects_ritter_conserves_volume_and_stays_in_the_domain() {
     let dir = tempfile::tempdir().unwrap();
     let (x0, h0) = (0.25, 0.25);
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.5], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
              "pressure": { "tolerance": 1e-5, "max_iterations": 2000 },
@@ -212,7 +212,7 @@ fn particles_never_enter_a_box_obstacle() {
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
              "obstacles": [ { "box": { "min": [0.5,0,0], "max": [0.625,0.125,0.125] } } ],
              "output": { "fps": 30, "frames": 31 } }"#;
-    let cache = bake_to(&gpu, json, dir.path());
+    let cache = bake_to(gpu, json, dir.path());
     let sc = scene(json);
     let solids = collision::build(&sc, Path::new(".")).unwrap();
     let g = solids.grid;
@@ -244,7 +244,7 @@ fn projection_leaves_divergence_below_the_tolerance() {
              "pressure": { "tolerance": 1e-5, "max_iterations": 5000 } }"#,
     );
     let solids = collision::build(&sc, Path::new(".")).unwrap();
-    let mut world = FlipWorld::new(&gpu, &sc, &solids).unwrap();
+    let mut world = FlipWorld::new(gpu, &sc, &solids).unwrap();
     let dt = 1.0 / 60.0;
     for _ in 0..6 {
         world.step(dt).unwrap();
@@ -308,8 +308,8 @@ fn bakes_are_deterministic_and_readable_by_an_independent_ply_reader() {
              "pressure": { "max_iterations": 200 },
              "output": { "fps": 30, "frames": 12 } }"#;
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let ca = bake_to(&gpu, json, a.path());
-    bake_to(&gpu, json, b.path());
+    let ca = bake_to(gpu, json, a.path());
+    bake_to(gpu, json, b.path());
     for e in &ca.manifest.frames {
         let fa = std::fs::read(a.path().join(&e.points)).unwrap();
         let fb = std::fs::read(b.path().join(&e.points)).unwrap();

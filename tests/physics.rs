@@ -4,19 +4,19 @@
 //! no particle jumps a thin wall, fixed-point overflow is named, and the
 //! surge front of a laboratory dam break (Martin & Moyce 1952).
 
+#[path = "common/gpu.rs"]
+mod shared_gpu;
+
 use flip::bake::{self, BakeOptions, Prepared};
 use flip::cache::{Cache, PointFrame};
 use flip::collision;
 use flip::gpu::GpuContext;
 use flip::scene::Scene;
+use shared_gpu::gpu;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 const G: f64 = 9.81;
-
-fn gpu() -> GpuContext {
-    GpuContext::new().expect("a GPU adapter (lavapipe: apt-get install mesa-vulkan-drivers)")
-}
 
 fn prepared(json: &str) -> Prepared {
     let scene = Scene::parse(json, Path::new("test.json")).unwrap();
@@ -57,7 +57,7 @@ fn dam_break_never_gains_energy_and_keeps_its_volume() {
     let dir = tempfile::tempdir().unwrap();
     // The 2 x 1 x 1 m dam break as a 2 x 0.25 x 1 m slab, cell 1/16 m, 2 s.
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [2,0.25,1], "cell_size": 0.0625 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.25,0.5] } } ],
              "output": { "fps": 30, "frames": 61 } }"#,
@@ -108,7 +108,7 @@ fn front_on_an_obstacle_floor_keeps_pace_with_the_domain_floor() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let h = 0.03125;
     let on_domain = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.375], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
              "output": { "fps": 30, "frames": 10 } }"#,
@@ -116,7 +116,7 @@ fn front_on_an_obstacle_floor_keeps_pace_with_the_domain_floor() {
     );
     // Same tank 0.125 m deeper, with a box obstacle filling that slab.
     let on_box = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,-0.125], "max": [1,0.125,0.375], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.25] } } ],
              "obstacles": [ { "box": { "min": [-1,-1,-1], "max": [2,1,0] } } ],
@@ -141,7 +141,7 @@ fn a_fast_jet_never_crosses_a_one_cell_wall() {
     let h = 0.03125;
     // A 20 m/s jet at a wall one cell thick, cfl 2 so a substep spans 2 cells.
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.5], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0.0625,0,0.125], "max": [0.25,0.125,0.25] },
                           "velocity": [20, 0, 0] } ],
@@ -169,7 +169,7 @@ fn a_particle_faster_than_the_fixed_point_takes_is_an_error_that_says_so() {
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let err = try_bake(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.0625 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.125,0.25,0.125] }, "velocity": [1500, 0, 0] } ],
              "physics": { "max_substeps": 100000 },
@@ -195,7 +195,7 @@ fn surge_front_follows_martin_and_moyce() {
     let a = 0.25;
     let fps = 60.0;
     let cache = bake_to(
-        &gpu,
+        gpu,
         r#"{ "domain": { "min": [0,0,0], "max": [2.25,0.125,0.625], "cell_size": 0.03125 },
              "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,0.125,0.5] } } ],
              "output": { "fps": 60, "frames": 37 } }"#,
