@@ -192,7 +192,7 @@ fn dam_break_respects_ritter_conserves_volume_and_stays_in_the_domain() {
         }
         // The level-set volume sees expansion as well as compression; in a
         // layer two to four cells deep its splash-time swings reach 2%
-        // (the 2 x 1 x 1 m dam break at 1/32 m stays within -1.03%..+0.10%).
+        // (the 2 x 1 x 1 m dam break at 1/32 m stays within -1.04%..+0.10%).
         let drift = (e.fluid_volume - v0).abs() / v0;
         assert!(
             drift < 0.03,
