@@ -1,10 +1,11 @@
 //! Products of a real bake (GPU path): flood maps accumulated at every
 //! substep, gauges, and meshes written during the bake versus `flip mesh`.
 
+#[path = "common/bake.rs"]
+mod shared_bake;
 #[path = "common/gpu.rs"]
 mod shared_gpu;
 
-use flip::bake::{self, BakeOptions, Prepared};
 use flip::cache::Cache;
 use flip::collision;
 use flip::flood::asc::read_asc;
@@ -12,27 +13,9 @@ use flip::scene::Scene;
 use flip::sim::FlipWorld;
 use shared_gpu::gpu;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 fn bake_to(json: &str, dir: &Path) -> Cache {
-    let gpu = gpu();
-    let scene = Scene::parse(json, Path::new("t.json")).unwrap();
-    scene.validate(Path::new("t.json")).unwrap();
-    let solids = collision::build(&scene, Path::new(".")).unwrap();
-    let prep = Prepared {
-        scene,
-        scene_dir: ".".into(),
-        solids,
-    };
-    let opts = BakeOptions {
-        out: dir.to_owned(),
-        frames: None,
-        force: true,
-        profile: false,
-        resume: None,
-    };
-    bake::bake(gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
-    Cache::open(dir).unwrap()
+    shared_bake::bake_to(gpu(), json, dir)
 }
 
 const G: f64 = 9.81;

@@ -2,43 +2,17 @@
 //! hydrostatics, projection, free fall, Ritter's dam-break front, volume,
 //! determinism, and the cache read back by an independent PLY reader.
 
+#[path = "common/bake.rs"]
+mod shared_bake;
 #[path = "common/gpu.rs"]
 mod shared_gpu;
 
-use flip::bake::{self, BakeOptions, Prepared};
-use flip::cache::{Cache, PointFrame};
+use flip::cache::PointFrame;
 use flip::collision;
-use flip::gpu::GpuContext;
-use flip::scene::Scene;
 use flip::sim::FlipWorld;
+use shared_bake::{bake_to, scene};
 use shared_gpu::gpu;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-
-fn scene(json: &str) -> Scene {
-    let s = Scene::parse(json, Path::new("test.json")).unwrap();
-    s.validate(Path::new("test.json")).unwrap();
-    s
-}
-
-fn bake_to(gpu: &GpuContext, json: &str, dir: &Path) -> Cache {
-    let scene = scene(json);
-    let solids = collision::build(&scene, Path::new(".")).unwrap();
-    let prep = Prepared {
-        scene,
-        scene_dir: ".".into(),
-        solids,
-    };
-    let opts = BakeOptions {
-        out: dir.to_owned(),
-        frames: None,
-        force: true,
-        profile: false,
-        resume: None,
-    };
-    bake::bake(gpu, &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
-    Cache::open(dir).unwrap()
-}
 
 fn centroid(f: &PointFrame) -> [f64; 3] {
     let mut c = [0.0; 3];

@@ -4,44 +4,17 @@
 //! no particle jumps a thin wall, fixed-point overflow is named, and the
 //! surge front of a laboratory dam break (Martin & Moyce 1952).
 
+#[path = "common/bake.rs"]
+mod shared_bake;
 #[path = "common/gpu.rs"]
 mod shared_gpu;
 
-use flip::bake::{self, BakeOptions, Prepared};
 use flip::cache::{Cache, PointFrame};
-use flip::collision;
-use flip::gpu::GpuContext;
-use flip::scene::Scene;
+use shared_bake::{bake_to, try_bake};
 use shared_gpu::gpu;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 const G: f64 = 9.81;
-
-fn prepared(json: &str) -> Prepared {
-    let scene = Scene::parse(json, Path::new("test.json")).unwrap();
-    scene.validate(Path::new("test.json")).unwrap();
-    let solids = collision::build(&scene, Path::new(".")).unwrap();
-    Prepared {
-        scene,
-        scene_dir: ".".into(),
-        solids,
-    }
-}
-
-fn try_bake(gpu: &GpuContext, json: &str, dir: &Path) -> flip::Result<Cache> {
-    let opts = BakeOptions {
-        out: dir.to_owned(),
-        force: true,
-        ..Default::default()
-    };
-    bake::bake(gpu, &prepared(json), &opts, &AtomicBool::new(false), |_| {})?;
-    Ok(Cache::open(dir).unwrap())
-}
-
-fn bake_to(gpu: &GpuContext, json: &str, dir: &Path) -> Cache {
-    try_bake(gpu, json, dir).unwrap()
-}
 
 /// Front of a surge: the x below which all but `stray` particles lie (a few
 /// droplets thrown ahead are not the front).
