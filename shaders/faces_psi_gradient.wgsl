@@ -19,15 +19,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let c0 = c1 - unit(axis);
     let t0 = type_at(c0);
     let t1 = type_at(c1);
-    var g = 0.0;
-    if (t0 == SOLID || t1 == SOLID) {
-        g = 0.0;
-    } else if (t0 == FLUID && t1 == FLUID) {
-        g = (psi[cell_index(c1)] - psi[cell_index(c0)]) * P.inv_h;
-    } else if (t0 == FLUID) {
-        g = -psi[cell_index(c0)] * P.inv_h / surface_theta_at(c0, c1, axis);
-    } else if (t1 == FLUID) {
-        g = psi[cell_index(c1)] * P.inv_h / surface_theta_at(c1, c0, axis);
-    }
-    shift[f] = g;
+    shift[f] = face_gradient(axis, c0, c1, t0, t1, psi_at(c0, t0), psi_at(c1, t1));
+}
+
+fn psi_at(c: vec3<i32>, t: u32) -> f32 {
+    if (t != FLUID) { return 0.0; }
+    return psi[cell_index(c)];
 }

@@ -171,5 +171,5 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     vel[p] = vec4<f32>(v, 0.0);
     let speed = length(v);
     // NaN would compare false everywhere: report it as infinity.
-    atomicMax(&reduce[0], select(0x7f800000u, ordered_bits(speed), speed == speed));
+    atomicMax(&reduce[SLOT_MAX_SPEED], select(0x7f800000u, ordered_bits(speed), speed == speed));
 }

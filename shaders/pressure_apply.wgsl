@@ -12,6 +12,11 @@
 @group(0) @binding(4) var<storage, read> q: array<f32>;
 @group(0) @binding(5) var<storage, read> density: array<i32>;
 
+fn q_at(c: vec3<i32>, t: u32) -> f32 {
+    if (t != FLUID) { return 0.0; }
+    return q[cell_index(c)];
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
@@ -27,16 +32,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     } else if (t0 == SOLID || t1 == SOLID) {
         faces[f] = 0.0;
         valid[f] = 1u;
-    } else if (t0 == FLUID && t1 == FLUID) {
-        faces[f] = faces[f] - P.dt * P.inv_h * (q[cell_index(c1)] - q[cell_index(c0)]);
-        valid[f] = 1u;
-    } else if (t0 == FLUID) {
-        let th = surface_theta_at(c0, c1, axis);
-        faces[f] = faces[f] + P.dt * P.inv_h * q[cell_index(c0)] / th;
-        valid[f] = 1u;
-    } else if (t1 == FLUID) {
-        let th = surface_theta_at(c1, c0, axis);
-        faces[f] = faces[f] - P.dt * P.inv_h * q[cell_index(c1)] / th;
+    } else if (t0 == FLUID || t1 == FLUID) {
+        faces[f] = faces[f] - P.dt * face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
         valid[f] = 1u;
     } else if (t0 == SPRAY || t1 == SPRAY) {
         // Spray: q = 0 on both sides, the face keeps its velocity.

@@ -35,6 +35,20 @@ fn tangential_density(c: vec3<i32>, axis: u32) -> f32 {
     return select(0.0, s / wsum, wsum > 0.0);
 }
 
+// Gradient along `axis` of a cell field across the face from c0 to c1 =
+// c0 + unit(axis), the field's values there being x0, x1 (0 for non-fluid
+// cells): zero through solids and between two non-fluid cells; across the
+// free surface the field is 0 on the surface, theta of a cell from the
+// fluid centre (ghost fluid). The one rule for q (pressure_apply) and psi
+// (faces_psi_gradient).
+fn face_gradient(axis: u32, c0: vec3<i32>, c1: vec3<i32>, t0: u32, t1: u32, x0: f32, x1: f32) -> f32 {
+    if (t0 == SOLID || t1 == SOLID) { return 0.0; }
+    if (t0 == FLUID && t1 == FLUID) { return (x1 - x0) * P.inv_h; }
+    if (t0 == FLUID) { return -x0 * P.inv_h / surface_theta_at(c0, c1, axis); }
+    if (t1 == FLUID) { return x1 * P.inv_h / surface_theta_at(c1, c0, axis); }
+    return 0.0;
+}
+
 // Share of the way from fluid cell `cf` to its air neighbour `ca` (along
 // `axis`) at which the liquid surface lies.
 fn surface_theta_at(cf: vec3<i32>, ca: vec3<i32>, axis: u32) -> f32 {

@@ -111,6 +111,15 @@ pub const KERNELS: &[(&str, &str)] = &[
     ),
 ];
 
+/// Whether a kernel calls a function of the free-surface helpers.
+fn uses_surface(body: &str) -> bool {
+    SURFACE
+        .split("fn ")
+        .skip(1)
+        .filter_map(|f| f.split('(').next())
+        .any(|name| body.contains(&format!("{name}(")))
+}
+
 /// Full source of kernel `name`: the common prelude, the kernel, and the
 /// free-surface helpers when it calls them (WGSL resolves module-scope
 /// names in any order, so they may follow the bindings they read).
@@ -120,7 +129,7 @@ pub fn source(name: &str) -> String {
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)
         .unwrap_or_else(|| panic!("unknown kernel {name}: add it to gpu::shaders::KERNELS"));
-    if body.contains("surface_theta_at(") {
+    if uses_surface(body) {
         format!("{COMMON}\n{body}\n{SURFACE}")
     } else {
         format!("{COMMON}\n{body}")
