@@ -312,6 +312,7 @@ impl<'a> Bake<'a> {
             world.enable_profiling();
         }
         writer.bundle_scene(&scene, &prep.scene_dir)?;
+        writer.set_crs(solids.crs.as_ref())?;
         let flood = if scene.flood.enabled {
             world.enable_flood_columns();
             Some(match &opts.resume {

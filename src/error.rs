@@ -21,6 +21,38 @@ pub enum StlError {
     Invalid { path: PathBuf, message: String },
 }
 
+/// A terrain raster (DEM) that cannot be read or used; names the file and
+/// the header field, line or scene field at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum DemError {
+    #[error("cannot read DEM file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("DEM file {path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
+
+impl DemError {
+    pub fn invalid(
+        path: &std::path::Path,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        DemError::Invalid {
+            path: path.to_owned(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
 /// A cache folder or file that cannot be written or read back.
 #[derive(Debug, thiserror::Error)]
 pub enum CacheError {
@@ -103,6 +135,8 @@ pub enum Error {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Stl(#[from] StlError),
+    #[error(transparent)]
+    Dem(#[from] DemError),
     #[error(transparent)]
     Cache(#[from] CacheError),
     #[error(transparent)]

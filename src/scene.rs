@@ -56,6 +56,11 @@ pub struct Scene {
     /// as `flip mesh`'s defaults).
     #[serde(default)]
     pub mesh: MeshSettings,
+    /// World position (f64 metres) of this scene's coordinate origin: zero
+    /// for a scene as read from a file, the world domain minimum for the
+    /// grid-local scene [`Scene::to_local`] makes. Not part of the file.
+    #[serde(skip)]
+    pub world_offset: Vec3,
 }
 
 fn default_version() -> u32 {
@@ -127,7 +132,7 @@ pub enum Fill {
     Below,
 }
 
-/// An obstacle: either an axis-aligned `box` or an `stl` mesh.
+/// An obstacle: an axis-aligned `box`, an `stl` mesh or a `dem` terrain.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
@@ -144,10 +149,33 @@ pub struct Obstacle {
     pub rotate_deg: Vec3,
     #[serde(default)]
     pub translate: Vec3,
+    /// Terrain raster (ESRI ASCII `.asc` or GeoTIFF `.tif`), relative to the
+    /// scene file; solid below its ground surface (docs/collision.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dem: Option<PathBuf>,
+    /// Factor on the DEM's elevations (vertical exaggeration or unit change).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub z_scale: f64,
+    /// Plan window of the DEM used, world coordinates; outside it no cell is
+    /// solid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip: Option<Clip>,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+/// A plan window `{min: [x, y], max: [x, y]}`, world metres.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Clip {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -363,6 +391,47 @@ impl Scene {
     pub fn particle_radius(&self) -> f64 {
         0.5 * self.domain.cell_size / (self.physics.particles_per_cell as f64).cbrt()
     }
+
+    /// The scene in grid-local coordinates: every position moved by minus
+    /// the domain minimum (in f64, so UTM-sized coordinates lose nothing
+    /// before the GPU's f32), with `world_offset` recording what was taken
+    /// off. Idempotent: the local scene's domain starts at 0. DEMs subtract
+    /// `world_offset` from their georeference when loaded.
+    pub fn to_local(&self) -> Scene {
+        let o = self.domain.min;
+        let mut s = self.clone();
+        if o == [0.0; 3] {
+            return s;
+        }
+        let shift = |v: &mut Vec3| (0..3).for_each(|a| v[a] -= o[a]);
+        s.world_offset = [0, 1, 2].map(|a| self.world_offset[a] + o[a]);
+        shift(&mut s.domain.min);
+        shift(&mut s.domain.max);
+        for f in &mut s.fluid {
+            shift(&mut f.aabb.min);
+            shift(&mut f.aabb.max);
+        }
+        for ob in &mut s.obstacles {
+            if let Some(b) = &mut ob.aabb {
+                shift(&mut b.min);
+                shift(&mut b.max);
+            }
+            if ob.stl.is_some() {
+                shift(&mut ob.translate);
+            }
+            if let Some(c) = &mut ob.clip {
+                for a in 0..2 {
+                    c.min[a] -= o[a];
+                    c.max[a] -= o[a];
+                }
+            }
+        }
+        for g in &mut s.output.gauges {
+            g.x -= o[0];
+            g.y -= o[1];
+        }
+        s
+    }
 }
 
 /// Builds the `SceneError::Invalid` of a field of the scene file `.0`.
@@ -491,9 +560,9 @@ impl FluidBlock {
 
 impl Obstacle {
     fn validate(&self, field: &str, bad: &Invalid) -> Result<(), SceneError> {
-        match (&self.aabb, &self.stl) {
-            (Some(b), None) => b.validate(&format!("{field}.box"), bad),
-            (None, Some(_)) => {
+        match (&self.aabb, &self.stl, &self.dem) {
+            (Some(b), None, None) => b.validate(&format!("{field}.box"), bad),
+            (None, Some(_), None) => {
                 if !(self.scale.is_finite() && self.scale > 0.0) {
                     return Err(bad.at(
                         &format!("{field}.scale"),
@@ -505,8 +574,51 @@ impl Obstacle {
                 }
                 Ok(())
             }
-            _ => Err(bad.at(field, "give exactly one of \"box\" or \"stl\"".into())),
+            (None, None, Some(_)) => self.validate_dem(field, bad),
+            _ => Err(bad.at(
+                field,
+                "give exactly one of \"box\", \"stl\" or \"dem\"".into(),
+            )),
         }
+    }
+
+    /// A DEM takes `z_scale` and `clip`; the STL placement fields would be
+    /// silently meaningless on a georeferenced raster, so they are refused.
+    fn validate_dem(&self, field: &str, bad: &Invalid) -> Result<(), SceneError> {
+        if self.scale != 1.0 || self.rotate_deg != [0.0; 3] || self.translate != [0.0; 3] {
+            return Err(bad.at(
+                field,
+                "scale, rotate_deg and translate apply to \"stl\"; a \"dem\" is placed by its georeference (use z_scale and clip)".into(),
+            ));
+        }
+        if self.fill == Fill::Shell {
+            return Err(bad.at(
+                &format!("{field}.fill"),
+                "a DEM is always solid below its ground (fill \"below\"); \"shell\" does not apply"
+                    .into(),
+            ));
+        }
+        if !(self.z_scale.is_finite() && self.z_scale > 0.0) {
+            return Err(bad.at(
+                &format!("{field}.z_scale"),
+                format!("must be a positive factor, got {}", self.z_scale),
+            ));
+        }
+        if let Some(c) = &self.clip {
+            let ok = c.min.iter().chain(&c.max).all(|x| x.is_finite())
+                && c.max[0] > c.min[0]
+                && c.max[1] > c.min[1];
+            if !ok {
+                return Err(bad.at(
+                    &format!("{field}.clip"),
+                    format!(
+                        "must be finite with max > min on x and y, got min {:?} max {:?}",
+                        c.min, c.max
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -680,6 +792,29 @@ mod tests {
     }
 
     #[test]
+    fn to_local_moves_everything_by_the_domain_minimum() {
+        let far = r#"{"domain":{"min":[500000,4000000,100],"max":[500002,4000001,101],"cell_size":0.0625},
+            "fluid":[{"box":{"min":[500000,4000000,100],"max":[500000.5,4000001,100.5]}}],
+            "obstacles":[{"box":{"min":[500001,4000000,100],"max":[500001.5,4000000.5,100.25]}},
+                         {"stl":"a.stl","translate":[500001,4000000.25,100]},
+                         {"dem":"v.asc","clip":{"min":[500000.5,4000000],"max":[500001,4000001]}}],
+            "output":{"gauges":[{"name":"g","x":500001.75,"y":4000000.5}]}}"#;
+        let s = parse(far).unwrap();
+        let l = s.to_local();
+        assert_eq!(l.world_offset, [500000.0, 4000000.0, 100.0]);
+        assert_eq!(l.domain.min, [0.0; 3]);
+        assert_eq!(l.domain.max, [2.0, 1.0, 1.0]);
+        assert_eq!(l.fluid[0].aabb.max, [0.5, 1.0, 0.5]);
+        assert_eq!(l.obstacles[0].aabb.unwrap().min, [1.0, 0.0, 0.0]);
+        assert_eq!(l.obstacles[1].translate, [1.0, 0.25, 0.0]);
+        assert_eq!(l.obstacles[2].clip.unwrap().min, [0.5, 0.0]);
+        assert_eq!((l.output.gauges[0].x, l.output.gauges[0].y), (1.75, 0.5));
+        // Idempotent, and validation still accepts it.
+        assert_eq!(l.to_local(), l);
+        l.validate(Path::new("s.json")).unwrap();
+    }
+
+    #[test]
     fn gauges_and_flood_are_checked() {
         let with = |extra: &str| OK.replacen('{', &format!("{{{extra},"), 1);
         let s = parse(&with(
@@ -773,6 +908,31 @@ mod tests {
                 "obstacle with box and stl",
                 plus(r#""obstacles":[{"box":{"min":[0,0,0],"max":[1,1,1]},"stl":"a.stl"}]"#),
                 "exactly one",
+            ),
+            (
+                "obstacle with stl and dem",
+                plus(r#""obstacles":[{"stl":"a.stl","dem":"v.asc"}]"#),
+                "exactly one",
+            ),
+            (
+                "dem with a translate",
+                plus(r#""obstacles":[{"dem":"v.asc","translate":[1,0,0]}]"#),
+                "placed by its georeference",
+            ),
+            (
+                "dem with z_scale zero",
+                plus(r#""obstacles":[{"dem":"v.asc","z_scale":0}]"#),
+                "obstacles[0].z_scale",
+            ),
+            (
+                "dem clip inverted",
+                plus(r#""obstacles":[{"dem":"v.asc","clip":{"min":[5,0],"max":[1,1]}}]"#),
+                "obstacles[0].clip",
+            ),
+            (
+                "dem as a shell",
+                plus(r#""obstacles":[{"dem":"v.asc","fill":"shell"}]"#),
+                "obstacles[0].fill",
             ),
             (
                 "stl obstacle with zero scale",

@@ -269,6 +269,7 @@ fn obstacles_are_cut_out_of_the_surface() {
         solid,
         sdf,
         warnings: Vec::new(),
+        crs: None,
     };
     let inside = |p: [f64; 3]| boxes::box_sdf(p, post.min, post.max) < 0.0;
     let f = lattice([0.0; 3], [1.0, 0.5, 0.25], r, [0.0; 3], |p| !inside(p));
@@ -320,6 +321,7 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
         solid,
         sdf,
         warnings: Vec::new(),
+        crs: None,
     };
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = || {

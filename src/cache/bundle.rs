@@ -43,6 +43,9 @@ pub fn bundled_scene(scene: &Scene) -> Scene {
         if let Some(p) = &o.stl {
             o.stl = Some(bundled_name(p));
         }
+        if let Some(p) = &o.dem {
+            o.dem = Some(bundled_name(p));
+        }
     }
     s
 }
@@ -56,7 +59,8 @@ pub fn bundled_scene(scene: &Scene) -> Scene {
 pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), CacheError> {
     let root = cache_dir.join(DIR);
     let mut keep = vec![cache_dir.join(SCENE_FILE)];
-    for rel in scene.obstacles.iter().filter_map(|o| o.stl.as_ref()) {
+    for rel in bundled_files(scene, scene_dir) {
+        let rel = &rel;
         let from = scene_dir.join(rel);
         let to = root.join(bundled_name(rel));
         let bytes = std::fs::read(&from).map_err(|e| CacheError::io(&from, e))?;
@@ -85,6 +89,24 @@ pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), Ca
         .map_err(|e| CacheError::format(&path, e.to_string()))?;
     write_if_changed(&path, &text)?;
     remove_others(&root, &keep)
+}
+
+/// The files a scene names, relative to its folder: STL meshes, DEMs and
+/// the `.prj` beside a DEM when there is one (it carries the DEM's
+/// reference system).
+fn bundled_files(scene: &Scene, scene_dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for o in &scene.obstacles {
+        out.extend(o.stl.iter().cloned());
+        if let Some(d) = &o.dem {
+            out.push(d.clone());
+            let prj = d.with_extension("prj");
+            if scene_dir.join(&prj).is_file() {
+                out.push(prj);
+            }
+        }
+    }
+    out
 }
 
 /// Writes `bytes` atomically unless the file already holds them (a re-bake

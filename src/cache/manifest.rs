@@ -18,6 +18,13 @@ pub const SCENE_DIR_KEY: &str = "scene_dir";
 pub const SCENE_FILE_KEY: &str = "scene_file";
 /// Top-level field listing the flood products and their summary.
 pub const FLOOD_KEY: &str = "flood";
+/// Top-level field: world position `[x, y, z]` (f64 metres) of the cache's
+/// coordinate origin. Frames, `domain` and bounds are grid-local; world =
+/// local + world_offset. Absent in older caches (read as zero).
+pub const WORLD_OFFSET_KEY: &str = "world_offset";
+/// Top-level field: the terrain's reference system (`wkt`, `epsg`,
+/// `source`), when a DEM obstacle has one.
+pub const CRS_KEY: &str = "crs";
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Generator {
@@ -77,7 +84,7 @@ pub struct FrameEntry {
     /// 1/2 m sum |v|^2, J (m from `physics.density`); 0 in caches that predate it.
     #[serde(default)]
     pub kinetic_energy: f64,
-    /// -m sum g . x, J, datum at the world origin.
+    /// -m sum g . x, J, datum at the cache's (grid-local) origin.
     #[serde(default)]
     pub potential_energy: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -91,6 +98,14 @@ pub struct FrameEntry {
 impl Manifest {
     pub fn frame(&self, n: u32) -> Option<&FrameEntry> {
         self.frames.iter().find(|f| f.frame == n)
+    }
+
+    /// [`WORLD_OFFSET_KEY`], zero when absent or malformed.
+    pub fn world_offset(&self) -> [f64; 3] {
+        self.extra
+            .get(WORLD_OFFSET_KEY)
+            .and_then(|v| serde_json::from_value(v.clone()).ok())
+            .unwrap_or([0.0; 3])
     }
 
     /// `cache.json` of the cache in `dir`.

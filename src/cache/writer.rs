@@ -2,7 +2,9 @@
 //! manifest is rewritten after it, so the cache is valid after any frame.
 
 use super::atomic::write_atomic_with;
-use super::manifest::{Bounds, FrameEntry, Generator, Manifest, FORMAT, VERSION};
+use super::manifest::{
+    Bounds, FrameEntry, Generator, Manifest, CRS_KEY, FORMAT, VERSION, WORLD_OFFSET_KEY,
+};
 use super::{frame_file_name, ply, PointFrame};
 use crate::error::CacheError;
 use crate::scene::Scene;
@@ -68,6 +70,15 @@ impl CacheWriter {
         }
         let points = dir.join("points");
         std::fs::create_dir_all(&points).map_err(|e| CacheError::io(&points, e))?;
+        // Frames, bounds and the grid are grid-local; the world offset says
+        // where that origin is (docs/cache-format.md).
+        let local = scene.to_local();
+        let mut extra = serde_json::Map::new();
+        extra.insert(
+            WORLD_OFFSET_KEY.into(),
+            serde_json::to_value(local.world_offset)
+                .map_err(|e| CacheError::format(dir, e.to_string()))?,
+        );
         let manifest = Manifest {
             format: FORMAT.into(),
             version: VERSION,
@@ -81,14 +92,14 @@ impl CacheWriter {
             grid: scene.domain.grid(),
             particle_radius: scene.particle_radius(),
             domain: Bounds {
-                min: scene.domain.min,
-                max: scene.domain.max,
+                min: local.domain.min,
+                max: local.domain.max,
             },
             up_axis: "Z".into(),
             units: "m".into(),
             complete: false,
             frames: Vec::new(),
-            extra: Default::default(),
+            extra,
         };
         let w = CacheWriter {
             dir: dir.to_owned(),
@@ -156,6 +167,22 @@ impl CacheWriter {
     /// Records a field the format does not define (kept by every rewrite).
     pub fn set_extra(&mut self, key: &str, value: serde_json::Value) -> Result<(), CacheError> {
         self.manifest.extra.insert(key.to_owned(), value);
+        self.write_manifest()
+    }
+
+    /// Records the reference system of the scene's terrain (a DEM's `.prj`
+    /// or GeoTIFF EPSG code) under `crs`; written with the next manifest.
+    pub fn set_crs(&mut self, crs: Option<&crate::collision::dem::Crs>) -> Result<(), CacheError> {
+        match crs {
+            Some(c) => {
+                let v = serde_json::to_value(c)
+                    .map_err(|e| CacheError::format(&self.dir, e.to_string()))?;
+                self.manifest.extra.insert(CRS_KEY.into(), v);
+            }
+            None => {
+                self.manifest.extra.remove(CRS_KEY);
+            }
+        }
         self.write_manifest()
     }
 

@@ -6,6 +6,7 @@
 pub mod bins;
 pub mod boxes;
 pub mod bvh;
+pub mod dem;
 pub mod sdf;
 pub mod stl;
 pub mod voxelize;
@@ -34,6 +35,9 @@ pub struct SolidField {
     /// (skipped degenerate triangles, an obstacle outside the domain); the
     /// CLI prints them.
     pub warnings: Vec<String>,
+    /// Reference system of the first DEM obstacle that has one (its `.prj`
+    /// or GeoTIFF GeoKeys): carried to the flood rasters and the manifest.
+    pub crs: Option<dem::Crs>,
 }
 
 impl SolidField {
@@ -44,6 +48,7 @@ impl SolidField {
             solid: vec![0; n],
             sdf: vec![FAR; n],
             warnings: Vec::new(),
+            crs: None,
         }
     }
 
@@ -62,18 +67,23 @@ impl SolidField {
     }
 }
 
-/// The grid a scene is simulated on: its domain in whole cells.
+/// The grid a scene is simulated on: its domain in whole cells, in
+/// grid-local coordinates (origin at the domain minimum, see
+/// `Scene::to_local`).
 pub fn scene_grid(scene: &Scene) -> Grid {
+    let local = scene.to_local();
     Grid {
-        origin: scene.domain.min,
-        cell_size: scene.domain.cell_size,
-        dims: scene.domain.grid(),
+        origin: local.domain.min,
+        cell_size: local.domain.cell_size,
+        dims: local.domain.grid(),
     }
 }
 
-/// Builds the solid field of every obstacle of the scene. `scene_dir` is the
-/// folder STL paths are relative to.
+/// Builds the solid field of every obstacle of the scene, on the grid-local
+/// grid (world scenes are moved by `Scene::to_local` first). `scene_dir` is
+/// the folder STL and DEM paths are relative to.
 pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
+    let scene = &scene.to_local();
     let grid = scene_grid(scene);
     let mut field = SolidField::empty(grid);
     for (i, o) in scene.obstacles.iter().enumerate() {
@@ -105,8 +115,61 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
             }
             field.union(&v.solid, &v.sdf);
         }
+        if let Some(rel) = &o.dem {
+            add_dem(&mut field, scene, o, i, &scene_dir.join(rel))?;
+        }
     }
     Ok(field)
+}
+
+/// Adds a DEM obstacle (`o.dem`, read from `path`) to the field.
+fn add_dem(
+    field: &mut SolidField,
+    scene: &Scene,
+    o: &Obstacle,
+    i: usize,
+    path: &Path,
+) -> Result<()> {
+    let (raster, filled) = dem::Dem::load(path)?;
+    let name = format!("obstacles[{i}] ({})", path.display());
+    if filled > 0 {
+        field.warnings.push(format!(
+            "{name}: {filled} NODATA cells filled with the mean of their valid neighbours"
+        ));
+    }
+    let placement = dem::terrain::Placement {
+        world_offset: scene.world_offset,
+        z_scale: o.z_scale,
+        clip: o.clip,
+    };
+    let ground = dem::terrain::Ground::new(&raster, &placement, path)?;
+    let (v, covered) = dem::terrain::voxelize(&field.grid, &ground);
+    let columns = (field.grid.dims[0] * field.grid.dims[1]) as usize;
+    if covered == 0 {
+        let e = raster.extent();
+        field.warnings.push(format!(
+            "{name}: covers no column of the domain (DEM extent [{}, {}]..[{}, {}], world); it has no effect",
+            e[0], e[1], e[2], e[3]
+        ));
+        return Ok(());
+    }
+    if covered < columns {
+        field.warnings.push(format!(
+            "{name}: covers {covered} of the domain's {columns} columns; the others have no ground but the domain floor"
+        ));
+    }
+    if let Some(crs) = raster.crs {
+        match &field.crs {
+            None => field.crs = Some(crs),
+            Some(c) if *c != crs => field.warnings.push(format!(
+                "{name}: its reference system ({}) differs from an earlier DEM's ({}); the outputs carry the earlier one",
+                crs.source, c.source
+            )),
+            Some(_) => {}
+        }
+    }
+    field.union(&v.solid, &v.sdf);
+    Ok(())
 }
 
 /// Loads an obstacle's STL and places it as the scene says.

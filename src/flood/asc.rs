@@ -33,13 +33,20 @@ impl AscGrid {
 }
 
 /// Writes one value per column (x fastest, south row first, as the grid
-/// stores them) in ESRI order.
-pub fn write_asc(w: &mut impl Write, grid: &Grid, values: &[f32]) -> std::io::Result<()> {
+/// stores them) in ESRI order; `lower_left` is the world position of the
+/// grid's lower-left corner, written with every digit an f64 holds (Rust's
+/// shortest round-trip form), so UTM coordinates survive exactly.
+pub fn write_asc(
+    w: &mut impl Write,
+    grid: &Grid,
+    lower_left: [f64; 2],
+    values: &[f32],
+) -> std::io::Result<()> {
     let (nx, ny) = (grid.dims[0] as usize, grid.dims[1] as usize);
     writeln!(w, "ncols {nx}")?;
     writeln!(w, "nrows {ny}")?;
-    writeln!(w, "xllcorner {}", grid.origin[0])?;
-    writeln!(w, "yllcorner {}", grid.origin[1])?;
+    writeln!(w, "xllcorner {}", lower_left[0])?;
+    writeln!(w, "yllcorner {}", lower_left[1])?;
     writeln!(w, "cellsize {}", grid.cell_size)?;
     writeln!(w, "NODATA_value {}", NODATA)?;
     let mut line = String::new();
@@ -59,8 +66,13 @@ pub fn write_asc(w: &mut impl Write, grid: &Grid, values: &[f32]) -> std::io::Re
     Ok(())
 }
 
-pub fn save_asc(path: &Path, grid: &Grid, values: &[f32]) -> Result<(), CacheError> {
-    write_atomic_with(path, |w| write_asc(w, grid, values))
+pub fn save_asc(
+    path: &Path,
+    grid: &Grid,
+    lower_left: [f64; 2],
+    values: &[f32],
+) -> Result<(), CacheError> {
+    write_atomic_with(path, |w| write_asc(w, grid, lower_left, values))
 }
 
 /// Parses an `.asc` file, checking that the header is complete and the body
@@ -127,7 +139,7 @@ mod tests {
             dims: [2, 2, 1],
         };
         let mut b = Vec::new();
-        write_asc(&mut b, &g, &[1.0, 2.0, 3.0, NODATA]).unwrap();
+        write_asc(&mut b, &g, [1.0, 2.0], &[1.0, 2.0, 3.0, NODATA]).unwrap();
         let text = String::from_utf8(b).unwrap();
         assert!(text.starts_with("ncols 2\nnrows 2\nxllcorner 1\nyllcorner 2\ncellsize 0.5\nNODATA_value -9999\n3 -9999\n1 2\n"), "{text}");
         let a = parse_asc(&text).unwrap();

@@ -16,10 +16,12 @@ pub mod products;
 pub mod raster;
 pub mod record;
 pub mod state;
+pub mod summary;
 
 pub use columns::{column_count, columns_from_points, ground_from_solid};
 pub use from_cache::floodmap;
 pub use gauges::{GaugeRecorder, GaugeSeries};
-pub use products::{write_products, FloodSummary};
-pub use raster::{FloodAccumulator, Layer, NODATA};
+pub use products::write_products;
+pub use raster::{FloodAccumulator, Georef, Layer, NODATA};
 pub use record::FloodRecord;
+pub use summary::{FloodSummary, GaugeSummary};

@@ -18,16 +18,19 @@ pub enum Layer {
     MaxHazard,
     TimeWet,
     Ground,
+    /// Maximum water-surface elevation: ground + max_depth where flooded.
+    MaxWse,
 }
 
 impl Layer {
-    pub const ALL: [Layer; 6] = [
+    pub const ALL: [Layer; 7] = [
         Layer::MaxDepth,
         Layer::ArrivalTime,
         Layer::MaxSpeed,
         Layer::MaxHazard,
         Layer::TimeWet,
         Layer::Ground,
+        Layer::MaxWse,
     ];
 
     /// File stem in `flood/` and key in the manifest.
@@ -39,12 +42,13 @@ impl Layer {
             Layer::MaxHazard => "max_hazard",
             Layer::TimeWet => "time_wet",
             Layer::Ground => "ground",
+            Layer::MaxWse => "max_wse",
         }
     }
 
     pub fn unit(self) -> &'static str {
         match self {
-            Layer::MaxDepth | Layer::Ground => "m",
+            Layer::MaxDepth | Layer::Ground | Layer::MaxWse => "m",
             Layer::ArrivalTime | Layer::TimeWet => "s",
             Layer::MaxSpeed => "m/s",
             Layer::MaxHazard => "m2/s",
@@ -59,13 +63,34 @@ impl Layer {
             Layer::MaxHazard => "maximum depth x speed",
             Layer::TimeWet => "time wet",
             Layer::Ground => "ground elevation",
+            Layer::MaxWse => "maximum water-surface elevation",
         }
+    }
+}
+
+/// Where the (grid-local) raster lies in the world: the offset added to
+/// its corner and elevations when written, and the reference system its
+/// files carry (a `.prj` beside each `.asc`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Georef {
+    pub world_offset: [f64; 3],
+    pub crs: Option<crate::collision::dem::Crs>,
+}
+
+impl Georef {
+    /// World x, y of the raster's lower-left corner (f64, exact sums).
+    pub fn lower_left(&self, grid: &Grid) -> [f64; 2] {
+        [
+            self.world_offset[0] + grid.origin[0],
+            self.world_offset[1] + grid.origin[1],
+        ]
     }
 }
 
 #[derive(Debug, Clone)]
 pub struct FloodAccumulator {
     grid: Grid,
+    georef: Georef,
     ground: Vec<f32>,
     threshold: f64,
     max_depth: Vec<f32>,
@@ -89,6 +114,7 @@ impl FloodAccumulator {
         ground.resize(n, grid.origin[2] as f32);
         FloodAccumulator {
             grid,
+            georef: Georef::default(),
             ground,
             threshold,
             max_depth: vec![0.0; n],
@@ -204,6 +230,16 @@ impl FloodAccumulator {
         &self.grid
     }
 
+    /// The raster placed in the world (see [`Georef`]).
+    pub fn with_georef(mut self, georef: Georef) -> FloodAccumulator {
+        self.georef = georef;
+        self
+    }
+
+    pub fn georef(&self) -> &Georef {
+        &self.georef
+    }
+
     pub fn threshold(&self) -> f64 {
         self.threshold
     }
@@ -237,9 +273,12 @@ impl FloodAccumulator {
     }
 
     /// A layer as written to disk: [`NODATA`] where it is undefined (arrival
-    /// time and maximum speed of a column that was never wet).
+    /// time, maximum speed and water-surface elevation of a column that was
+    /// never wet). Elevations (ground, max_wse) are world elevations: the
+    /// grid-local value plus the georeference's z offset.
     pub fn layer(&self, layer: Layer) -> Vec<f32> {
         let nodata_if_nan = |v: f32| if v.is_nan() { NODATA } else { v };
+        let world_z = |z: f32| (z as f64 + self.georef.world_offset[2]) as f32;
         match layer {
             Layer::MaxDepth => self.max_depth.clone(),
             Layer::ArrivalTime => self
@@ -250,7 +289,18 @@ impl FloodAccumulator {
             Layer::MaxSpeed => self.max_speed.iter().map(|&v| nodata_if_nan(v)).collect(),
             Layer::MaxHazard => self.max_hazard.clone(),
             Layer::TimeWet => self.time_wet.iter().map(|&t| t as f32).collect(),
-            Layer::Ground => self.ground.clone(),
+            Layer::Ground => self.ground.iter().map(|&z| world_z(z)).collect(),
+            Layer::MaxWse => (0..self.ground.len())
+                .map(|c| {
+                    if self.is_flooded(c) {
+                        (self.ground[c] as f64
+                            + self.max_depth[c] as f64
+                            + self.georef.world_offset[2]) as f32
+                    } else {
+                        NODATA
+                    }
+                })
+                .collect(),
         }
     }
 }

@@ -5,7 +5,7 @@
 use super::columns::{columns_from_points, ground_from_solid};
 use super::gauges::GaugeRecorder;
 use super::products::{write_products, FloodSummary};
-use super::raster::FloodAccumulator;
+use super::raster::{FloodAccumulator, Georef};
 use crate::cache::checkpoint::Checkpoint;
 use crate::collision::SolidField;
 use crate::error::{CacheError, Result};
@@ -24,11 +24,20 @@ pub struct FloodRecord {
 impl FloodRecord {
     /// An empty record on the solids' grid, as the scene's `flood` and
     /// `output.gauges` sections ask.
+    /// Gauges (world coordinates in the scene) are placed on the grid-local
+    /// grid; the rasters are written back in world coordinates with the
+    /// solids' reference system.
     pub fn new(scene: &Scene, solids: &SolidField) -> FloodRecord {
         let grid = solids.grid;
+        let local = scene.to_local();
+        let georef = Georef {
+            world_offset: local.world_offset,
+            crs: solids.crs.clone(),
+        };
         FloodRecord {
-            acc: FloodAccumulator::new(grid, ground_from_solid(solids), scene.flood.threshold),
-            gauges: GaugeRecorder::new(&scene.output.gauges, &grid),
+            acc: FloodAccumulator::new(grid, ground_from_solid(solids), scene.flood.threshold)
+                .with_georef(georef),
+            gauges: GaugeRecorder::new(&local.output.gauges, &grid),
         }
     }
 

@@ -502,6 +502,7 @@ mod tests {
             solid: vec![1, 0],
             sdf: vec![-0.5, 0.5],
             warnings: Vec::new(),
+            crs: None,
         };
         assert!((solid_sdf_at(&s, [1.0, 0.5, 0.5])).abs() < 1e-12);
         assert!((solid_sdf_at(&s, [1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);

@@ -115,6 +115,9 @@ impl<'a> FlipWorld<'a> {
         scene: &Scene,
         solids: &SolidField,
     ) -> Result<FlipWorld<'a>, GpuError> {
+        // Seeding happens in grid-local coordinates, as the solids are.
+        let local = scene.to_local();
+        let scene = &local;
         let seeded = seed_particles(scene, solids, true);
         let mut w =
             Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)?;

@@ -1,0 +1,184 @@
+//! `flood/flood.json`: the headline figures of the flood products (flooded
+//! area, depths, speeds, water-surface elevation, volumes, arrival at each
+//! gauge), the raster's world georeference and the files written.
+
+use super::gauges::GaugeRecorder;
+use super::raster::{FloodAccumulator, Layer, NODATA};
+use crate::cache::manifest::Manifest;
+use crate::collision::dem::Crs;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct FloodSummary {
+    pub units: BTreeMap<String, String>,
+    pub threshold_m: f64,
+    /// Columns whose maximum depth exceeded the threshold, times cell_size^2.
+    pub flooded_area_m2: f64,
+    pub flooded_columns: u64,
+    pub max_depth_m: f64,
+    /// Over wet samples.
+    pub max_speed_m_s: f64,
+    pub max_hazard_m2_s: f64,
+    /// Highest maximum water-surface elevation (world z; null if none flooded).
+    #[serde(default)]
+    pub max_wse_m: Option<f64>,
+    /// Latest first-wet time over the flooded columns (null if none flooded).
+    pub last_arrival_s: Option<f64>,
+    /// Volume that left the domain by the last frame (the manifest frames'
+    /// `volume_out`), null when the cache does not record it.
+    #[serde(default)]
+    pub volume_out_m3: Option<f64>,
+    /// Volume that entered through sources by the last frame (`volume_in`).
+    #[serde(default)]
+    pub volume_in_m3: Option<f64>,
+    pub samples: u64,
+    /// First sample time and end of the last sample's interval.
+    pub time_span_s: Option<[f64; 2]>,
+    pub ncols: u32,
+    pub nrows: u32,
+    /// World coordinates of the raster's lower-left corner.
+    pub xllcorner: f64,
+    pub yllcorner: f64,
+    pub cellsize: f64,
+    /// World position of the cache's grid-local origin (added to it above).
+    #[serde(default)]
+    pub world_offset: [f64; 3],
+    /// Reference system of the terrain, carried to every raster's `.prj`.
+    #[serde(default)]
+    pub crs: Option<Crs>,
+    /// Product name -> path relative to the cache folder (as in the manifest).
+    pub files: BTreeMap<String, String>,
+    pub gauges: Vec<GaugeSummary>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct GaugeSummary {
+    pub name: String,
+    /// World coordinates, as the scene gives them.
+    pub x: f64,
+    pub y: f64,
+    pub file: String,
+    pub max_depth_m: f64,
+    /// First time the gauge's column was wet (depth > threshold), null if never.
+    #[serde(default)]
+    pub first_arrival_s: Option<f64>,
+}
+
+/// The volume bookkeeping of a cache, where its frames record it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Volumes {
+    pub volume_out: Option<f64>,
+    pub volume_in: Option<f64>,
+}
+
+impl Volumes {
+    /// The last listed frame's `volume_out` and `volume_in` (cumulative
+    /// volumes since t = 0, m^3), each None when absent or not a number.
+    pub fn of(m: &Manifest) -> Volumes {
+        let last = m.frames.iter().max_by_key(|f| f.frame);
+        let get = |k: &str| {
+            last.and_then(|f| f.extra.get(k))
+                .and_then(|v| v.as_f64())
+                .filter(|v| v.is_finite())
+        };
+        Volumes {
+            volume_out: get("volume_out"),
+            volume_in: get("volume_in"),
+        }
+    }
+}
+
+/// [`summarize_with`] without volume bookkeeping.
+pub fn summarize(acc: &FloodAccumulator, gauges: &GaugeRecorder) -> FloodSummary {
+    summarize_with(acc, gauges, Volumes::default())
+}
+
+/// Computes the summary of `acc` and `gauges` without writing anything.
+pub fn summarize_with(
+    acc: &FloodAccumulator,
+    gauges: &GaugeRecorder,
+    volumes: Volumes,
+) -> FloodSummary {
+    let g = acc.grid();
+    let geo = acc.georef();
+    let n = acc.max_depth().len();
+    let flooded: Vec<usize> = (0..n).filter(|&c| acc.is_flooded(c)).collect();
+    let fmax = |v: Vec<f32>| {
+        v.into_iter()
+            .filter(|x| x.is_finite())
+            .fold(0f64, |a, b| a.max(b as f64))
+    };
+    let has_prj = geo.crs.as_ref().is_some_and(|c| c.wkt.is_some());
+    let mut files = BTreeMap::new();
+    files.insert("summary".to_string(), "flood/flood.json".to_string());
+    for l in Layer::ALL {
+        files.insert(l.name().to_string(), format!("flood/{}.asc", l.name()));
+        files.insert(
+            format!("{}_png", l.name()),
+            format!("flood/{}.png", l.name()),
+        );
+        if has_prj {
+            files.insert(
+                format!("{}_prj", l.name()),
+                format!("flood/{}.prj", l.name()),
+            );
+        }
+    }
+    let units = [
+        ("length", "m"),
+        ("time", "s"),
+        ("speed", "m/s"),
+        ("hazard", "m2/s"),
+        ("area", "m2"),
+        ("volume", "m3"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    let ll = geo.lower_left(g);
+    let max_wse = acc
+        .layer(Layer::MaxWse)
+        .into_iter()
+        .filter(|&v| v != NODATA && v.is_finite())
+        .map(f64::from)
+        .reduce(f64::max);
+    FloodSummary {
+        units,
+        threshold_m: acc.threshold(),
+        flooded_area_m2: flooded.len() as f64 * g.cell_size * g.cell_size,
+        flooded_columns: flooded.len() as u64,
+        max_depth_m: fmax(acc.layer(Layer::MaxDepth)),
+        max_speed_m_s: fmax(acc.layer(Layer::MaxSpeed)),
+        max_hazard_m2_s: fmax(acc.layer(Layer::MaxHazard)),
+        max_wse_m: max_wse,
+        last_arrival_s: flooded
+            .iter()
+            .filter_map(|&c| acc.arrival(c))
+            .reduce(f64::max),
+        volume_out_m3: volumes.volume_out,
+        volume_in_m3: volumes.volume_in,
+        samples: acc.samples(),
+        time_span_s: acc.span().map(|(a, b)| [a, b]),
+        ncols: g.dims[0],
+        nrows: g.dims[1],
+        xllcorner: ll[0],
+        yllcorner: ll[1],
+        cellsize: g.cell_size,
+        world_offset: geo.world_offset,
+        crs: geo.crs.clone(),
+        files,
+        gauges: gauges
+            .series()
+            .iter()
+            .map(|s| GaugeSummary {
+                name: s.gauge.name.clone(),
+                x: s.gauge.x + geo.world_offset[0],
+                y: s.gauge.y + geo.world_offset[1],
+                file: format!("flood/gauges/{}.csv", s.gauge.name),
+                max_depth_m: s.max_depth() as f64,
+                first_arrival_s: acc.arrival(s.column),
+            })
+            .collect(),
+    }
+}
