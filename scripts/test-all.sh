@@ -18,6 +18,7 @@ passed=0
 failed=0
 
 bash scripts/ensure-vulkan.sh || status=1
+bash scripts/ensure-gdal.sh || status=1
 
 echo "== cargo test"
 cargo test --no-fail-fast 2>&1 | tee "$LOG/cargo.log" | grep -v 'XDG_RUNTIME_DIR'
