@@ -173,6 +173,40 @@ fn stl_case(name: &'static str, bytes: Option<Vec<u8>>, needle: &'static str) ->
     }
 }
 
+/// A good DEM for GOOD's domain: 5 x 3 cells of 0.25 m from the origin.
+const DEM: &str = "ncols 5\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 0.25\nNODATA_value -9999\n\
+0.1 0.1 0.1 0.1 0.1\n0.1 0.1 0.1 0.1 0.1\n0.1 0.1 0.1 0.1 0.1\n";
+
+/// `flip voxelize` of GOOD with a DEM obstacle `file` (extra obstacle
+/// fields `extra`) holding `bytes` (None: absent). The message must name
+/// the file and `needle` (the field or line).
+fn dem_case(
+    name: &'static str,
+    file: &'static str,
+    extra: &str,
+    bytes: Option<Vec<u8>>,
+    needle: &'static str,
+) -> Case {
+    let scene = scene_plus(&format!(r#""obstacles":[{{"dem":"{file}"{extra}}}]"#));
+    let mut files = vec![("s.json", scene.into_bytes())];
+    if let Some(b) = bytes {
+        files.push((file, b));
+    }
+    Case {
+        name,
+        files,
+        cache: false,
+        tamper: |_| {},
+        args: vec!["voxelize", "s.json", "-o", "w.ply"],
+        needle,
+    }
+}
+
+fn dem_with(from: &str, to: &str) -> Option<Vec<u8>> {
+    assert!(DEM.contains(from), "test table: '{from}' is not in the DEM");
+    Some(DEM.replacen(from, to, 1).into_bytes())
+}
+
 fn table() -> Vec<Case> {
     let g = || GOOD.to_string();
     vec![
@@ -201,6 +235,81 @@ fn table() -> Vec<Case> {
         stl_case("STL file truncated", Some(truncated_stl()), "a.stl"),
         stl_case("STL with a NaN coordinate", Some(nan_stl()), "a.stl"),
         stl_case("STL with zero triangles", Some(stl_bytes(&[])), "a.stl"),
+        // DEM obstacles: "DEM file v.asc: FIELD: ..." names file and field.
+        dem_case(
+            "DEM file missing",
+            "v.asc",
+            "",
+            None,
+            "cannot read DEM file v.asc",
+        ),
+        dem_case(
+            "DEM header without ncols",
+            "v.asc",
+            "",
+            dem_with("ncols 5\n", ""),
+            "v.asc: ncols: missing",
+        ),
+        dem_case(
+            "DEM header with a negative cell size",
+            "v.asc",
+            "",
+            dem_with("cellsize 0.25", "cellsize -0.25"),
+            "v.asc: cellsize",
+        ),
+        dem_case(
+            "DEM header key misspelt",
+            "v.asc",
+            "",
+            dem_with("yllcorner", "yllcornr"),
+            "v.asc: line 4",
+        ),
+        dem_case(
+            "DEM with a NaN cell",
+            "v.asc",
+            "",
+            dem_with("0.1 0.1 0.1 0.1 0.1\n0.1", "0.1 0.1 NaN 0.1 0.1\n0.1"),
+            "v.asc: line 7",
+        ),
+        dem_case(
+            "DEM body shorter than its header",
+            "v.asc",
+            "",
+            dem_with("0.1 0.1 0.1 0.1 0.1\n0.1", "0.1 0.1\n0.1"),
+            "v.asc: ncols, nrows",
+        ),
+        dem_case(
+            "DEM clip window outside the DEM",
+            "v.asc",
+            r#","clip":{"min":[10,10],"max":[11,11]}"#,
+            Some(DEM.as_bytes().to_vec()),
+            "v.asc: clip",
+        ),
+        dem_case(
+            "DEM all NODATA",
+            "v.asc",
+            "",
+            Some(
+                DEM.replace(" 0.1", " -9999")
+                    .replace("\n0.1", "\n-9999")
+                    .into_bytes(),
+            ),
+            "v.asc: NODATA_value",
+        ),
+        dem_case(
+            "GeoTIFF that is not a TIFF",
+            "v.tif",
+            "",
+            Some(b"not a tiff at all".to_vec()),
+            "v.tif: TIFF header",
+        ),
+        dem_case(
+            "DEM of an unknown format",
+            "v.xyz",
+            "",
+            Some(DEM.as_bytes().to_vec()),
+            "v.xyz: file name",
+        ),
         // Command lines.
         case("bake without an output", g(), &["bake", "s.json"], "--out"),
         case(
