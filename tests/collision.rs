@@ -270,6 +270,12 @@ fn scene_json(stl: &str, fill: &str, extra: &str) -> String {
     )
 }
 
+/// A world point of `scene_json`'s domain in the field's grid-local
+/// coordinates (the grid's origin is the domain minimum, -0.625 on each axis).
+fn local(p: [f64; 3]) -> [f64; 3] {
+    p.map(|c| c + 0.625)
+}
+
 fn build_in(dir: &Path, json: &str) -> flip::Result<SolidField> {
     let path = dir.join("scene.json");
     std::fs::write(&path, json).unwrap();
@@ -301,7 +307,7 @@ fn scene_stl_obstacle_is_placed_by_scale_rotate_translate() {
     // Box now spans x 0.2..0.4, y -0.2..0.2, z -0.1..0.1: 6.4 x 12.8 x 6.4 cells.
     let solid_at = |p: [f64; 3]| {
         f.solid[{
-            let c = g.cell_of(p);
+            let c = g.cell_of(local(p));
             g.index(c[0], c[1], c[2])
         }]
     };
@@ -493,13 +499,13 @@ fn ascii_and_binary_stl_fill_the_same_cells_and_shell_wraps_them() {
     assert_eq!(a.solid_count(), 12 * 12 * 12);
     let s = build_in(dir.path(), &scene_json("a.stl", "shell", "")).unwrap();
     let g = s.grid;
-    let centre = g.cell_of([0.0; 3]);
+    let centre = g.cell_of(local([0.0; 3]));
     assert_eq!(
         s.solid[g.index(centre[0], centre[1], centre[2])],
         0,
         "a shell is hollow"
     );
-    let face = g.cell_of([0.2, 0.0, 0.0]);
+    let face = g.cell_of(local([0.2, 0.0, 0.0]));
     assert_eq!(
         s.solid[g.index(face[0], face[1], face[2])],
         1,
