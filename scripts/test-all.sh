@@ -3,7 +3,7 @@
 # on the real wgpu path: lavapipe when there is no GPU), then the Blender
 # add-on on the version matrix of scripts/test-blender.sh (Blender 3.4 binary and
 # UI, bpy 4.2, 4.5, 5.0 and the newest 5.x) on a cache baked by the engine.
-# Installs what is missing (Vulkan driver, Blender, xvfb, one venv per bpy version)
+# Installs what is missing (Vulkan driver, GDAL's gdalinfo, Blender, xvfb, one venv per bpy version)
 # when root. Ends with one line "N passed, N failed" (Rust tests, plus one per
 # Blender suite); non-zero exit on any failure.
 set -u
