@@ -325,6 +325,52 @@ fn bake_utm(dir: &Path, ox: f64, oy: f64, prj: bool) -> Cache {
     Cache::open(&out).unwrap()
 }
 
+#[test]
+fn a_dem_and_an_stl_of_one_slope_bake_the_same_flood_maps() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let dem = bake_utm(a.path(), 0.0, 0.0, false);
+    // The same plane as an STL whose vertices are the DEM's sample centres.
+    let tris = shapes::heightfield(slope, [0.0, 1.0625], [0.0, 0.5625], 17, 9);
+    std::fs::write(b.path().join("ground.stl"), to_binary_stl(&tris)).unwrap();
+    let json = utm_scene(0.0, 0.0).replace(
+        r#"{"dem":"ground.asc"}"#,
+        r#"{"stl":"ground.stl","fill":"below"}"#,
+    );
+    let path = b.path().join("scene.json");
+    std::fs::write(&path, json).unwrap();
+    let prep = bake::prepare(&path).unwrap();
+    let solids_dem = collision::build(&dem.scene().unwrap(), a.path()).unwrap();
+    assert_eq!(
+        prep.solids.solid, solids_dem.solid,
+        "one plane, one set of cells"
+    );
+    let opts = BakeOptions {
+        out: b.path().join("cache"),
+        force: true,
+        ..Default::default()
+    };
+    bake::bake(gpu::gpu(), &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
+    let stl = Cache::open(&b.path().join("cache")).unwrap();
+    let read = |c: &Cache, name: &str| {
+        flip::flood::asc::read_asc(&c.dir.join(format!("flood/{name}.asc"))).unwrap()
+    };
+    for name in ["max_depth", "max_wse", "ground"] {
+        let (x, y) = (read(&dem, name), read(&stl, name));
+        assert_eq!(
+            (x.ncols, x.nrows, x.xllcorner, x.yllcorner),
+            (y.ncols, y.nrows, y.xllcorner, y.yllcorner)
+        );
+        let worst = x
+            .values
+            .iter()
+            .zip(&y.values)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        println!("{name}: DEM vs STL bake, worst difference {worst:e} m");
+        assert!(worst <= 0.01, "{name}: {worst} m");
+    }
+}
+
 /// (header lines by key, body text) of an .asc file.
 fn asc_parts(path: &Path) -> (Vec<(String, String)>, String) {
     let text = std::fs::read_to_string(path).unwrap();
