@@ -82,48 +82,19 @@ pub fn read_asc(path: &Path) -> Result<AscGrid, CacheError> {
     parse_asc(&text).map_err(|m| CacheError::format(path, m))
 }
 
+/// Parses an `.asc` file with the DEM reader's parser (one reading of the
+/// format in the program), requiring the `NODATA_value` our rasters carry.
 pub fn parse_asc(text: &str) -> Result<AscGrid, String> {
-    let mut tokens = text.split_ascii_whitespace().peekable();
-    let mut header = std::collections::HashMap::new();
-    while let Some(t) = tokens.peek() {
-        if t.parse::<f64>().is_ok() {
-            break;
-        }
-        let key = t.to_ascii_lowercase();
-        tokens.next();
-        let v = tokens
-            .next()
-            .ok_or(format!("header key {key} has no value"))?;
-        let v: f64 = v
-            .parse()
-            .map_err(|_| format!("header {key}: '{v}' is not a number"))?;
-        header.insert(key, v);
-    }
-    let get = |k: &str| header.get(k).copied().ok_or(format!("header lacks {k}"));
-    let ncols = get("ncols")? as usize;
-    let nrows = get("nrows")? as usize;
-    let (xllcorner, yllcorner, cellsize) = (get("xllcorner")?, get("yllcorner")?, get("cellsize")?);
-    let nodata = get("nodata_value")?;
-    let values: Vec<f64> = tokens
-        .map(|t| {
-            t.parse::<f64>()
-                .map_err(|_| format!("'{t}' is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
-    if values.len() != ncols * nrows {
-        return Err(format!(
-            "{} values for {ncols} x {nrows} cells",
-            values.len()
-        ));
-    }
+    let f =
+        crate::collision::dem::asc::parse(text).map_err(|(field, m)| format!("{field}: {m}"))?;
     Ok(AscGrid {
-        ncols,
-        nrows,
-        xllcorner,
-        yllcorner,
-        cellsize,
-        nodata,
-        values,
+        ncols: f.ncols,
+        nrows: f.nrows,
+        xllcorner: f.xllcorner,
+        yllcorner: f.yllcorner,
+        cellsize: f.cellsize,
+        nodata: f.nodata.ok_or("NODATA_value: missing from the header")?,
+        values: f.values,
     })
 }
 
