@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes the readers of untrusted input with libFuzzer for a fixed time each:
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]
-# Targets: scene stl ply_points ply_mesh checkpoint (all by default).
+# Targets: scene stl ply_points ply_mesh checkpoint dem_asc (all by default).
 # Works on the stable toolchain: cargo-fuzz is not needed (nor nightly). The
 # coverage instrumentation cargo-fuzz would add is passed as stable -C flags;
 # only AddressSanitizer (-Zsanitizer, nightly) is left out, which safe Rust
@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 SECS=${1:-60}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(scene stl ply_points ply_mesh checkpoint)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(scene stl ply_points ply_mesh checkpoint dem_asc)
 HOST=$(rustc -vV | sed -n 's/^host: //p')
 
 # Instrument like `cargo fuzz build -s none`. --target keeps the flags off

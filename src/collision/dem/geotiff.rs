@@ -28,9 +28,11 @@ pub fn read(path: &Path) -> Result<Dem, DemError> {
         let field = field.to_owned();
         move |e: tiff::TiffError| DemError::invalid(path, field.clone(), e.to_string())
     };
+    // The tiff crate's default limits (256 MiB of decoded pixels, 64 M f32
+    // samples) keep a corrupt header from asking for all the memory there is.
     let mut dec = Decoder::new(std::io::BufReader::new(file))
         .map_err(tiff_err("TIFF header"))?
-        .with_limits(Limits::unlimited());
+        .with_limits(Limits::default());
     let (w, h) = dec.dimensions().map_err(tiff_err("ImageWidth"))?;
     let (nx, ny) = (w as usize, h as usize);
     let samples = dec
