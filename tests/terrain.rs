@@ -259,6 +259,36 @@ fn the_sample_dem_voxelises_at_its_utm_position() {
     assert!(top(500150.0, 4000100.0) <= 2, "the breach");
 }
 
+#[test]
+fn the_sample_dem_regenerates_byte_for_byte() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let t = tempfile::tempdir().unwrap();
+    let run = Command::new("python3")
+        .arg(root.join("scripts/make_breach_valley.py"))
+        .arg("--out")
+        .arg(t.path())
+        .output();
+    let Ok(run) = run else {
+        eprintln!("SKIPPED: python3 cannot be run");
+        return;
+    };
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for f in ["valley.asc", "valley.prj"] {
+        assert_eq!(
+            std::fs::read(t.path().join(f)).unwrap(),
+            std::fs::read(root.join("samples/breach_valley").join(f)).unwrap(),
+            "{f} differs from what scripts/make_breach_valley.py writes"
+        );
+    }
+    // The .prj is the WKT this program builds for the same EPSG code.
+    let prj = std::fs::read_to_string(root.join("samples/breach_valley/valley.prj")).unwrap();
+    assert_eq!(prj.trim(), wkt_of_epsg(32632).unwrap());
+}
+
 fn utm_scene(ox: f64, oy: f64) -> String {
     let x = |v: f64| v + ox;
     let y = |v: f64| v + oy;
