@@ -420,9 +420,9 @@ impl Scene {
                 shift(&mut ob.translate);
             }
             if let Some(c) = &mut ob.clip {
-                for a in 0..2 {
-                    c.min[a] -= o[a];
-                    c.max[a] -= o[a];
+                for (a, off) in o.iter().take(2).enumerate() {
+                    c.min[a] -= off;
+                    c.max[a] -= off;
                 }
             }
         }

@@ -174,3 +174,104 @@ pub fn read(path: &Path) -> Result<Dem, DemError> {
         crs,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tiff::encoder::{colortype::Gray32Float, TiffEncoder};
+
+    /// A 3 x 2 f32 GeoTIFF; `tags` writes the georeference.
+    fn write(
+        path: &Path,
+        pixels: &[f32],
+        tags: impl FnOnce(
+            &mut tiff::encoder::DirectoryEncoder<
+                '_,
+                std::io::Cursor<&mut Vec<u8>>,
+                tiff::encoder::TiffKindStandard,
+            >,
+        ),
+    ) {
+        let mut bytes = Vec::new();
+        {
+            let mut enc = TiffEncoder::new(std::io::Cursor::new(&mut bytes)).unwrap();
+            let mut img = enc.new_image::<Gray32Float>(3, 2).unwrap();
+            tags(img.encoder());
+            img.write_data(pixels).unwrap();
+        }
+        std::fs::write(path, bytes).unwrap();
+    }
+
+    const PIXELS: [f32; 6] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+
+    #[test]
+    fn area_point_and_transformation_georeferences_agree() {
+        let t = tempfile::tempdir().unwrap();
+        let (a, p, m) = (
+            t.path().join("a.tif"),
+            t.path().join("p.tif"),
+            t.path().join("m.tif"),
+        );
+        // Upper-left corner (100, 50), 2 m pixels: area by tie point...
+        write(&a, &PIXELS, |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[2.0, 2.0, 0.0][..])
+                .unwrap();
+            d.write_tag(
+                Tag::ModelTiepointTag,
+                &[0.0, 0.0, 0.0, 100.0, 50.0, 0.0][..],
+            )
+            .unwrap();
+        });
+        // ... as pixel-is-point (the tie point is the first pixel's centre) ...
+        write(&p, &PIXELS, |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[2.0, 2.0, 0.0][..])
+                .unwrap();
+            d.write_tag(
+                Tag::ModelTiepointTag,
+                &[0.0, 0.0, 0.0, 101.0, 49.0, 0.0][..],
+            )
+            .unwrap();
+            let keys: [u16; 8] = [1, 1, 0, 1, GT_RASTER_TYPE, 0, 1, PIXEL_IS_POINT];
+            d.write_tag(Tag::GeoKeyDirectoryTag, &keys[..]).unwrap();
+        });
+        // ... and as a model transformation.
+        write(&m, &PIXELS, |d| {
+            let mt = [
+                2.0, 0.0, 0.0, 100.0, 0.0, -2.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ];
+            d.write_tag(Tag::ModelTransformationTag, &mt[..]).unwrap();
+        });
+        let (a, p, m) = (read(&a).unwrap(), read(&p).unwrap(), read(&m).unwrap());
+        assert_eq!((a.x0, a.y0, a.dx, a.dy), (101.0, 47.0, 2.0, 2.0));
+        assert_eq!(a, p);
+        assert_eq!(a, m);
+        // South row first: the file's second row.
+        assert_eq!(a.z, vec![4.0, 5.0, 6.0, 1.0, 2.0, 3.0]);
+        assert_eq!(a.crs, None);
+    }
+
+    #[test]
+    fn a_nan_pixel_without_nodata_and_a_missing_georeference_are_refused() {
+        let t = tempfile::tempdir().unwrap();
+        let f = t.path().join("n.tif");
+        let mut px = PIXELS;
+        px[4] = f32::NAN;
+        write(&f, &px, |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[2.0, 2.0, 0.0][..])
+                .unwrap();
+            d.write_tag(
+                Tag::ModelTiepointTag,
+                &[0.0, 0.0, 0.0, 100.0, 50.0, 0.0][..],
+            )
+            .unwrap();
+        });
+        let e = read(&f).unwrap_err().to_string();
+        assert!(e.contains("n.tif") && e.contains("row 1, column 1"), "{e}");
+        write(&f, &PIXELS, |_| {});
+        let e = read(&f).unwrap_err().to_string();
+        assert!(
+            e.contains("n.tif: ModelPixelScale") && e.contains("no georeference"),
+            "{e}"
+        );
+    }
+}
