@@ -379,6 +379,25 @@ mod tests {
     }
 
     #[test]
+    fn z_scale_multiplies_world_elevations_and_clip_bounds_the_ground() {
+        let dem = plane_dem(0.0, 0.0, 3.0, 10.0, 20.0, 1.0, 4);
+        let p = Placement {
+            world_offset: [10.0, 20.0, 1.0],
+            z_scale: 2.0,
+            clip: Some(Clip {
+                min: [0.0, 0.0],
+                max: [1.0, 4.0],
+            }),
+        };
+        let g = Ground::new(&dem, &p, Path::new("z.asc")).unwrap();
+        // 3 m in the file, doubled, less the 1 m offset.
+        assert_eq!(g.height(0.5, 0.5), Some(5.0));
+        // Inside the raster (extent -0.5..3.5 locally) but outside the clip.
+        assert_eq!(g.height(2.0, 0.5), None);
+        assert_eq!(g.height(0.5, -0.6), None);
+    }
+
+    #[test]
     fn clip_outside_the_raster_is_an_error_naming_it() {
         let dem = plane_dem(0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 4);
         let p = Placement {
