@@ -6,6 +6,8 @@
 //   the liquid. A zero there would act as friction on every particle whose
 //   stencil reaches into the wall (free slip must be free slip on obstacles
 //   and terrain as it is on the domain floor, where the stencil is clamped).
+// - a face of the domain that the scene makes open is not a wall: its
+//   velocity is left free (outflow), unless the cell inside is solid.
 // Run on the P2G field (before faces_old is taken: the advection field then
 // satisfies the wall condition) and again after the body forces.
 
@@ -14,7 +16,8 @@
 @group(0) @binding(3) var<storage, read_write> valid: array<u32>;
 
 fn solid_at(c: vec3<i32>) -> bool {
-    return !cell_inside(c) || cell_type[cell_index(c)] == SOLID;
+    if (!cell_inside(c)) { return !beyond_open(c); }
+    return cell_type[cell_index(c)] == SOLID;
 }
 
 @compute @workgroup_size(64)

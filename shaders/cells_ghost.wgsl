@@ -4,6 +4,12 @@
 // diagonal sum over air neighbours of (1/theta - 1). Every stencil of the
 // solve (Jacobi, CG, the multigrid's finest level, residuals) adds it, so
 // the matrix stays symmetric positive definite.
+// Open faces of the domain (scene `boundaries`) put q = 0 at the centre of
+// the cell beyond the face: +1 on the diagonal per such out-of-grid
+// neighbour (Dirichlet one cell away, theta = 1: the water beyond an
+// outlet is taken to continue at the depth it has inside, so no surface
+// crosses the face), which the stencils' neighbour loops, treating outside
+// the grid as solid, would otherwise drop.
 
 @group(0) @binding(1) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(2) var<storage, read> density: array<i32>;
@@ -22,7 +28,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     var extra = 0.0;
     for (var k = 0u; k < 6u; k = k + 1u) {
         let jn = neighbour_cell(c, k);
-        if (jn < 0) { continue; }
+        if (jn < 0) {
+            if (beyond_open(c + unit(k / 2u) * (2 * i32(k & 1u) - 1))) { extra = extra + 1.0; }
+            continue;
+        }
         let j = u32(jn);
         if (!is_air(cell_type[j])) { continue; }
         extra = extra + 1.0 / surface_theta_at(c, cell_decode(j), k / 2u) - 1.0;

@@ -23,8 +23,8 @@ struct Params {
     collision_margin: f32,  // metres kept between particles and solids
     ghost_fluid: f32,       // 1: ghost-fluid free surface; 0: q = 0 at air cell centres
     relax_to_target: f32,   // 1 while seeding: density_rhs aims at `rest_target`, both signs
-    pad1: f32,
-    pad2: f32,
+    open_faces: u32,        // bit 2 * axis + side: that face of the domain is open (side 0: min)
+    manning_n: f32,         // Manning's n of the domain floor (bed_friction.wgsl)
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -38,6 +38,37 @@ const SOLID: u32 = 2u;
 // pressure it is air (q = 0, the ghost-fluid surface passes between it and
 // the liquid); its faces keep their velocities, so droplets fly on.
 const SPRAY: u32 = 3u;
+
+// What type_at (surface.wgsl) reports beyond an open face of the domain:
+// q = 0 at the centre of the cell beyond (docs/flood.md). Never stored.
+const OPEN: u32 = 4u;
+
+// Whether the face of the domain on `side` (0: min, 1: max) of `axis` is open.
+fn face_open(axis: u32, side: u32) -> bool {
+    return (P.open_faces & (1u << (2u * axis + side))) != 0u;
+}
+
+// Whether cell c, outside the grid, lies across an open face of the domain
+// (just across one face: corners outside two faces count as walls).
+fn beyond_open(c: vec3<i32>) -> bool {
+    let d = vec3<i32>(P.dims.xyz);
+    var axis = 3u;
+    var side = 0u;
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        if (c[a] < 0 || c[a] >= d[a]) {
+            if (axis != 3u) { return false; }
+            axis = a;
+            side = select(0u, 1u, c[a] >= d[a]);
+        }
+    }
+    return axis != 3u && face_open(axis, side);
+}
+
+// A particle marked removed (it left through an open face): pos.w = 1. Its
+// slot is kept, so the others keep their ids; every particle pass skips it.
+fn particle_dead(w: f32) -> bool {
+    return w != 0.0;
+}
 
 // Air for the pressure solve: AIR or SPRAY.
 fn is_air(t: u32) -> bool {

@@ -15,7 +15,7 @@ const VSCALE: f32 = 1024.0;
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let p = thread_id(wg, nwg, lid);
-    if (p >= P.dims.w) { return; }
+    if (p >= P.dims.w || particle_dead(pos[p].w)) { return; }
     let c = cell_of(pos[p].xyz);
     let col = u32(c.x) + P.dims.x * u32(c.y);
     let v = clamp(vel[p].xyz, vec3<f32>(-100.0), vec3<f32>(100.0));

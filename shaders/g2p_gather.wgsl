@@ -22,7 +22,7 @@ fn sample_both(axis: u32, x: vec3<f32>) -> vec2<f32> {
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let p = thread_id(wg, nwg, lid);
-    if (p >= P.dims.w) { return; }
+    if (p >= P.dims.w || particle_dead(pos[p].w)) { return; }
     let x = pos[p].xyz;
     var v = vel[p].xyz;
     var pic = vec3<f32>(0.0);
@@ -33,5 +33,5 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         old[a] = both.y;
     }
     let flip = v + (pic - old);
-    vel[p] = vec4<f32>(mix(pic, flip, P.flip_ratio), 0.0);
+    vel[p] = vec4<f32>(mix(pic, flip, P.flip_ratio), vel[p].w);
 }

@@ -36,7 +36,7 @@ fn blocked(c: vec3<i32>) -> bool {
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let p = thread_id(wg, nwg, lid);
-    if (p >= P.dims.w) { return; }
+    if (p >= P.dims.w || particle_dead(pos[p].w)) { return; }
     let x = pos[p].xyz;
     let v = vel[p].xyz;
     if (any(abs(v) > vec3<f32>(VMAX))) {

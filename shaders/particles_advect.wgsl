@@ -8,6 +8,10 @@
 // slides along it (no particle jumps a one-cell wall, whatever the speed),
 // particles are projected out of solids along the distance-field gradient
 // (normal velocity into the solid removed) and kept inside the domain walls.
+// A particle that ends beyond an open face of the domain is removed: marked
+// dead (pos.w = 1, common.wgsl), its slot and its last state kept, skipped
+// by every particle pass from then on. vel.w (the particle's origin: 0
+// seeded, s + 1 emitted by source s) is kept.
 
 @group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;
@@ -70,6 +74,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         @builtin(local_invocation_index) lid: u32) {
     let p = thread_id(wg, nwg, lid);
     if (p >= P.dims.w) { return; }
+    if (particle_dead(pos[p].w)) { return; }
     let x = pos[p].xyz;
     var v = vel[p].xyz;
     let k1 = grid_velocity(x, 0.0);
@@ -157,7 +162,16 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
 
     let lo = P.origin.xyz + vec3<f32>(m);
     let hi = P.origin.xyz + vec3<f32>(P.dims.xyz) * P.h - vec3<f32>(m);
+    var dead = 0.0;
     for (var a = 0u; a < 3u; a = a + 1u) {
+        if (face_open(a, 0u) && xn[a] < lo[a]) {
+            if (xn[a] < lo[a] - m) { dead = 1.0; }
+            continue;
+        }
+        if (face_open(a, 1u) && xn[a] > hi[a]) {
+            if (xn[a] > hi[a] + m) { dead = 1.0; }
+            continue;
+        }
         if (xn[a] < lo[a]) {
             xn[a] = lo[a];
             v[a] = max(v[a], 0.0);
@@ -167,8 +181,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
             v[a] = min(v[a], 0.0);
         }
     }
-    pos[p] = vec4<f32>(xn, 0.0);
-    vel[p] = vec4<f32>(v, 0.0);
+    pos[p] = vec4<f32>(xn, dead);
+    vel[p] = vec4<f32>(v, vel[p].w);
     let speed = length(v);
     // NaN would compare false everywhere: report it as infinity.
     atomicMax(&reduce[SLOT_MAX_SPEED], select(0x7f800000u, ordered_bits(speed), speed == speed));

@@ -4,7 +4,8 @@
 // gradient is -q_fluid / (theta h) (SPRAY cells count as air). Faces
 // touching one solid take the
 // solid's (zero) normal velocity; faces inside solids and between two air
-// cells are left invalid for extrapolation.
+// cells are left invalid for extrapolation. On an open face of the domain
+// the cell beyond is OPEN: q = 0 at its centre (surface.wgsl face_gradient).
 
 @group(0) @binding(1) var<storage, read_write> faces: array<f32>;
 @group(0) @binding(2) var<storage, read_write> valid: array<u32>;

@@ -10,9 +10,9 @@
 // seeding, spray) is damped before it becomes a pressure difference
 // between neighbouring columns.
 
-// Type of cell c; outside the grid is solid.
+// Type of cell c; outside the grid is solid, or OPEN across an open face.
 fn type_at(c: vec3<i32>) -> u32 {
-    if (!cell_inside(c)) { return SOLID; }
+    if (!cell_inside(c)) { return select(SOLID, OPEN, beyond_open(c)); }
     return cell_type[cell_index(c)];
 }
 
@@ -40,9 +40,13 @@ fn tangential_density(c: vec3<i32>, axis: u32) -> f32 {
 // cells): zero through solids and between two non-fluid cells; across the
 // free surface the field is 0 on the surface, theta of a cell from the
 // fluid centre (ghost fluid). The one rule for q (pressure_apply) and psi
-// (faces_psi_gradient).
+// (faces_psi_gradient). Across an open face of the domain (OPEN) the field
+// is 0 at the centre of the cell beyond, as cells_ghost.wgsl puts it in the
+// matrix.
 fn face_gradient(axis: u32, c0: vec3<i32>, c1: vec3<i32>, t0: u32, t1: u32, x0: f32, x1: f32) -> f32 {
     if (t0 == SOLID || t1 == SOLID) { return 0.0; }
+    if (t1 == OPEN) { return select(0.0, -x0 * P.inv_h, t0 == FLUID); }
+    if (t0 == OPEN) { return select(0.0, x1 * P.inv_h, t1 == FLUID); }
     if (t0 == FLUID && t1 == FLUID) { return (x1 - x0) * P.inv_h; }
     if (t0 == FLUID) { return -x0 * P.inv_h / surface_theta_at(c0, c1, axis); }
     if (t1 == FLUID) { return x1 * P.inv_h / surface_theta_at(c1, c0, axis); }

@@ -196,6 +196,38 @@ fn advance_frame(
     Ok((n as u32, iterations, last))
 }
 
+/// The scene checks that need the solid cells (an open face blocked
+/// entirely, a source inside solids), naming `path` and the field.
+pub fn check_hydraulics(scene: &Scene, solids: &SolidField, path: &Path) -> Result<()> {
+    crate::scene::hydraulics::check_against_solids(scene, solids.grid.dims, &solids.solid).map_err(
+        |(field, message)| {
+            SceneError::Invalid {
+                path: path.to_owned(),
+                field,
+                message,
+            }
+            .into()
+        },
+    )
+}
+
+/// Manifest fields of the volume bookkeeping (docs/flood.md), m^3: the
+/// water in the domain (particles in it times `Scene::particle_volume`),
+/// what the sources have emitted and what has left through open faces, all
+/// since t = 0; `volume_in = volume_domain - volume_domain(0) + volume_out`
+/// holds to the particle. `fluid_volume` stays the level-set measure.
+pub fn add_volumes(entry: &mut FrameEntry, tally: &crate::sim::Tally, scene: &Scene) {
+    let vp = scene.particle_volume();
+    let alive = tally.seeded + tally.emitted - tally.removed;
+    for (k, v) in [
+        ("volume_domain", alive as f64 * vp),
+        ("volume_in", tally.emitted as f64 * vp),
+        ("volume_out", tally.removed as f64 * vp),
+    ] {
+        entry.extra.insert(k.into(), serde_json::json!(v));
+    }
+}
+
 /// Everything a bake needs, prepared before the first frame.
 pub struct Prepared {
     pub scene: Scene,
@@ -207,6 +239,7 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
     let scene = Scene::load(scene_path)?;
     let scene_dir = scene_path.parent().map(Path::to_owned).unwrap_or_default();
     let solids = collision::build(&scene, &scene_dir)?;
+    check_hydraulics(&scene, &solids, scene_path)?;
     Ok(Prepared {
         scene,
         scene_dir,
@@ -296,6 +329,9 @@ impl<'a> Bake<'a> {
         let scene = scene_for(prep, opts)?;
         crate::budget::check(&scene, &gpu.limits)?;
         let solids = &prep.solids;
+        // (bake::prepare checked this naming the file; a Prepared built by
+        // hand is checked here.)
+        check_hydraulics(&scene, solids, &prep.scene_dir.join("scene.json"))?;
         let (mut world, mut writer, first) = match &opts.resume {
             Some(c) => (
                 FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
@@ -372,7 +408,7 @@ impl<'a> Bake<'a> {
 
     /// Reads the particles back and writes them as the frame (checked finite).
     fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
-        let points = self.world.read_particles()?;
+        let (points, tally) = self.world.read_particles_tallied()?;
         if let Some(cause) = check_finite(&points) {
             return Err(SimError::BlowUp {
                 frame,
@@ -383,6 +419,7 @@ impl<'a> Bake<'a> {
         }
         let (solids, physics) = (self.solids, &self.scene.physics);
         let mut entry = frame_entry(frame, self.world.time, &points, solids, physics);
+        add_volumes(&mut entry, &tally, &self.scene);
         entry.substeps = step.substeps;
         if let Some(st) = step.last {
             entry.pressure_iterations = st.pressure.iterations;

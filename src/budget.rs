@@ -53,7 +53,7 @@ pub fn estimate(scene: &Scene) -> Estimate {
     let dims = scene.domain.grid();
     let cells = dims.iter().map(|&n| n as u64).product();
     let faces = face_counts(dims).iter().map(|&n| n as u64).sum();
-    let particles = particle_bound(scene);
+    let particles = particle_bound(scene) + scene.source_particle_bound();
     let (largest_bytes, largest) = if particles * 16 >= faces * 4 {
         (particles * 16, "particle positions")
     } else {

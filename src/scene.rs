@@ -5,7 +5,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+pub mod hydraulics;
 mod mesh;
+pub use hydraulics::{Boundaries, Boundary, Source};
 pub use mesh::MeshSettings;
 
 /// A scene file that cannot be read, parsed or accepted.
@@ -56,6 +58,12 @@ pub struct Scene {
     /// as `flip mesh`'s defaults).
     #[serde(default)]
     pub mesh: MeshSettings,
+    /// What each face of the domain is: a wall (default) or open (docs/flood.md).
+    #[serde(default)]
+    pub boundaries: Boundaries,
+    /// Inflows with a discharge hydrograph (docs/flood.md).
+    #[serde(default)]
+    pub sources: Vec<Source>,
 }
 
 fn default_version() -> u32 {
@@ -144,6 +152,10 @@ pub struct Obstacle {
     pub rotate_deg: Vec3,
     #[serde(default)]
     pub translate: Vec3,
+    /// Manning's n of this obstacle's top as a bed (box obstacles only);
+    /// `physics.manning_n` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub manning_n: Option<f64>,
 }
 
 fn one() -> f64 {
@@ -174,6 +186,8 @@ pub struct Physics {
     pub jitter: f64,
     /// Upper bound on substeps per frame; more is reported as a blow-up.
     pub max_substeps: u32,
+    /// Manning's roughness of the bed, s/m^(1/3) (0: free slip; docs/flood.md).
+    pub manning_n: f64,
 }
 
 impl Default for Physics {
@@ -188,6 +202,7 @@ impl Default for Physics {
             free_surface: FreeSurface::GhostFluid,
             jitter: 0.9,
             max_substeps: 64,
+            manning_n: 0.0,
         }
     }
 }
@@ -353,6 +368,7 @@ impl Scene {
         self.pressure.validate(&bad)?;
         self.output.validate(&self.domain, &bad)?;
         self.flood.validate(&bad)?;
+        hydraulics::validate(self, &bad)?;
         if let Err((field, message)) = self.mesh.check() {
             return Err(bad.at(&format!("mesh.{field}"), message));
         }

@@ -89,6 +89,10 @@ pub const KERNELS: &[(&str, &str)] = &[
     ),
     ("mg_prolong", include_str!("../../shaders/mg_prolong.wgsl")),
     (
+        "bed_friction",
+        include_str!("../../shaders/bed_friction.wgsl"),
+    ),
+    (
         "pressure_apply",
         include_str!("../../shaders/pressure_apply.wgsl"),
     ),

@@ -5,8 +5,9 @@ pub mod kernels;
 pub mod params;
 pub mod pressure;
 pub mod seed;
+pub mod sources;
 pub mod state;
 pub mod timestep;
 pub mod world;
 
-pub use world::{ColumnSample, FlipWorld, StepStats};
+pub use world::{ColumnSample, FlipWorld, StepStats, Tally};

@@ -27,7 +27,11 @@ pub struct Params {
     pub ghost_fluid: f32,
     /// 1.0 only while the seeding is relaxed (density_rhs.wgsl).
     pub relax_to_target: f32,
-    pub pad: [f32; 2],
+    /// Bit `2 * axis + side` set where that face of the domain is open
+    /// (scene `boundaries`; side 0 is the min face).
+    pub open_faces: u32,
+    /// Manning's n of the domain floor, s/m^(1/3) (bed_friction.wgsl).
+    pub manning_n: f32,
 }
 
 /// Face counts of the three MAC grids.
@@ -64,7 +68,8 @@ impl Params {
                 crate::scene::FreeSurface::CellCentre => 0.0,
             },
             relax_to_target: 0.0,
-            pad: [0.0; 2],
+            open_faces: scene.boundaries.open_mask(),
+            manning_n: scene.physics.manning_n as f32,
         }
     }
 

@@ -69,7 +69,7 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seede
 /// A point of the unit cube from a sub-cell index (splitmix64 of the index),
 /// within `amplitude` / 2 of the centre (at most 0.45: no particle starts on
 /// a sub-cell face).
-fn jitter_of(c: [u64; 3], block: u64, amplitude: f64) -> [f64; 3] {
+pub(crate) fn jitter_of(c: [u64; 3], block: u64, amplitude: f64) -> [f64; 3] {
     let mut x = c[0].wrapping_mul(0x9E37_79B9_7F4A_7C15)
         ^ c[1].wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
         ^ c[2].wrapping_mul(0x1656_67B1_9E37_79F9)

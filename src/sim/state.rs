@@ -48,6 +48,8 @@ pub struct SimState {
     /// Relative density the seeding is relaxed towards (`FlipWorld::relax`).
     pub psi_target: wgpu::Buffer,
     pub reduce: wgpu::Buffer,
+    /// Particle slots in use (seeded, then emitted by sources; removed ones
+    /// keep their slot, marked dead). Passes over particles run this many.
     pub particles: u32,
     pub faces_n: u32,
     pub cells_n: u32,
@@ -101,7 +103,9 @@ impl SimState {
         velocities: &[[f32; 4]],
         solids: &SolidField,
     ) -> Result<SimState, GpuError> {
-        let n = params.particle_count() as u64;
+        // The particle buffers hold `positions.len()` slots (room for the
+        // sources' particles); the first `particle_count` are in use.
+        let n = positions.len() as u64;
         let f = params.face_count() as u64;
         let c = params.cell_count() as u64;
         let largest = (n * 16).max(f * 4).max(c * 4);
@@ -146,7 +150,7 @@ impl SimState {
             pressure_keep: storage(device, "pressure_keep", c * 4),
             psi_target: storage(device, "density target", c * 4),
             reduce: storage(device, "reduce", slot::COUNT * 4),
-            particles: n as u32,
+            particles: params.particle_count(),
             faces_n: f as u32,
             cells_n: c as u32,
         })

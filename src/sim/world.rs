@@ -14,6 +14,7 @@ use super::kernels::*;
 use super::params::Params;
 use super::pressure::{PressureSolver, SolveReport};
 use super::seed::seed_particles;
+use super::sources::SourceSites;
 use super::state::{slot, SimState};
 use crate::collision::SolidField;
 use crate::error::GpuError;
@@ -47,6 +48,16 @@ pub struct StepStats {
     /// Non-zero when a P2G fixed-point sum overflowed (1) or a particle was
     /// faster than the fixed point takes (2): the step's grid is wrong.
     pub overflow: u32,
+}
+
+/// Where the particles of a frame came from and went: seeded, emitted by
+/// the sources, removed through open faces (counts of particles, each
+/// carrying `Scene::particle_volume`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Tally {
+    pub seeded: u64,
+    pub emitted: u64,
+    pub removed: u64,
 }
 
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
@@ -95,7 +106,15 @@ pub struct FlipWorld<'a> {
     g2p: SinglePass,
     advect: SinglePass,
     psi_gradient: SinglePass,
+    friction: Option<BedFriction>,
     extrapolation_pairs: u32,
+    /// The sources' emission sites, and what each has emitted so far.
+    sources: Vec<SourceSites>,
+    emitted: Vec<u64>,
+    /// Particles seeded at t = 0 (the first slots), and slots allocated.
+    seeded: u32,
+    capacity: u32,
+    scene: Scene,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -229,7 +248,24 @@ impl<'a> FlipWorld<'a> {
     ) -> Result<FlipWorld<'a>, GpuError> {
         let params = Params::new(scene, &solids.grid, positions.len() as u32);
         let d = &gpu.device;
-        let state = SimState::new(d, &gpu.limits, &params, positions, velocities, solids)?;
+        // Particles seeded (vel.w = 0) and emitted by source s (vel.w = s + 1).
+        let seeded = velocities.iter().filter(|v| v[3] == 0.0).count() as u32;
+        let emitted: Vec<u64> = (0..scene.sources.len())
+            .map(|s| velocities.iter().filter(|v| v[3] == (s + 1) as f32).count() as u64)
+            .collect();
+        let capacity = seeded as u64 + scene.source_particle_bound();
+        if capacity < positions.len() as u64 || capacity > u32::MAX as u64 {
+            return Err(GpuError::TooLarge {
+                what: "particles (seeded plus the sources' hydrograph volume)".into(),
+                needed: format!("{} particles", capacity.max(positions.len() as u64)),
+                limit: format!("{} slots", capacity.min(u32::MAX as u64)),
+            });
+        }
+        let capacity = capacity as u32;
+        let (mut pos, mut vel) = (positions.to_vec(), velocities.to_vec());
+        pos.resize(capacity as usize, [0.0; 4]);
+        vel.resize(capacity as usize, [0.0; 4]);
+        let state = SimState::new(d, &gpu.limits, &params, &pos, &vel, solids)?;
         let staging = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("step readback"),
             size: slot::COUNT * 4,
@@ -259,6 +295,14 @@ impl<'a> FlipWorld<'a> {
             g2p: single::g2p_gather(d, &state),
             advect: single::particles_advect(d, &state),
             psi_gradient: single::faces_psi_gradient(d, &state),
+            friction: BedFriction::new(d, &state, scene, &solids.grid),
+            sources: (0..scene.sources.len())
+                .map(|i| SourceSites::new(scene, solids, i))
+                .collect(),
+            emitted,
+            seeded,
+            capacity,
+            scene: scene.clone(),
             extrapolation_pairs: extrapolation_pairs(scene.physics.cfl),
             params,
             state,
@@ -288,8 +332,33 @@ impl<'a> FlipWorld<'a> {
         self.state.particles
     }
 
+    /// Emits the sources' particles for the substep [time, time + dt] into
+    /// the next free slots (before the step, so they move with it).
+    fn emit(&mut self, dt: f64) {
+        let t1 = self.time + dt;
+        for i in 0..self.sources.len() {
+            let target = self.scene.emitted_by(i, t1);
+            let first = self.emitted[i];
+            if target <= first {
+                continue;
+            }
+            let room = (self.capacity - self.state.particles) as u64;
+            let n = (target - first).min(room);
+            let (pos, vel): (Vec<Lane>, Vec<Lane>) =
+                (first..first + n).map(|k| self.sources[i].particle(k)).unzip();
+            let offset = self.state.particles as u64 * 16;
+            let queue = &self.gpu.queue;
+            queue.write_buffer(&self.state.pos, offset, bytemuck::cast_slice(&pos));
+            queue.write_buffer(&self.state.vel, offset, bytemuck::cast_slice(&vel));
+            self.state.particles += n as u32;
+            self.emitted[i] = first + n;
+        }
+        self.params.dims[3] = self.state.particles;
+    }
+
     /// One FLIP substep of length `dt`.
     pub fn step(&mut self, dt: f64) -> Result<StepStats, GpuError> {
+        self.emit(dt);
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         self.params.dt = dt as f32;
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
@@ -336,6 +405,9 @@ impl<'a> FlipWorld<'a> {
             let mut pass = begin(&mut enc, &mut prof, "forces+boundary+density_rhs");
             self.forces.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
+            if let Some(f) = &self.friction {
+                f.record(&mut pass, s);
+            }
             if project_density {
                 self.density_rhs.record(&mut pass, s);
             }
@@ -464,18 +536,37 @@ impl<'a> FlipWorld<'a> {
         })
     }
 
-    /// Reads the particles back (ids are the seeding order, which never changes).
+    /// Reads the particles back (ids are the slots: the seeding order, then
+    /// the order the sources emitted them; a removed particle's id is never
+    /// reused).
     pub fn read_particles(&self) -> Result<PointFrame, GpuError> {
+        Ok(self.read_particles_tallied()?.0)
+    }
+
+    /// The particles in the domain (removed ones left out) and the tally of
+    /// where all of them came from and went.
+    pub fn read_particles_tallied(&self) -> Result<(PointFrame, Tally), GpuError> {
         let s = &self.state;
+        let mut tally = Tally {
+            seeded: self.seeded as u64,
+            emitted: self.emitted.iter().sum(),
+            removed: 0,
+        };
         if s.particles == 0 {
-            return Ok(PointFrame::default());
+            return Ok((PointFrame::default(), tally));
         }
         let (pos, vel) = self.read_lanes()?;
-        Ok(PointFrame {
-            positions: pos.iter().map(|p| [p[0], p[1], p[2]]).collect(),
-            velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            ids: (0..s.particles).collect(),
-        })
+        let mut frame = PointFrame::default();
+        for (i, (p, v)) in pos.iter().zip(&vel).enumerate() {
+            if p[3] != 0.0 {
+                tally.removed += 1;
+                continue;
+            }
+            frame.positions.push([p[0], p[1], p[2]]);
+            frame.velocities.push([v[0], v[1], v[2]]);
+            frame.ids.push(i as u32);
+        }
+        Ok((frame, tally))
     }
 
     /// Particle positions and velocities as the GPU holds them (vec4 lanes),

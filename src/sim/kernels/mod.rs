@@ -4,10 +4,12 @@
 //! (`faces_extrapolate`: ping-pong layers; `flood_columns`: scatter then
 //! reduce). Pipelines, layouts and bind groups are built once.
 
+mod bed_friction;
 mod faces_extrapolate;
 mod flood_columns;
 pub mod single;
 
+pub use bed_friction::BedFriction;
 pub use faces_extrapolate::FacesExtrapolate;
 pub use flood_columns::FloodColumns;
 pub use single::{Over, SinglePass};

@@ -1,0 +1,70 @@
+//! Manning bed friction on the horizontal faces of the water column
+//! (shaders/bed_friction.wgsl). Owns the one buffer only it reads: Manning's
+//! n per solid cell (the roughness of a bed made of that cell), built once
+//! from the scene; the domain floor's n is `Params::manning_n`.
+
+use crate::collision::boxes::voxelize_box;
+use crate::grid::Grid;
+use crate::gpu::kernel::{Kernel, RO, RW};
+use crate::scene::Scene;
+use crate::sim::state::SimState;
+use wgpu::util::DeviceExt;
+
+pub struct BedFriction {
+    kernel: Kernel,
+    group: wgpu::BindGroup,
+    _bed_n: wgpu::Buffer,
+}
+
+/// Manning's n per cell: `physics.manning_n`, or the last box obstacle
+/// with its own `manning_n` that covers the cell.
+pub fn bed_roughness(scene: &Scene, grid: &Grid) -> Vec<f32> {
+    let mut n = vec![scene.physics.manning_n as f32; grid.cell_count()];
+    for o in &scene.obstacles {
+        if let (Some(b), Some(m)) = (&o.aabb, o.manning_n) {
+            let (solid, _) = voxelize_box(grid, b);
+            for (x, &s) in n.iter_mut().zip(&solid) {
+                if s != 0 {
+                    *x = m as f32;
+                }
+            }
+        }
+    }
+    n
+}
+
+impl BedFriction {
+    /// `None` when no bed is rough (free slip everywhere): the pass is not
+    /// recorded, so such scenes run as before.
+    pub fn new(device: &wgpu::Device, s: &SimState, scene: &Scene, grid: &Grid) -> Option<Self> {
+        let rough = scene.physics.manning_n > 0.0
+            || scene
+                .obstacles
+                .iter()
+                .any(|o| o.manning_n.is_some_and(|n| n > 0.0));
+        if !rough {
+            return None;
+        }
+        let n = bed_roughness(scene, grid);
+        let bed_n = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("bed manning n"),
+            contents: bytemuck::cast_slice(&n),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let kernel = Kernel::new(device, "bed_friction", &[RW, RO, RO, RO, RO]);
+        let group = kernel.bind(
+            device,
+            &s.params,
+            &[&s.faces, &s.cell_type, &s.density, &bed_n, &s.faces_old],
+        );
+        Some(BedFriction {
+            kernel,
+            group,
+            _bed_n: bed_n,
+        })
+    }
+
+    pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, s: &SimState) {
+        self.kernel.dispatch(pass, &self.group, s.faces_n);
+    }
+}
