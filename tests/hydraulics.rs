@@ -1,0 +1,418 @@
+//! Floods as engineers model them (issue 14, hydraulics): open boundaries,
+//! discharge sources, Manning bed friction and the volume bookkeeping,
+//! judged against analytic hydraulics on the real GPU path (lavapipe here):
+//! Ritter's dry-bed dam break through an open end, Manning's uniform flow,
+//! a constant inflow that must leave as fast as it enters, and the scene
+//! errors of the new sections.
+
+#[path = "common/bake.rs"]
+mod shared_bake;
+#[path = "common/gpu.rs"]
+mod shared_gpu;
+
+use flip::cache::{FrameEntry, PointFrame};
+use shared_bake::{bake_to, scene};
+use shared_gpu::gpu;
+use std::path::Path;
+
+const G: f64 = 9.81;
+
+/// A bookkeeping field of a frame's manifest entry (m^3).
+fn vol(e: &FrameEntry, key: &str) -> f64 {
+    e.extra
+        .get(key)
+        .and_then(|v| v.as_f64())
+        .unwrap_or_else(|| panic!("frame {}: no {key} in the manifest", e.frame))
+}
+
+/// Water depth per x-slab of one cell: the slab's particle volume over its
+/// plan area (the flood maps' column depth, averaged across the channel).
+fn depth_profile(f: &PointFrame, x0: f64, h: f64, n: usize, width: f64, vp: f64) -> Vec<f64> {
+    let mut count = vec![0u64; n];
+    for p in &f.positions {
+        let i = ((p[0] as f64 - x0) / h).floor();
+        if i >= 0.0 && (i as usize) < n {
+            count[i as usize] += 1;
+        }
+    }
+    count
+        .iter()
+        .map(|&c| c as f64 * vp / (h * width))
+        .collect()
+}
+
+/// Ids are slots: unique, increasing, and a particle keeps its id from one
+/// frame to the next (it moves at most its speed times the frame time).
+fn check_ids(a: &PointFrame, b: &PointFrame, reach: f32) {
+    for f in [a, b] {
+        assert!(f.ids.windows(2).all(|w| w[0] < w[1]), "ids not increasing");
+    }
+    let mut j = 0;
+    for (i, id) in a.ids.iter().enumerate() {
+        while j < b.ids.len() && b.ids[j] < *id {
+            j += 1;
+        }
+        if j < b.ids.len() && b.ids[j] == *id {
+            let (p, q) = (a.positions[i], b.positions[j]);
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            assert!(d <= reach, "particle {id} jumped {d} m between frames");
+        }
+    }
+}
+
+/// (c) A constant discharge into a flat channel with an open end: after the
+/// transient the water leaves as fast as it enters, the domain's volume is
+/// steady, the sources emitted the hydrograph's volume, and the books
+/// close, by particle count and by the level-set volume.
+#[test]
+fn constant_inflow_leaves_through_the_open_end_and_the_books_close() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    // 1 m x 1/16 m channel at 1/32 m, Q = 6.25 l/s (q = 0.1 m^2/s: critical
+    // depth 0.10 m), pre-filled 3 cells deep so the transient is short; 8 s.
+    let q = 0.00625;
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [1,0.0625,0.375], "cell_size": 0.03125 }},
+             "fluid": [ {{ "box": {{ "min": [0.125,0,0], "max": [1,0.0625,0.09375] }} }} ],
+             "boundaries": {{ "x_max": "open" }},
+             "sources": [ {{ "box": {{ "min": [0,0,0.03125], "max": [0.125,0.0625,0.15625] }},
+                            "hydrograph": [[0,{q}],[10,{q}]], "velocity": [0.8,0,0] }} ],
+             "output": {{ "fps": 10, "frames": 81 }} }}"#
+    );
+    let cache = bake_to(gpu, &json, dir.path());
+    let m = &cache.manifest;
+    let sc = scene(&json);
+    let vp = sc.particle_volume();
+    let first = &m.frames[0];
+    let (d0, l0) = (vol(first, "volume_domain"), first.fluid_volume);
+    let mut worst_count = 0f64;
+    let mut worst_level = 0f64;
+    for e in &m.frames {
+        let (vin, vout, vd) = (vol(e, "volume_in"), vol(e, "volume_out"), vol(e, "volume_domain"));
+        // Emitted = the integral of Q dt, to the particle.
+        assert!(
+            (vin - q * e.time).abs() <= vp * 1.0001,
+            "frame {}: emitted {vin} m^3, the hydrograph gives {}",
+            e.frame,
+            q * e.time
+        );
+        assert!((e.count as f64 * vp - vd).abs() <= 1e-9 * vd, "frame {}", e.frame);
+        let scale = vin.max(d0);
+        worst_count = worst_count.max((vin - (vd - d0 + vout)).abs() / scale);
+        worst_level = worst_level.max((vin - (e.fluid_volume - l0 + vout)).abs() / scale);
+    }
+    if std::env::var_os("FLIP_TEST_SERIES").is_some() {
+        for e in &m.frames {
+            println!(
+                "t {:.2} domain {:.6} out {:.6} level {:.6}",
+                e.time,
+                vol(e, "volume_domain"),
+                vol(e, "volume_out"),
+                e.fluid_volume
+            );
+        }
+    }
+    let last = m.frames.last().unwrap();
+    // Measured: the domain volume settles by t = 5 s (to 0.3%), the channel
+    // at about its critical depth (a frictionless flat channel ending in a
+    // free overfall is critical throughout).
+    let t_a = m.frames.iter().find(|e| e.time >= 5.0 - 1e-9).unwrap();
+    let out_rate = (vol(last, "volume_out") - vol(t_a, "volume_out")) / (last.time - t_a.time);
+    let dom = |e: &FrameEntry| vol(e, "volume_domain");
+    let steady = m
+        .frames
+        .iter()
+        .filter(|e| e.time >= t_a.time)
+        .map(|e| (dom(e) - dom(last)).abs() / dom(last))
+        .fold(0.0, f64::max);
+    println!(
+        "constant inflow: Q = {q} m^3/s, outflow {out_rate:.6} m^3/s ({:+.2}%), domain volume within {:.2}% from t = 5 s, \
+         balance by count {:.4}%, by level set {:.2}% (of the larger of in and initial)",
+        100.0 * (out_rate / q - 1.0),
+        100.0 * steady,
+        100.0 * worst_count,
+        100.0 * worst_level
+    );
+    assert!(vol(last, "volume_out") > 0.0, "nothing left the domain");
+    assert!(
+        (out_rate / q - 1.0).abs() <= 0.02,
+        "outflow {out_rate} m^3/s vs Q {q} m^3/s"
+    );
+    assert!(steady <= 0.02, "domain volume not steady: {:.2}%", 100.0 * steady);
+    assert!(worst_count <= 1e-9, "particle books do not close: {worst_count}");
+    assert!(
+        worst_level <= 0.01,
+        "level-set balance off by {:.2}%",
+        100.0 * worst_level
+    );
+    // Ids are stable across frames while particles come and go.
+    for w in m.frames.windows(2).step_by(8) {
+        let (a, b) = (cache.points(w[0].frame).unwrap(), cache.points(w[1].frame).unwrap());
+        let reach = (w[0].max_speed.max(w[1].max_speed) / m.fps + 0.0625) as f32;
+        check_ids(&a, &b, reach);
+    }
+    // No particle outside the domain; the removed ones are gone from the frames.
+    let f = cache.points(last.frame).unwrap();
+    assert!(f.positions.iter().all(|p| p[0] <= 1.0 && p[0] >= 0.0));
+}
+
+/// Ritter (1892): a dam of depth h0 at x0 breaking onto a dry frictionless
+/// bed, h(x, t) = (4 / 9g) (sqrt(g h0) - (x - x0) / (2t))^2 between the
+/// back wave x0 - sqrt(g h0) t and the front x0 + 2 sqrt(g h0) t.
+fn ritter(x: f64, t: f64, x0: f64, h0: f64) -> f64 {
+    let c = (G * h0).sqrt();
+    let xi = (x - x0) / t;
+    if xi <= -c {
+        h0
+    } else if xi >= 2.0 * c {
+        0.0
+    } else {
+        4.0 / (9.0 * G) * (c - xi / 2.0).powi(2)
+    }
+}
+
+/// (a) Ritter's dam break down a long channel whose end is open: the depth
+/// profile in the middle half of the rarefaction at two times, and the time
+/// the water arrives at gauges along the channel.
+#[test]
+fn dam_break_through_an_open_end_follows_ritter() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let (x0, h0, h) = (1.5, 0.25, 0.03125);
+    let (length, width, fps) = (4.0, 0.0625, 40.0);
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [{length},{width},0.375], "cell_size": {h} }},
+             "fluid": [ {{ "box": {{ "min": [0,0,0], "max": [{x0},{width},{h0}] }} }} ],
+             "boundaries": {{ "x_max": "open" }},
+             "output": {{ "fps": {fps}, "frames": 41 }} }}"#
+    );
+    let cache = bake_to(gpu, &json, dir.path());
+    let m = &cache.manifest;
+    let sc = scene(&json);
+    let vp = sc.particle_volume();
+    let n = (length / h) as usize;
+    let c = (G * h0).sqrt();
+    // Depth profiles: the middle half of the rarefaction, x - x0 in
+    // [-c t / 4, 5 c t / 4] (its ends, where the wave is thinnest and the
+    // vertical acceleration Ritter neglects is largest, are left out).
+    let mut report = Vec::new();
+    let mut worst = 0f64;
+    for t in [0.5, 0.75] {
+        let e = m.frames.iter().find(|e| (e.time - t).abs() < 1e-6).unwrap();
+        let prof = depth_profile(&cache.points(e.frame).unwrap(), 0.0, h, n, width, vp);
+        let (lo, hi) = (x0 - 0.25 * c * t, x0 + 1.25 * c * t);
+        let (mut sum, mut k, mut max_err) = (0.0, 0, 0f64);
+        for (i, &d) in prof.iter().enumerate() {
+            let x = (i as f64 + 0.5) * h;
+            if x < lo || x > hi {
+                continue;
+            }
+            let r = ritter(x, t, x0, h0);
+            let err = (d - r).abs() / r;
+            sum += err;
+            k += 1;
+            max_err = max_err.max(err);
+        }
+        report.push(format!(
+            "t = {t} s: mean |dh|/h {:.1}%, max {:.1}% over {k} slabs in x = {lo:.2}..{hi:.2} m",
+            100.0 * sum / k as f64,
+            100.0 * max_err
+        ));
+        worst = worst.max(max_err);
+    }
+    // Arrival at gauges (depth above a threshold): compared with the time
+    // Ritter's depth first exceeds the same threshold there,
+    // t = (x - x0) / (2 (c - 3/2 sqrt(g thr))). Ritter's own front (depth
+    // 0) is a tip of vanishing depth that no discrete method of finite
+    // resolution can locate.
+    let thr = 0.01;
+    let mut arrivals = Vec::new();
+    let mut worst_frames = 0f64;
+    let frames: Vec<(f64, Vec<f64>)> = m
+        .frames
+        .iter()
+        .map(|e| {
+            let f = cache.points(e.frame).unwrap();
+            (e.time, depth_profile(&f, 0.0, h, n, width, vp))
+        })
+        .collect();
+    for xg in [2.0, 2.5, 3.0, 3.5] {
+        let i = (xg / h) as usize;
+        let analytic = (xg - x0) / (2.0 * (c - 1.5 * (G * thr).sqrt()));
+        let sim = frames
+            .iter()
+            .find(|(_, p)| p[i] > thr)
+            .map(|(t, _)| *t)
+            .unwrap_or(f64::INFINITY);
+        let off = (sim - analytic) * fps;
+        worst_frames = worst_frames.max(off.abs());
+        arrivals.push(format!(
+            "x = {xg} m: {sim:.3} s vs {analytic:.3} s ({off:+.2} frames)"
+        ));
+    }
+    println!(
+        "Ritter, open end, h = 1/32 m, h0 = 8 cells: {}; arrival (depth > {thr} m): {}",
+        report.join("; "),
+        arrivals.join(", ")
+    );
+    assert!(
+        worst <= 0.10,
+        "depth off Ritter by {:.1}%",
+        100.0 * worst
+    );
+    assert!(
+        worst_frames <= 1.0,
+        "arrival off by {worst_frames:.2} frames"
+    );
+    // Water left through the open end; none through the walls.
+    let last = m.frames.last().unwrap();
+    assert!(vol(last, "volume_out") > 0.0, "the front never left the channel");
+    let f = cache.points(last.frame).unwrap();
+    assert!(f.positions.iter().all(|p| p[0] >= 0.0 && p[0] <= length as f32));
+}
+
+/// (b) Manning's uniform flow: a wide channel of slope S (gravity tilted by
+/// atan S, so the bed is flat in the grid and meets no voxel staircase),
+/// a discharge per width q fed at the top, open at the bottom. Far from
+/// both ends the depth is Manning's normal depth h_n = (n q / S^(1/2))^(3/5).
+#[test]
+fn manning_uniform_flow_reaches_the_normal_depth() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let (s, n_manning, qw, h) = (0.1f64, 0.05, 0.136, 0.03125);
+    let (length, width) = (4.0, 0.0625);
+    let theta = s.atan();
+    let (gx, gz) = (G * theta.sin(), -G * theta.cos());
+    let normal = (n_manning * qw / theta.sin().sqrt()).powf(0.6);
+    let u_n = qw / normal;
+    let q = qw * width;
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [{length},{width},0.3125], "cell_size": {h} }},
+             "fluid": [ {{ "box": {{ "min": [0.125,0,0], "max": [{length},{width},0.0625] }}, "velocity": [{u_n},0,0] }} ],
+             "boundaries": {{ "x_max": "open" }},
+             "sources": [ {{ "box": {{ "min": [0,0,0], "max": [0.125,{width},{normal}] }},
+                            "hydrograph": [[0,{q}],[60,{q}]], "velocity": [{u_n},0,0] }} ],
+             "physics": {{ "gravity": [{gx},0,{gz}], "manning_n": {n_manning} }},
+             "output": {{ "fps": 10, "frames": 51 }} }}"#
+    );
+    let cache = bake_to(gpu, &json, dir.path());
+    let m = &cache.manifest;
+    let vp = scene(&json).particle_volume();
+    let nx = (length / h) as usize;
+    // Depth over x = 1.5..3 m, averaged over the last second.
+    let (i0, i1) = ((1.5 / h) as usize, (3.0 / h) as usize);
+    let mut depths = Vec::new();
+    for e in m.frames.iter().filter(|e| e.time >= 4.0 - 1e-9) {
+        let prof = depth_profile(&cache.points(e.frame).unwrap(), 0.0, h, nx, width, vp);
+        depths.push(prof[i0..i1].iter().sum::<f64>() / (i1 - i0) as f64);
+    }
+    let mean = depths.iter().sum::<f64>() / depths.len() as f64;
+    println!(
+        "Manning uniform flow: S = {s}, n = {n_manning}, q = {qw} m^2/s: depth {mean:.4} m vs normal depth {normal:.4} m ({:+.1}%), per frame {:?}",
+        100.0 * (mean / normal - 1.0),
+        depths.iter().map(|d| format!("{d:.4}")).collect::<Vec<_>>()
+    );
+    assert!(
+        (mean / normal - 1.0).abs() <= 0.05,
+        "depth {mean} m vs Manning's {normal} m"
+    );
+}
+
+/// (d) The new sections' errors name the file and the field.
+#[test]
+fn bad_hydraulic_inputs_are_refused_naming_the_field() {
+    let base = r#"{"domain":{"min":[0,0,0],"max":[1,0.25,0.5],"cell_size":0.125},
+        "fluid":[{"box":{"min":[0,0,0],"max":[0.25,0.25,0.25]}}] EXTRA }"#;
+    let src = |h: &str, b: &str| {
+        format!(r#", "sources":[{{"box":{b},"hydrograph":{h}}}, {{"box":{b},"hydrograph":{h}}}]"#)
+    };
+    let good_box = r#"{"min":[0.5,0,0],"max":[0.75,0.25,0.25]}"#;
+    let cases = [
+        (
+            src("[[0,1],[2,1],[1,1]]", good_box),
+            "sources[0].hydrograph[2]",
+            "times must increase",
+        ),
+        (
+            src("[[0,1],[1,-0.5]]", good_box),
+            "sources[0].hydrograph[1]",
+            "negative",
+        ),
+        (src("[[0,1]]", good_box), "sources[0].hydrograph", "two"),
+        (
+            src("[[0,1],[1,1]]", r#"{"min":[0.5,0,0],"max":[1.5,0.25,0.25]}"#),
+            "sources[0].box",
+            "outside the domain",
+        ),
+        (
+            r#", "boundaries":{"x_max":"leaky"}"#.to_string(),
+            "boundaries.x_max",
+            "unknown variant",
+        ),
+        (
+            r#", "boundaries":{"w_max":"open"}"#.to_string(),
+            "w_max",
+            "unknown field",
+        ),
+        (
+            r#", "physics":{"manning_n":-0.01}"#.to_string(),
+            "physics.manning_n",
+            "must be in",
+        ),
+        (
+            r#", "obstacles":[{"stl":"a.stl","manning_n":0.03}]"#.to_string(),
+            "obstacles[0].manning_n",
+            "box obstacles",
+        ),
+    ];
+    let path = Path::new("flood.json");
+    for (extra, field, what) in &cases {
+        let text = base.replace("EXTRA", extra);
+        let err = flip::scene::Scene::parse(&text, path)
+            .and_then(|s| s.validate(path).map(|_| s))
+            .expect_err(&format!("accepted: {text}"))
+            .to_string();
+        assert!(
+            err.contains(field) && err.contains(what) && err.contains("flood.json"),
+            "{field}: {err}"
+        );
+    }
+    // Needing the solid cells: an open face a wall of solid blocks, a source
+    // buried in an obstacle.
+    let solid_cases = [
+        (
+            r#", "boundaries":{"x_max":"open"},
+                 "obstacles":[{"box":{"min":[0.875,0,0],"max":[1,0.25,0.5]}}]"#,
+            "boundaries.x_max",
+            "blocked entirely",
+        ),
+        (
+            r#", "obstacles":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]}}],
+                 "sources":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"hydrograph":[[0,1],[1,1]]}]"#,
+            "sources[0].box",
+            "inside solid",
+        ),
+    ];
+    for (extra, field, what) in &solid_cases {
+        let text = base.replace("EXTRA", extra);
+        let s = flip::scene::Scene::parse(&text, path).unwrap();
+        s.validate(path).unwrap();
+        let solids = flip::collision::build(&s, Path::new(".")).unwrap();
+        let err = flip::bake::check_hydraulics(&s, &solids, path)
+            .expect_err(&format!("accepted: {text}"))
+            .to_string();
+        assert!(
+            err.contains(field) && err.contains(what) && err.contains("flood.json"),
+            "{field}: {err}"
+        );
+    }
+    // A partly blocked open face and a source half in an obstacle are fine.
+    let text = base.replace(
+        "EXTRA",
+        r#", "boundaries":{"x_max":"open"},
+             "obstacles":[{"box":{"min":[0.875,0,0],"max":[1,0.25,0.25]}}]"#,
+    );
+    let s = flip::scene::Scene::parse(&text, path).unwrap();
+    let solids = flip::collision::build(&s, Path::new(".")).unwrap();
+    flip::bake::check_hydraulics(&s, &solids, path).unwrap();
+}
