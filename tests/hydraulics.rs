@@ -317,21 +317,34 @@ fn dam_break_through_an_open_end_follows_ritter() {
 /// both ends the depth is Manning's normal depth h_n = (n q / S^(1/2))^(3/5).
 #[test]
 fn manning_uniform_flow_reaches_the_normal_depth() {
+    let (depth, normal) = manning_case(0.05, 0.136);
+    assert!(
+        (depth / normal - 1.0).abs() <= 0.05,
+        "depth {depth} m vs Manning's {normal} m"
+    );
+}
+
+/// Bakes the channel of (b) for Manning's `n_manning` and discharge per
+/// width `qw` (m^2/s); returns the simulated and the normal depth.
+fn manning_case(n_manning: f64, qw: f64) -> (f64, f64) {
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
-    let (s, n_manning, qw, h) = (0.1f64, 0.05, 0.136, 0.03125);
+    let (s, h) = (0.1f64, 0.03125);
     let (length, width) = (4.0, 0.0625);
     let theta = s.atan();
     let (gx, gz) = (G * theta.sin(), -G * theta.cos());
     let normal = (n_manning * qw / theta.sin().sqrt()).powf(0.6);
-    let u_n = qw / normal;
+    // Neither the water at rest at t = 0 (0.0625 m deep) nor the inflow (at
+    // half the normal velocity) starts at the uniform flow: friction and
+    // slope must set it.
+    let u_in = 0.5 * qw / normal;
     let q = qw * width;
     let json = format!(
         r#"{{ "domain": {{ "min": [0,0,0], "max": [{length},{width},0.3125], "cell_size": {h} }},
-             "fluid": [ {{ "box": {{ "min": [0.125,0,0], "max": [{length},{width},0.0625] }}, "velocity": [{u_n},0,0] }} ],
+             "fluid": [ {{ "box": {{ "min": [0.125,0,0], "max": [{length},{width},0.0625] }} }} ],
              "boundaries": {{ "x_max": "open" }},
              "sources": [ {{ "box": {{ "min": [0,0,0], "max": [0.125,{width},{normal}] }},
-                            "hydrograph": [[0,{q}],[60,{q}]], "velocity": [{u_n},0,0] }} ],
+                            "hydrograph": [[0,{q}],[60,{q}]], "velocity": [{u_in},0,0] }} ],
              "physics": {{ "gravity": [{gx},0,{gz}], "manning_n": {n_manning} }},
              "output": {{ "fps": 10, "frames": 51 }} }}"#
     );
@@ -347,15 +360,15 @@ fn manning_uniform_flow_reaches_the_normal_depth() {
         depths.push(prof[i0..i1].iter().sum::<f64>() / (i1 - i0) as f64);
     }
     let mean = depths.iter().sum::<f64>() / depths.len() as f64;
+    let u = qw / normal;
     println!(
-        "Manning uniform flow: S = {s}, n = {n_manning}, q = {qw} m^2/s: depth {mean:.4} m vs normal depth {normal:.4} m ({:+.1}%), per frame {:?}",
+        "Manning uniform flow: S = {s}, n = {n_manning}, q = {qw} m^2/s (U = {u:.2} m/s, Froude {:.2}): \
+         depth {mean:.4} m vs normal depth {normal:.4} m ({:+.1}%), per frame {:?}",
+        u / (G * normal).sqrt(),
         100.0 * (mean / normal - 1.0),
         depths.iter().map(|d| format!("{d:.4}")).collect::<Vec<_>>()
     );
-    assert!(
-        (mean / normal - 1.0).abs() <= 0.05,
-        "depth {mean} m vs Manning's {normal} m"
-    );
+    (mean, normal)
 }
 
 /// (d) The new sections' errors name the file and the field.
@@ -455,4 +468,76 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
     let s = flip::scene::Scene::parse(&text, path).unwrap();
     let solids = flip::collision::build(&s, Path::new(".")).unwrap();
     flip::bake::check_hydraulics(&s, &solids, path).unwrap();
+}
+
+/// The second case of (b), for the figures (about a minute): another
+/// roughness and discharge with about the same normal depth.
+#[test]
+#[ignore]
+fn manning_uniform_flow_second_roughness() {
+    let (depth, normal) = manning_case(0.035, 0.2);
+    assert!((depth / normal - 1.0).abs() <= 0.05, "{depth} vs {normal}");
+}
+
+/// A bake with a source, an open face and a rough bed, interrupted after a
+/// frame and resumed from its checkpoint, writes the bytes of the
+/// uninterrupted bake (emitted counts come back from the particles' tags).
+#[test]
+fn a_resumed_hydraulic_bake_is_byte_identical() {
+    use flip::bake::{self, BakeOptions, Prepared};
+    use flip::cache::checkpoint::{plan, Plan};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let gpu = gpu();
+    let json = r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.375], "cell_size": 0.0625 },
+         "fluid": [ { "box": { "min": [0.25,0,0], "max": [0.75,0.125,0.125] } } ],
+         "boundaries": { "x_max": "open" },
+         "sources": [ { "box": { "min": [0,0,0], "max": [0.125,0.125,0.125] },
+                        "hydrograph": [[0,0],[0.2,0.01],[0.4,0.002]], "velocity": [1,0,0] } ],
+         "physics": { "manning_n": 0.03 },
+         "output": { "fps": 20, "frames": 12, "checkpoint_every": 3 } }"#;
+    let sc = scene(json);
+    let prep = || Prepared {
+        scene: sc.clone(),
+        scene_dir: ".".into(),
+        solids: flip::collision::build(&sc, Path::new(".")).unwrap(),
+    };
+    let t = tempfile::tempdir().unwrap();
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    let opts = |out: &Path| BakeOptions {
+        out: out.to_owned(),
+        force: true,
+        ..Default::default()
+    };
+    bake::bake(gpu, &prep(), &opts(&a), &AtomicBool::new(false), |_| {}).unwrap();
+    let stop = AtomicBool::new(false);
+    let r = bake::bake(gpu, &prep(), &opts(&b), &stop, |f| {
+        if f.entry.frame == 8 {
+            stop.store(true, Ordering::SeqCst);
+        }
+    });
+    assert!(matches!(r, Err(flip::Error::Interrupted)), "{r:?}");
+    let mut notes = Vec::new();
+    let Plan::From(c) = plan(&b, &sc, &mut notes) else {
+        panic!("no checkpoint to resume from: {notes:?}")
+    };
+    assert_eq!(c.frame, 6);
+    let resumed = BakeOptions {
+        resume: Some(std::sync::Arc::new(*c)),
+        ..opts(&b)
+    };
+    bake::bake(gpu, &prep(), &resumed, &AtomicBool::new(false), |_| {}).unwrap();
+    let (ca, cb) = (
+        flip::cache::Cache::open(&a).unwrap(),
+        flip::cache::Cache::open(&b).unwrap(),
+    );
+    let last = ca.manifest.frames.last().unwrap();
+    assert!(vol(last, "volume_in") > 0.0 && vol(last, "volume_out") > 0.0);
+    for (ea, eb) in ca.manifest.frames.iter().zip(&cb.manifest.frames) {
+        let file = |dir: &Path, e: &FrameEntry| std::fs::read(dir.join(&e.points)).unwrap();
+        assert!(file(&a, ea) == file(&b, eb), "frame {} differs", ea.frame);
+        for k in ["volume_domain", "volume_in", "volume_out"] {
+            assert_eq!(vol(ea, k), vol(eb, k), "frame {} {k}", ea.frame);
+        }
+    }
+    assert_eq!(cb.manifest.frames.len(), 12);
 }
