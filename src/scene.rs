@@ -924,6 +924,37 @@ mod tests {
                 plus(r#""mesh":{"resolution":0}"#),
                 "mesh.resolution",
             ),
+            (
+                "unknown boundary kind",
+                plus(r#""boundaries":{"x_max":"porous"}"#),
+                "boundaries.x_max",
+            ),
+            (
+                "hydrograph times going back",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"hydrograph":[[0,1],[2,1],[1,1]]}]"#,
+                ),
+                "sources[0].hydrograph[2]",
+            ),
+            (
+                "negative discharge",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"hydrograph":[[0,1],[1,-1]]}]"#,
+                ),
+                "sources[0].hydrograph[1]",
+            ),
+            (
+                "source outside the domain",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[1.5,0.25,0.25]},"hydrograph":[[0,1],[1,1]]}]"#,
+                ),
+                "sources[0].box",
+            ),
+            (
+                "negative Manning n",
+                plus(r#""physics":{"manning_n":-0.02}"#),
+                "physics.manning_n",
+            ),
         ];
         let path = Path::new("s.json");
         let mut failures = Vec::new();

@@ -35,10 +35,7 @@ fn depth_profile(f: &PointFrame, x0: f64, h: f64, n: usize, width: f64, vp: f64)
             count[i as usize] += 1;
         }
     }
-    count
-        .iter()
-        .map(|&c| c as f64 * vp / (h * width))
-        .collect()
+    count.iter().map(|&c| c as f64 * vp / (h * width)).collect()
 }
 
 /// A depth profile averaged over 4 slabs (1/8 m here): one slab holds a few
@@ -99,7 +96,11 @@ fn constant_inflow_leaves_through_the_open_end_and_the_books_close() {
     let mut worst_count = 0f64;
     let mut worst_level = 0f64;
     for e in &m.frames {
-        let (vin, vout, vd) = (vol(e, "volume_in"), vol(e, "volume_out"), vol(e, "volume_domain"));
+        let (vin, vout, vd) = (
+            vol(e, "volume_in"),
+            vol(e, "volume_out"),
+            vol(e, "volume_domain"),
+        );
         // Emitted = the integral of Q dt, to the particle.
         assert!(
             (vin - q * e.time).abs() <= vp * 1.0001,
@@ -107,7 +108,11 @@ fn constant_inflow_leaves_through_the_open_end_and_the_books_close() {
             e.frame,
             q * e.time
         );
-        assert!((e.count as f64 * vp - vd).abs() <= 1e-9 * vd, "frame {}", e.frame);
+        assert!(
+            (e.count as f64 * vp - vd).abs() <= 1e-9 * vd,
+            "frame {}",
+            e.frame
+        );
         let scale = vin.max(d0);
         worst_count = worst_count.max((vin - (vd - d0 + vout)).abs() / scale);
         worst_level = worst_level.max((vin - (e.fluid_volume - l0 + vout)).abs() / scale);
@@ -149,8 +154,15 @@ fn constant_inflow_leaves_through_the_open_end_and_the_books_close() {
         (out_rate / q - 1.0).abs() <= 0.02,
         "outflow {out_rate} m^3/s vs Q {q} m^3/s"
     );
-    assert!(steady <= 0.02, "domain volume not steady: {:.2}%", 100.0 * steady);
-    assert!(worst_count <= 1e-9, "particle books do not close: {worst_count}");
+    assert!(
+        steady <= 0.02,
+        "domain volume not steady: {:.2}%",
+        100.0 * steady
+    );
+    assert!(
+        worst_count <= 1e-9,
+        "particle books do not close: {worst_count}"
+    );
     assert!(
         worst_level <= 0.01,
         "level-set balance off by {:.2}%",
@@ -158,7 +170,10 @@ fn constant_inflow_leaves_through_the_open_end_and_the_books_close() {
     );
     // Ids are stable across frames while particles come and go.
     for w in m.frames.windows(2).step_by(8) {
-        let (a, b) = (cache.points(w[0].frame).unwrap(), cache.points(w[1].frame).unwrap());
+        let (a, b) = (
+            cache.points(w[0].frame).unwrap(),
+            cache.points(w[1].frame).unwrap(),
+        );
         let reach = (w[0].max_speed.max(w[1].max_speed) / m.fps + 0.0625) as f32;
         check_ids(&a, &b, reach);
     }
@@ -210,7 +225,14 @@ fn dam_break_through_an_open_end_follows_ritter() {
     let (mut worst, mut worst_mean) = (0f64, 0f64);
     for t in [1.0, 1.5] {
         let e = m.frames.iter().find(|e| (e.time - t).abs() < 1e-6).unwrap();
-        let prof = smooth(&depth_profile(&cache.points(e.frame).unwrap(), 0.0, h, n, width, vp));
+        let prof = smooth(&depth_profile(
+            &cache.points(e.frame).unwrap(),
+            0.0,
+            h,
+            n,
+            width,
+            vp,
+        ));
         let (lo, hi) = (x0 - 0.25 * c * t, x0 + 1.25 * c * t);
         let (mut sum, mut k, mut max_err) = (0.0, 0, 0f64);
         for (i, &d) in prof.iter().enumerate() {
@@ -252,9 +274,10 @@ fn dam_break_through_an_open_end_follows_ritter() {
             (e.time, smooth(&depth_profile(&f, 0.0, h, n, width, vp)))
         })
         .collect();
-    for (thr, xg) in [0.04, 0.1].iter().flat_map(|&k| {
-        [3.0, 3.5, 4.0, 4.5].map(|x| (k * h0, x))
-    }) {
+    for (thr, xg) in [0.04, 0.1]
+        .iter()
+        .flat_map(|&k| [3.0, 3.5, 4.0, 4.5].map(|x| (k * h0, x)))
+    {
         let i = (xg / h) as usize;
         let analytic = (xg - x0) / (2.0 * (c - 1.5 * (G * thr).sqrt()));
         let sim = frames
@@ -306,9 +329,15 @@ fn dam_break_through_an_open_end_follows_ritter() {
     );
     // Water left through the open end; none through the walls.
     let last = m.frames.last().unwrap();
-    assert!(vol(last, "volume_out") > 0.0, "the front never left the channel");
+    assert!(
+        vol(last, "volume_out") > 0.0,
+        "the front never left the channel"
+    );
     let f = cache.points(last.frame).unwrap();
-    assert!(f.positions.iter().all(|p| p[0] >= 0.0 && p[0] <= length as f32));
+    assert!(f
+        .positions
+        .iter()
+        .all(|p| p[0] >= 0.0 && p[0] <= length as f32));
 }
 
 /// (b) Manning's uniform flow: a wide channel of slope S (gravity tilted by
@@ -393,7 +422,10 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
         ),
         (src("[[0,1]]", good_box), "sources[0].hydrograph", "two"),
         (
-            src("[[0,1],[1,1]]", r#"{"min":[0.5,0,0],"max":[1.5,0.25,0.25]}"#),
+            src(
+                "[[0,1],[1,1]]",
+                r#"{"min":[0.5,0,0],"max":[1.5,0.25,0.25]}"#,
+            ),
             "sources[0].box",
             "outside the domain",
         ),

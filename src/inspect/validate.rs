@@ -178,14 +178,14 @@ pub fn check_points(f: &PointFrame, e: &FrameEntry, grid: &Grid) -> Vec<Problem>
             q[2]
         ));
     }
-    if let Some(i) = f
-        .ids
-        .iter()
-        .enumerate()
-        .position(|(i, &id)| id as usize != i)
-    {
+    // Ids increase strictly (slots: seeded, then emitted by sources; the
+    // ids of particles removed through open faces are not reused, so there
+    // may be gaps, docs/cache-format.md).
+    if let Some(i) = f.ids.windows(2).position(|w| w[1] <= w[0]) {
         p(format!(
-            "particle ids must run 0..count in order; position {i} holds id {}",
+            "particle ids must increase strictly; position {} holds id {} after {}",
+            i + 1,
+            f.ids[i + 1],
             f.ids[i]
         ));
     }
@@ -336,7 +336,7 @@ mod tests {
         let f = PointFrame {
             positions: vec![[0.1, 0.1, 0.1], [0.1, f32::INFINITY, 0.1], [0.1, 0.1, 0.5]],
             velocities: vec![[0.0; 3]; 3],
-            ids: vec![0, 1, 5],
+            ids: vec![0, 5, 5],
         };
         let msgs: Vec<String> = check_points(&f, &entry(3, 4), &g)
             .iter()
@@ -345,13 +345,24 @@ mod tests {
         assert_eq!(msgs.len(), 4, "{msgs:?}");
         assert!(msgs.iter().all(|m| m.starts_with("frame 3: ")), "{msgs:?}");
         assert!(msgs[0].contains("3 particles but the manifest says 4"));
-        assert!(msgs[1].contains("NaN or infinite") && msgs[1].contains("id 1"));
+        assert!(msgs[1].contains("NaN or infinite") && msgs[1].contains("id 5"));
         assert!(
-            msgs[2].contains("outside the domain") && msgs[2].contains("id 1"),
+            msgs[2].contains("outside the domain") && msgs[2].contains("id 5"),
             "{}",
             msgs[2]
         );
-        assert!(msgs[3].contains("position 2 holds id 5"));
+        assert!(
+            msgs[3].contains("position 2 holds id 5 after 5"),
+            "{}",
+            msgs[3]
+        );
+        // Gaps (particles removed through open faces) are fine.
+        let gaps = PointFrame {
+            positions: vec![[0.1, 0.1, 0.1], [0.2, 0.1, 0.1]],
+            velocities: vec![[0.0; 3]; 2],
+            ids: vec![3, 17],
+        };
+        assert!(check_points(&gaps, &entry(2, 2), &g).is_empty());
         let ok = PointFrame {
             positions: vec![[0.4, 0.0, 0.2]],
             velocities: vec![[1.0; 3]],

@@ -112,7 +112,10 @@ mod tests {
         let mut seen = std::collections::HashSet::new();
         for k in 0..m {
             let (p, v) = s.particle(k);
-            assert!(p[0] >= 0.5 && p[0] <= 0.75 && p[1] <= 0.25 && p[2] <= 0.25, "{p:?}");
+            assert!(
+                p[0] >= 0.5 && p[0] <= 0.75 && p[1] <= 0.25 && p[2] <= 0.25,
+                "{p:?}"
+            );
             assert_eq!(v, [1.0, 0.0, 0.0, 1.0]);
             seen.insert(((k % m) * s.stride) % m);
         }

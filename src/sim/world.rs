@@ -344,8 +344,9 @@ impl<'a> FlipWorld<'a> {
             }
             let room = (self.capacity - self.state.particles) as u64;
             let n = (target - first).min(room);
-            let (pos, vel): (Vec<Lane>, Vec<Lane>) =
-                (first..first + n).map(|k| self.sources[i].particle(k)).unzip();
+            let (pos, vel): (Vec<Lane>, Vec<Lane>) = (first..first + n)
+                .map(|k| self.sources[i].particle(k))
+                .unzip();
             let offset = self.state.particles as u64 * 16;
             let queue = &self.gpu.queue;
             queue.write_buffer(&self.state.pos, offset, bytemuck::cast_slice(&pos));

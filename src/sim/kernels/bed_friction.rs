@@ -4,8 +4,8 @@
 //! from the scene; the domain floor's n is `Params::manning_n`.
 
 use crate::collision::boxes::voxelize_box;
-use crate::grid::Grid;
 use crate::gpu::kernel::{Kernel, RO, RW};
+use crate::grid::Grid;
 use crate::scene::Scene;
 use crate::sim::state::SimState;
 use wgpu::util::DeviceExt;
