@@ -197,18 +197,34 @@ fn advance_frame(
 }
 
 /// The scene checks that need the solid cells (an open face blocked
-/// entirely, a source inside solids), naming `path` and the field.
-pub fn check_hydraulics(scene: &Scene, solids: &SolidField, path: &Path) -> Result<()> {
-    crate::scene::hydraulics::check_against_solids(scene, solids.grid.dims, &solids.solid).map_err(
-        |(field, message)| {
-            SceneError::Invalid {
-                path: path.to_owned(),
-                field,
-                message,
-            }
-            .into()
-        },
+/// entirely once every removable obstacle is gone, a source inside solids),
+/// naming `path` and the field. `solids` is the t = 0 field of the scene;
+/// STL paths are relative to `scene_dir`.
+pub fn check_hydraulics(
+    scene: &Scene,
+    solids: &SolidField,
+    scene_dir: &Path,
+    path: &Path,
+) -> Result<()> {
+    let last = match collision::removal_times(scene).last() {
+        Some(&t) => Some(collision::build_at(scene, scene_dir, t)?),
+        None => None,
+    };
+    let solid_last = last.as_ref().map_or(&solids.solid, |f| &f.solid);
+    crate::scene::hydraulics::check_against_solids(
+        scene,
+        solids.grid.dims,
+        &solids.solid,
+        solid_last,
     )
+    .map_err(|(field, message)| {
+        SceneError::Invalid {
+            path: path.to_owned(),
+            field,
+            message,
+        }
+        .into()
+    })
 }
 
 /// Manifest fields of the volume bookkeeping (docs/flood.md), m^3: the
@@ -239,7 +255,7 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
     let scene = Scene::load(scene_path)?;
     let scene_dir = scene_path.parent().map(Path::to_owned).unwrap_or_default();
     let solids = collision::build(&scene, &scene_dir)?;
-    check_hydraulics(&scene, &solids, scene_path)?;
+    check_hydraulics(&scene, &solids, &scene_dir, scene_path)?;
     Ok(Prepared {
         scene,
         scene_dir,
@@ -331,7 +347,12 @@ impl<'a> Bake<'a> {
         let solids = &prep.solids;
         // (bake::prepare checked this naming the file; a Prepared built by
         // hand is checked here.)
-        check_hydraulics(&scene, solids, &prep.scene_dir.join("scene.json"))?;
+        check_hydraulics(
+            &scene,
+            solids,
+            &prep.scene_dir,
+            &prep.scene_dir.join("scene.json"),
+        )?;
         let (mut world, mut writer, first) = match &opts.resume {
             Some(c) => (
                 FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
@@ -346,6 +367,11 @@ impl<'a> Bake<'a> {
         };
         if opts.profile {
             world.enable_profiling();
+        }
+        // Obstacles removed at a time (gates, breaches): the solid cells
+        // from then on, swapped in on the GPU by the world.
+        for t in collision::removal_times(&scene) {
+            world.schedule_solids(t, &collision::build_at(&scene, &prep.scene_dir, t)?);
         }
         writer.bundle_scene(&scene, &prep.scene_dir)?;
         let flood = if scene.flood.enabled {

@@ -156,6 +156,17 @@ pub struct Obstacle {
     /// `physics.manning_n` when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub manning_n: Option<f64>,
+    /// Time, s, from which the obstacle is gone (a gate that opens, a
+    /// breach): present while t < remove_at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remove_at: Option<f64>,
+}
+
+impl Obstacle {
+    /// Whether the obstacle stands at time `t`.
+    pub fn present_at(&self, t: f64) -> bool {
+        self.remove_at.is_none_or(|r| t < r)
+    }
 }
 
 fn one() -> f64 {

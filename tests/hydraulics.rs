@@ -449,6 +449,12 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
             "obstacles[0].manning_n",
             "box obstacles",
         ),
+        (
+            r#", "obstacles":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"remove_at":-1}]"#
+                .to_string(),
+            "obstacles[0].remove_at",
+            "0 or more",
+        ),
     ];
     let path = Path::new("flood.json");
     for (extra, field, what) in &cases {
@@ -483,7 +489,7 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
         let s = flip::scene::Scene::parse(&text, path).unwrap();
         s.validate(path).unwrap();
         let solids = flip::collision::build(&s, Path::new(".")).unwrap();
-        let err = flip::bake::check_hydraulics(&s, &solids, path)
+        let err = flip::bake::check_hydraulics(&s, &solids, Path::new("."), path)
             .expect_err(&format!("accepted: {text}"))
             .to_string();
         assert!(
@@ -499,7 +505,7 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
     );
     let s = flip::scene::Scene::parse(&text, path).unwrap();
     let solids = flip::collision::build(&s, Path::new(".")).unwrap();
-    flip::bake::check_hydraulics(&s, &solids, path).unwrap();
+    flip::bake::check_hydraulics(&s, &solids, Path::new("."), path).unwrap();
 }
 
 /// The second case of (b), for the figures (about a minute): another
@@ -511,9 +517,10 @@ fn manning_uniform_flow_second_roughness() {
     assert!((depth / normal - 1.0).abs() <= 0.05, "{depth} vs {normal}");
 }
 
-/// A bake with a source, an open face and a rough bed, interrupted after a
-/// frame and resumed from its checkpoint, writes the bytes of the
-/// uninterrupted bake (emitted counts come back from the particles' tags).
+/// A bake with a source, an open face, a rough bed and a gate removed
+/// before the checkpoint, interrupted after a frame and resumed from its
+/// checkpoint, writes the bytes of the uninterrupted bake (emitted counts
+/// come back from the particles' tags, the gate's removal from the time).
 #[test]
 fn a_resumed_hydraulic_bake_is_byte_identical() {
     use flip::bake::{self, BakeOptions, Prepared};
@@ -523,6 +530,7 @@ fn a_resumed_hydraulic_bake_is_byte_identical() {
     let json = r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.375], "cell_size": 0.0625 },
          "fluid": [ { "box": { "min": [0.25,0,0], "max": [0.75,0.125,0.125] } } ],
          "boundaries": { "x_max": "open" },
+         "obstacles": [ { "box": { "min": [0.8125,0,0], "max": [0.875,0.125,0.25] }, "remove_at": 0.15 } ],
          "sources": [ { "box": { "min": [0,0,0], "max": [0.125,0.125,0.125] },
                         "hydrograph": [[0,0],[0.2,0.01],[0.4,0.002]], "velocity": [1,0,0] } ],
          "physics": { "manning_n": 0.03 },
@@ -572,4 +580,47 @@ fn a_resumed_hydraulic_bake_is_byte_identical() {
         }
     }
     assert_eq!(cb.manifest.frames.len(), 12);
+}
+
+/// A gate (`remove_at`): water stays behind it until it is removed, then
+/// flows through; an open face a gate blocks is accepted (it opens).
+#[test]
+fn a_gate_holds_the_water_until_it_is_removed() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let json = r#"{ "domain": { "min": [0,0,0], "max": [1,0.125,0.5], "cell_size": 0.0625 },
+         "fluid": [ { "box": { "min": [0,0,0], "max": [0.375,0.125,0.375] } } ],
+         "obstacles": [ { "box": { "min": [0.375,0,0], "max": [0.5,0.125,0.5] }, "remove_at": 0.3 },
+                        { "box": { "min": [0.9375,0,0], "max": [1,0.125,0.5] }, "remove_at": 0.5 } ],
+         "boundaries": { "x_max": "open" },
+         "output": { "fps": 20, "frames": 21 } }"#;
+    let cache = bake_to(gpu, json, dir.path());
+    let m = &cache.manifest;
+    let beyond = |e: &FrameEntry, x: f32| {
+        let f = cache.points(e.frame).unwrap();
+        f.positions.iter().filter(|p| p[0] > x).count()
+    };
+    let mut reached_outlet = false;
+    for e in &m.frames {
+        let past_gate = beyond(e, 0.5);
+        if e.time < 0.3 {
+            assert_eq!(past_gate, 0, "t = {}: water passed the closed gate", e.time);
+        }
+        if e.time < 0.5 + 1e-9 {
+            assert_eq!(
+                vol(e, "volume_out"),
+                0.0,
+                "t = {}: left through the closed outlet",
+                e.time
+            );
+        }
+        if e.time >= 0.6 {
+            assert!(past_gate > 0, "t = {}: the gate never opened", e.time);
+        }
+        reached_outlet |= vol(e, "volume_out") > 0.0;
+    }
+    assert!(
+        reached_outlet,
+        "no water left once the outlet gate was removed"
+    );
 }

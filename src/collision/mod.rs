@@ -71,12 +71,35 @@ pub fn scene_grid(scene: &Scene) -> Grid {
     }
 }
 
-/// Builds the solid field of every obstacle of the scene. `scene_dir` is the
-/// folder STL paths are relative to.
+/// Builds the solid field of every obstacle of the scene at t = 0.
+/// `scene_dir` is the folder STL paths are relative to.
 pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
+    build_at(scene, scene_dir, 0.0)
+}
+
+/// The times at which obstacles are removed (`remove_at` > 0), increasing,
+/// each once.
+pub fn removal_times(scene: &Scene) -> Vec<f64> {
+    let mut t: Vec<f64> = scene
+        .obstacles
+        .iter()
+        .filter_map(|o| o.remove_at)
+        .filter(|&t| t > 0.0)
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t.dedup();
+    t
+}
+
+/// The solid field of the obstacles that stand at time `t` (those with a
+/// `remove_at` at or before `t` are gone).
+pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
     let grid = scene_grid(scene);
     let mut field = SolidField::empty(grid);
     for (i, o) in scene.obstacles.iter().enumerate() {
+        if !o.present_at(t) {
+            continue;
+        }
         if let Some(b) = &o.aabb {
             let (solid, sdf) = boxes::voxelize_box(&grid, b);
             field.union(&solid, &sdf);

@@ -205,6 +205,14 @@ pub(super) fn validate(scene: &super::Scene, bad: &Invalid) -> Result<(), SceneE
         ));
     }
     for (i, o) in scene.obstacles.iter().enumerate() {
+        if let Some(t) = o.remove_at {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(bad.at(
+                    &format!("obstacles[{i}].remove_at"),
+                    format!("must be a time in seconds, 0 or more, got {t}"),
+                ));
+            }
+        }
         if let Some(n) = o.manning_n {
             let field = format!("obstacles[{i}].manning_n");
             if !(n.is_finite() && (0.0..1.0).contains(&n)) {
@@ -221,13 +229,15 @@ pub(super) fn validate(scene: &super::Scene, bad: &Invalid) -> Result<(), SceneE
     Ok(())
 }
 
-/// The checks that need the solid cells: an open face a solid blocks
-/// entirely, a source whose box lies entirely inside solids. Returns the
-/// field and the message (the caller names the file).
+/// The checks that need the solid cells: an open face solids block
+/// entirely even once every removable obstacle is gone (`solid_last`), a
+/// source whose box lies entirely inside solids at t = 0 (`solid`).
+/// Returns the field and the message (the caller names the file).
 pub fn check_against_solids(
     scene: &super::Scene,
     dims: [u32; 3],
     solid: &[u8],
+    solid_last: &[u8],
 ) -> Result<(), (String, String)> {
     let idx = |c: [u32; 3]| (c[0] + dims[0] * (c[1] + dims[1] * c[2])) as usize;
     for (k, name) in FACE_NAMES.iter().enumerate() {
@@ -244,7 +254,7 @@ pub fn check_against_solids(
                 c[axis] = layer;
                 c[a1] = i;
                 c[a2] = j;
-                if solid[idx(c)] == 0 {
+                if solid_last[idx(c)] == 0 {
                     free = true;
                     break 'scan;
                 }

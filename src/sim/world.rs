@@ -115,6 +115,9 @@ pub struct FlipWorld<'a> {
     seeded: u32,
     capacity: u32,
     scene: Scene,
+    /// Solid cells (as u32) and distance fields from a time on, not yet
+    /// uploaded (obstacles removed at a time).
+    removals: Vec<(f64, Vec<u32>, Vec<f32>)>,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -303,6 +306,7 @@ impl<'a> FlipWorld<'a> {
             seeded,
             capacity,
             scene: scene.clone(),
+            removals: Vec::new(),
             extrapolation_pairs: extrapolation_pairs(scene.physics.cfl),
             params,
             state,
@@ -332,6 +336,29 @@ impl<'a> FlipWorld<'a> {
         self.state.particles
     }
 
+    /// From time `t` on the grid's solids are `field` (an obstacle removed
+    /// at `t`, collision::build_at): uploaded before the first substep that
+    /// starts at or after `t`. A restored world given the same schedule
+    /// uploads, before its first substep, every field whose time has
+    /// passed, so it continues as the uninterrupted one.
+    pub fn schedule_solids(&mut self, t: f64, field: &SolidField) {
+        let solid = field.solid.iter().map(|&s| s as u32).collect();
+        self.removals.push((t, solid, field.sdf.clone()));
+        self.removals.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// Uploads the latest scheduled solid field whose time has come.
+    fn apply_removals(&mut self) {
+        let due = self.removals.iter().rposition(|r| r.0 <= self.time);
+        if let Some(k) = due {
+            let (_, solid, sdf) = &self.removals[k];
+            let queue = &self.gpu.queue;
+            queue.write_buffer(&self.state.solid, 0, bytemuck::cast_slice(solid));
+            queue.write_buffer(&self.state.sdf, 0, bytemuck::cast_slice(sdf));
+            self.removals.drain(..=k);
+        }
+    }
+
     /// Emits the sources' particles for the substep [time, time + dt] into
     /// the next free slots (before the step, so they move with it).
     fn emit(&mut self, dt: f64) {
@@ -359,6 +386,7 @@ impl<'a> FlipWorld<'a> {
 
     /// One FLIP substep of length `dt`.
     pub fn step(&mut self, dt: f64) -> Result<StepStats, GpuError> {
+        self.apply_removals();
         self.emit(dt);
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         self.params.dt = dt as f32;
