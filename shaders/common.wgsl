@@ -44,7 +44,7 @@ const SPRAY: u32 = 3u;
 const OPEN: u32 = 4u;
 
 // Whether the face of the domain on `side` (0: min, 1: max) of `axis` is open.
-fn face_open(axis: u32, side: u32) -> bool {
+fn domain_face_open(axis: u32, side: u32) -> bool {
     return (P.open_faces & (1u << (2u * axis + side))) != 0u;
 }
 
@@ -61,7 +61,7 @@ fn beyond_open(c: vec3<i32>) -> bool {
             side = select(0u, 1u, c[a] >= d[a]);
         }
     }
-    return axis != 3u && face_open(axis, side);
+    return axis != 3u && domain_face_open(axis, side);
 }
 
 // A particle marked removed (it left through an open face): pos.w = 1. Its

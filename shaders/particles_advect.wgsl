@@ -164,11 +164,11 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let hi = P.origin.xyz + vec3<f32>(P.dims.xyz) * P.h - vec3<f32>(m);
     var dead = 0.0;
     for (var a = 0u; a < 3u; a = a + 1u) {
-        if (face_open(a, 0u) && xn[a] < lo[a]) {
+        if (domain_face_open(a, 0u) && xn[a] < lo[a]) {
             if (xn[a] < lo[a] - m) { dead = 1.0; }
             continue;
         }
-        if (face_open(a, 1u) && xn[a] > hi[a]) {
+        if (domain_face_open(a, 1u) && xn[a] > hi[a]) {
             if (xn[a] > hi[a] + m) { dead = 1.0; }
             continue;
         }
