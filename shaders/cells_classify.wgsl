@@ -4,18 +4,25 @@
 // particles lie outside it, air elsewhere. While the seeding is relaxed, cells the blocks'
 // density reaches (rest_target > 0) are fluid too, so the density just
 // outside a block's surface is matched as well (density_rhs.wgsl).
+// First the density splat of cut cells is scaled to what a full cell
+// reads (collision/cut.rs `density_scale`): every later pass sees it.
 
 @group(0) @binding(1) var<storage, read> solid: array<u32>;
 @group(0) @binding(2) var<storage, read> count: array<u32>;
 @group(0) @binding(3) var<storage, read_write> cell_type: array<u32>;
 @group(0) @binding(4) var<storage, read> rest_target: array<f32>;
-@group(0) @binding(5) var<storage, read> density: array<i32>;
+@group(0) @binding(5) var<storage, read_write> density: array<i32>;
+@group(0) @binding(6) var<storage, read> density_scale: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let c = thread_id(wg, nwg, lid);
     if (c >= cell_count()) { return; }
+    let scale = density_scale[c];
+    if (scale != 1.0) {
+        density[c] = i32(round(f32(density[c]) * scale));
+    }
     var t = AIR;
     if (solid[c] != 0u) {
         t = SOLID;

@@ -1,13 +1,15 @@
 // Ghost-fluid weights of the free surface, per fluid cell: the pressure
 // matrix row gets 1/theta per air neighbour instead of 1 (q = 0 on the
 // surface, theta of a cell away; common.wgsl), stored as the extra
-// diagonal sum over air neighbours of (1/theta - 1). Every stencil of the
+// diagonal sum over air neighbours of w (1/theta - 1), w the open share of
+// the face between them (cut cells). Every stencil of the
 // solve (Jacobi, CG, the multigrid's finest level, residuals) adds it, so
 // the matrix stays symmetric positive definite.
 
 @group(0) @binding(1) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(2) var<storage, read> density: array<i32>;
 @group(0) @binding(3) var<storage, read_write> ghost: array<f32>;
+@group(0) @binding(4) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -24,8 +26,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         let jn = neighbour_cell(c, k);
         if (jn < 0) { continue; }
         let j = u32(jn);
-        if (!is_air(cell_type[j])) { continue; }
-        extra = extra + 1.0 / surface_theta_at(c, cell_decode(j), k / 2u) - 1.0;
+        let w = face_open[neighbour_face(c, k)];
+        if (!is_air(cell_type[j]) || w == 0.0) { continue; }
+        extra = extra + w * (1.0 / surface_theta_at(c, cell_decode(j), k / 2u) - 1.0);
     }
     ghost[i] = extra;
 }

@@ -117,6 +117,17 @@ fn neighbour_cell(c: vec3<i32>, k: u32) -> i32 {
     return i32(cell_index(n));
 }
 
+// Whether face (axis, c) lies on the domain's boundary (a domain wall).
+fn face_on_boundary(axis: u32, c: vec3<i32>) -> bool {
+    return c[axis] == 0 || c[axis] == i32(P.dims[axis]);
+}
+
+// Global index of the face between cell c and its k-th neighbour.
+fn neighbour_face(c: vec3<i32>, k: u32) -> u32 {
+    let axis = k / 2u;
+    return face_index(axis, c + unit(axis) * i32(k & 1u));
+}
+
 // Grid coordinates of world point x in the lattice of face grid `axis`
 // (faces sit at integer coordinates along `axis`, at half cells across it).
 fn face_lattice(axis: u32, x: vec3<f32>) -> vec3<f32> {

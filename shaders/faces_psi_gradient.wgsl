@@ -8,6 +8,7 @@
 @group(0) @binding(2) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(3) var<storage, read> density: array<i32>;
 @group(0) @binding(4) var<storage, read_write> shift: array<f32>;
+@group(0) @binding(5) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -19,6 +20,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let c0 = c1 - unit(axis);
     let t0 = type_at(c0);
     let t1 = type_at(c1);
+    if (face_open[f] == 0.0) {
+        shift[f] = 0.0;
+        return;
+    }
     shift[f] = face_gradient(axis, c0, c1, t0, t1, psi_at(c0, t0), psi_at(c1, t1));
 }
 

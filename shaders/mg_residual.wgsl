@@ -7,6 +7,7 @@
 @group(0) @binding(4) var<storage, read_write> r: array<f32>;
 // Ghost-fluid extra diagonal (cells_ghost.wgsl) on the finest level, zeros below.
 @group(0) @binding(5) var<storage, read> ghost: array<f32>;
+@group(0) @binding(6) var<storage, read> face_open: array<f32>;   // this level's
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -25,10 +26,11 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (jn < 0) { continue; }
         let j = u32(jn);
         let t = cell_type[j];
-        if (t == SOLID) { continue; }
+        let w = face_open[neighbour_face(c, k)];
+        if (t == SOLID || w == 0.0) { continue; }
         // Differences of neighbours lose far less f32 precision than
         // 6 q_i - sum q_j when q is large and smooth.
-        ax = ax + select(xi, xi - x[j], t == FLUID);
+        ax = ax + w * select(xi, xi - x[j], t == FLUID);
     }
     r[i] = b[i] - ax;
 }

@@ -1,5 +1,6 @@
 // One colour of a red-black Gauss-Seidel sweep of A x = b on one multigrid
-// level: x_i = (b_i + sum of fluid neighbours' x) / (non-solid neighbours)
+// level: x_i = (b_i + sum of fluid neighbours' w x) / (sum of w over
+// non-solid neighbours), w the open share of the face between them
 // for cells with (x + y + z) % 2 == S.color. Cells of one colour only read the
 // other colour, so the update is in place and race-free. With S.from_zero the
 // sweep starts from x = 0 (neighbours ignored, every other cell zeroed), which
@@ -18,6 +19,8 @@ struct Sweep {
 @group(0) @binding(4) var<storage, read_write> x: array<f32>;
 // Ghost-fluid extra diagonal (cells_ghost.wgsl) on the finest level, zeros below.
 @group(0) @binding(5) var<storage, read> ghost: array<f32>;
+// Open shares of this level's faces (cut cells; coarse levels average them).
+@group(0) @binding(6) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -37,9 +40,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (jn < 0) { continue; }
         let j = u32(jn);
         let t = cell_type[j];
-        if (t == SOLID) { continue; }
-        diag = diag + 1.0;
-        if (t == FLUID && S.from_zero == 0u) { sum = sum + x[j]; }
+        let w = face_open[neighbour_face(c, k)];
+        if (t == SOLID || w == 0.0) { continue; }
+        diag = diag + w;
+        if (t == FLUID && S.from_zero == 0u) { sum = sum + w * x[j]; }
     }
     x[i] = select(0.0, sum / diag, diag > 0.0);
 }

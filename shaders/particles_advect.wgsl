@@ -4,8 +4,9 @@
 // (faces_old + faces) / 2, so a body in free fall lands exactly on
 // z0 - g t^2 / 2. Both fields satisfy the wall condition. The density
 // projection's displacement grad psi (density_rhs.wgsl) is added to the
-// position only. Then collisions: a path that would cross into a solid cell
-// slides along it (no particle jumps a one-cell wall, whatever the speed),
+// position only. Then collisions: a path that would cross into an obstacle
+// slides along its surface (no particle jumps a one-cell wall, whatever
+// the speed),
 // particles are projected out of solids along the distance-field gradient
 // (normal velocity into the solid removed) and kept inside the domain walls.
 
@@ -52,19 +53,6 @@ fn grid_velocity(x: vec3<f32>, w_new: f32) -> vec3<f32> {
     return vec3<f32>(sample_faces(0u, x, w_new), sample_faces(1u, x, w_new), sample_faces(2u, x, w_new));
 }
 
-fn sample_sdf(x: vec3<f32>) -> f32 {
-    let d = vec3<f32>(P.dims.xyz);
-    let g = clamp(cell_lattice(x), vec3<f32>(0.0), d - vec3<f32>(1.0));
-    let base = min(floor(g), max(d - vec3<f32>(2.0), vec3<f32>(0.0)));
-    let fr = g - base;
-    var s = 0.0;
-    for (var k = 0u; k < 8u; k = k + 1u) {
-        let c = min(vec3<i32>(base) + corner(k), vec3<i32>(P.dims.xyz) - vec3<i32>(1));
-        s = s + corner_weight(k, fr) * sdf[cell_index(c)];
-    }
-    return s;
-}
-
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
@@ -77,45 +65,46 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let k2 = grid_velocity(xm, 0.5);
     var xn = x + P.dt * k2 + displacement(x);
 
-    // March the straight path in quarter cells. A step into a solid cell
-    // loses its motion along the axes that crossed into it (the particle
-    // slides along the wall, its velocity into the wall removed); only if
-    // that still lands in a solid does the particle stop where it is. So
-    // no particle jumps a one-cell wall, and none sticks to one either.
-    if (!solid_cell(x)) {
+    // March the straight path in quarter cells against the distance field.
+    // A step that ends closer to an obstacle than the margin is put back
+    // on the margin along the field's normal, and the motion into the
+    // obstacle is removed from the rest of the path and from the velocity
+    // (the particle slides along the surface, whatever its slope: a cell
+    // test here would be a stair). Only if that still leaves it inside does
+    // the particle stop where it is. A one-cell wall spans four steps, so no
+    // particle jumps it.
+    let m = P.collision_margin;
+    if (sample_sdf(x) >= 0.0) {
         let steps = max(min(u32(ceil(length(xn - x) * P.inv_h * 4.0)), 256u), 1u);
         var dd = (xn - x) / f32(steps);
         var q = x;
         for (var s = 1u; s <= steps; s = s + 1u) {
             var nq = q + dd;
-            if (solid_cell(nq)) {
-                let c0 = cell_of(q);
-                let c1 = cell_of(nq);
-                for (var a = 0u; a < 3u; a = a + 1u) {
-                    if (c1[a] == c0[a]) { continue; }
-                    nq[a] = q[a];
-                    if (v[a] * dd[a] > 0.0) { v[a] = 0.0; }
-                    dd[a] = 0.0;
-                    if (!solid_cell(nq)) { break; }
+            let phi = sample_sdf(nq);
+            if (phi < m) {
+                let g = sdf_gradient(nq);
+                let len = length(g);
+                if (len > 1.0e-12) {
+                    let n = g / len;
+                    nq = nq + (m - phi) * n;
+                    let dn = dot(dd, n);
+                    if (dn < 0.0) { dd = dd - dn * n; }
+                    let vn = dot(v, n);
+                    if (vn < 0.0) { v = v - vn * n; }
                 }
-                if (solid_cell(nq)) { break; }
+                if (sample_sdf(nq) < 0.0 || solid_cell(nq)) { break; }
             }
             q = nq;
         }
         xn = q;
     }
 
-    let m = P.collision_margin;
     // A few projections: one is exact on a face, edges and corners of the
     // interpolated distance field need a second look.
     for (var it = 0; it < 3; it = it + 1) {
         let phi = sample_sdf(xn);
         if (phi >= m) { break; }
-        let e = 0.25 * P.h;
-        let grad = vec3<f32>(
-            sample_sdf(xn + vec3<f32>(e, 0.0, 0.0)) - sample_sdf(xn - vec3<f32>(e, 0.0, 0.0)),
-            sample_sdf(xn + vec3<f32>(0.0, e, 0.0)) - sample_sdf(xn - vec3<f32>(0.0, e, 0.0)),
-            sample_sdf(xn + vec3<f32>(0.0, 0.0, e)) - sample_sdf(xn - vec3<f32>(0.0, 0.0, e)));
+        let grad = sdf_gradient(xn);
         let len = length(grad);
         if (len <= 1.0e-12) { break; }
         let n = grad / len;

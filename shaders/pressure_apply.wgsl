@@ -1,16 +1,18 @@
 // Pressure-gradient subtraction: u -= dt * grad q on faces next to fluid.
 // Between a fluid and an air cell the ghost-fluid rule puts q = 0 on the
 // liquid surface, theta of the way to the air cell (common.wgsl), so the
-// gradient is -q_fluid / (theta h) (SPRAY cells count as air). Faces
-// touching one solid take the
-// solid's (zero) normal velocity; faces inside solids and between two air
-// cells are left invalid for extrapolation.
+// gradient is -q_fluid / (theta h) (SPRAY cells count as air). Closed faces
+// (open share 0, collision/cut.rs) on the domain walls take the wall's
+// (zero) normal velocity; those of obstacles, like faces between two air
+// cells, are left invalid for the extrapolation, whose result
+// faces_constrain.wgsl holds to the obstacle's surface.
 
 @group(0) @binding(1) var<storage, read_write> faces: array<f32>;
 @group(0) @binding(2) var<storage, read_write> valid: array<u32>;
 @group(0) @binding(3) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(4) var<storage, read> q: array<f32>;
 @group(0) @binding(5) var<storage, read> density: array<i32>;
+@group(0) @binding(6) var<storage, read> face_open: array<f32>;
 
 fn q_at(c: vec3<i32>, t: u32) -> f32 {
     if (t != FLUID) { return 0.0; }
@@ -29,9 +31,13 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let t1 = type_at(c1);
     if (t0 == SOLID && t1 == SOLID) {
         valid[f] = 0u;
-    } else if (t0 == SOLID || t1 == SOLID) {
-        faces[f] = 0.0;
-        valid[f] = 1u;
+    } else if (face_open[f] == 0.0) {
+        if (face_on_boundary(axis, c1)) {
+            faces[f] = 0.0;
+            valid[f] = 1u;
+        } else {
+            valid[f] = 0u;
+        }
     } else if (t0 == FLUID || t1 == FLUID) {
         faces[f] = faces[f] - P.dt * face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
         valid[f] = 1u;

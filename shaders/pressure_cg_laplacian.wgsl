@@ -1,10 +1,12 @@
 // ap = A p on the fine grid (the pressure matrix of pressure_jacobi.wgsl:
-// non-solid neighbours on the diagonal, -1 per fluid neighbour).
+// the open share w of each face to a non-solid neighbour on the diagonal,
+// -w per fluid neighbour).
 
 @group(0) @binding(1) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(2) var<storage, read> p: array<f32>;
 @group(0) @binding(3) var<storage, read_write> ap: array<f32>;
 @group(0) @binding(4) var<storage, read> ghost: array<f32>;   // cells_ghost.wgsl
+@group(0) @binding(5) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -23,8 +25,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (jn < 0) { continue; }
         let j = u32(jn);
         let t = cell_type[j];
-        if (t == SOLID) { continue; }
-        sum = sum + select(pi, pi - p[j], t == FLUID);
+        let w = face_open[neighbour_face(c, k)];
+        if (t == SOLID || w == 0.0) { continue; }
+        sum = sum + w * select(pi, pi - p[j], t == FLUID);
     }
     ap[i] = sum;
 }

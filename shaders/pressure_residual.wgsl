@@ -5,6 +5,7 @@
 @group(0) @binding(3) var<storage, read> q: array<f32>;
 @group(0) @binding(4) var<storage, read_write> reduce: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read> ghost: array<f32>;   // cells_ghost.wgsl
+@group(0) @binding(6) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -20,9 +21,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         if (jn < 0) { continue; }
         let j = u32(jn);
         let t = cell_type[j];
-        if (t == SOLID) { continue; }
+        let w = face_open[neighbour_face(c, k)];
+        if (t == SOLID || w == 0.0) { continue; }
         // Neighbour differences: no cancellation of large q in f32.
-        aq = aq + select(qi, qi - q[j], t == FLUID);
+        aq = aq + w * select(qi, qi - q[j], t == FLUID);
     }
     atomicMax(&reduce[1], ordered_bits(abs(rhs[i] - aq)));
 }

@@ -1,7 +1,10 @@
 // Right-hand side of the pressure Poisson equation, per fluid cell:
 //   A q = -h^2 div u / dt,   q = p / rho,
 // where A is the 7-point Laplacian (times -h^2) with solid neighbours dropped
-// (Neumann) and air neighbours at q = 0 on the ghost-fluid surface. The
+// (Neumann) and air neighbours at q = 0 on the ghost-fluid surface. Faces
+// count by their open share w (cut cells, Batty et al. 2007): the flux
+// through a face is w u, the solid's share of it carries the solid's
+// velocity, 0 for static obstacles. The
 // velocity projection targets zero divergence: volume is kept by moving
 // positions (density_rhs.wgsl), never by kicking velocities.
 
@@ -9,6 +12,7 @@
 @group(0) @binding(2) var<storage, read> cell_type: array<u32>;
 @group(0) @binding(3) var<storage, read_write> rhs: array<f32>;
 @group(0) @binding(4) var<storage, read_write> reduce: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read> face_open: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -22,7 +26,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let c = cell_decode(i);
     var div = 0.0;
     for (var a = 0u; a < 3u; a = a + 1u) {
-        div = div + faces[face_index(a, c + unit(a))] - faces[face_index(a, c)];
+        let hi = face_index(a, c + unit(a));
+        let lo = face_index(a, c);
+        div = div + face_open[hi] * faces[hi] - face_open[lo] * faces[lo];
     }
     let b = -P.h * div / P.dt;
     rhs[i] = b;

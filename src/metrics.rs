@@ -26,10 +26,21 @@ pub fn level_set_volume(
     grid: &Grid,
     ppc: u32,
     solid: Option<&[u8]>,
+    scale: Option<&[f32]>,
 ) -> f64 {
-    let rho = density(positions, grid, solid);
+    let mut rho = density(positions, grid, solid);
     let inv = 1.0 / ppc.max(1) as f64;
-    let full: f64 = rho.iter().map(|&r| fill_fraction(r * inv)).sum();
+    // A cut cell (scale 1/fill, the GPU's reading) holds fill h^3 at most.
+    let full: f64 = match scale {
+        Some(s) => {
+            scale_density(&mut rho, s);
+            rho.iter()
+                .zip(s)
+                .map(|(&r, &k)| fill_fraction(r * inv) / k as f64)
+                .sum()
+        }
+        None => rho.iter().map(|&r| fill_fraction(r * inv)).sum(),
+    };
     full * grid.cell_size.powi(3)
 }
 
@@ -85,6 +96,14 @@ pub fn density(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec
         }
     }
     rho
+}
+
+/// Multiplies a splat by the cut cells' factors (`SolidField::density_scale`),
+/// as cells_classify.wgsl does on the GPU.
+pub fn scale_density(rho: &mut [f64], scale: &[f32]) {
+    for (r, &s) in rho.iter_mut().zip(scale) {
+        *r *= s as f64;
+    }
 }
 
 /// Mechanical energy of a frame, joules.
@@ -170,7 +189,7 @@ mod tests {
     fn rest_block_reads_its_volume() {
         let g = grid();
         let p = block(&g, [0.0; 3], [1.0, 1.0, 0.5], 0.05);
-        let v = level_set_volume(&p, &g, 8, None);
+        let v = level_set_volume(&p, &g, 8, None, None);
         assert!((v - 0.5).abs() < 0.01 * 0.5, "{v}");
     }
 
@@ -181,9 +200,9 @@ mod tests {
         let s = 0.05f64;
         let wide = block(&g, [0.0; 3], [1.0, 1.0, 0.5 * 1.25], s * 1.25f64.cbrt());
         let tight = block(&g, [0.0; 3], [1.0, 1.0, 0.4], s * 0.8f64.cbrt());
-        let v_rest = level_set_volume(&block(&g, [0.0; 3], [1.0, 1.0, 0.5], s), &g, 8, None);
-        let v_wide = level_set_volume(&wide, &g, 8, None);
-        let v_tight = level_set_volume(&tight, &g, 8, None);
+        let v_rest = level_set_volume(&block(&g, [0.0; 3], [1.0, 1.0, 0.5], s), &g, 8, None, None);
+        let v_wide = level_set_volume(&wide, &g, 8, None, None);
+        let v_tight = level_set_volume(&tight, &g, 8, None, None);
         assert!(
             v_wide > 1.05 * v_rest,
             "expansion read {v_wide} vs {v_rest}"
@@ -207,8 +226,8 @@ mod tests {
                 solid[g.index(i, j, 0)] = 1;
             }
         }
-        let a = level_set_volume(&floor, &g, 8, None);
-        let b = level_set_volume(&raised, &g, 8, Some(&solid));
+        let a = level_set_volume(&floor, &g, 8, None, None);
+        let b = level_set_volume(&raised, &g, 8, Some(&solid), None);
         assert!((a - b).abs() < 1e-6 * a, "{a} vs {b}");
     }
 

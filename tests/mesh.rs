@@ -268,6 +268,8 @@ fn obstacles_are_cut_out_of_the_surface() {
         grid,
         solid,
         sdf,
+        faces: flip::collision::cut::FaceSamples::walls(&grid),
+        density_scale: vec![1.0; grid.cell_count()],
         warnings: Vec::new(),
     };
     let inside = |p: [f64; 3]| boxes::box_sdf(p, post.min, post.max) < 0.0;
@@ -319,6 +321,8 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
         grid,
         solid,
         sdf,
+        faces: flip::collision::cut::FaceSamples::walls(&grid),
+        density_scale: vec![1.0; grid.cell_count()],
         warnings: Vec::new(),
     };
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;

@@ -1,9 +1,13 @@
 //! The solver judged against physics (issue: water that obeys physics), on
 //! the real GPU path (lavapipe here): energy may only fall in a closed tank,
 //! volume may neither shrink nor swell, free slip is free slip on obstacles,
-//! no particle jumps a thin wall, fixed-point overflow is named, and the
+//! no particle jumps a thin wall, fixed-point overflow is named, a block
+//! slides down a frictionless incline at g sin(theta) (cut cells), and the
 //! surge front of a laboratory dam break (Martin & Moyce 1952).
 
+#[path = "common/shapes.rs"]
+#[allow(dead_code)]
+mod shapes;
 #[path = "common/bake.rs"]
 mod shared_bake;
 #[path = "common/gpu.rs"]
@@ -222,5 +226,71 @@ fn surge_front_follows_martin_and_moyce() {
         sum / n as f64 <= 0.15,
         "mean front error {:.1}%",
         100.0 * sum / n as f64
+    );
+}
+
+#[test]
+fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
+    // Only gravity and the incline's normal force act on the water (free
+    // slip, no air pressure), so its centroid moves along the slope at
+    // g sin(theta) however the block deforms, until it reaches the bottom.
+    // A voxel staircase reads about 0.58 g sin(theta) here (0.29 at 1/16 m):
+    // the figure sees the solid boundary's error (docs/method.md).
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let theta = 30f64.to_radians();
+    let z0 = 1.25;
+    let ground = |x: f64, _y: f64| z0 - x * theta.tan();
+    let tris = shapes::heightfield(ground, [-0.1, 2.1], [-0.1, 0.35], 1, 1);
+    let stl = dir.path().join("incline.stl");
+    std::fs::write(&stl, flip::collision::stl::to_binary_stl(&tris)).unwrap();
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [2,0.25,1.5], "cell_size": 0.03125 }},
+             "fluid": [ {{ "box": {{ "min": [0.25,0,0], "max": [0.65,0.25,{top}] }} }} ],
+             "obstacles": [ {{ "stl": {stl:?}, "fill": "below" }} ],
+             "output": {{ "fps": 30, "frames": 16 }} }}"#,
+        top = ground(0.25, 0.0) + 0.1,
+        stl = stl.to_str().unwrap(),
+    );
+    let out = dir.path().join("cache");
+    let cache = bake_to(gpu, &json, &out);
+    let along = |f: &PointFrame| {
+        let n = f.positions.len() as f64;
+        f.positions
+            .iter()
+            .map(|p| p[0] as f64 * theta.cos() - p[2] as f64 * theta.sin())
+            .sum::<f64>()
+            / n
+    };
+    let s0 = along(&cache.points(1).unwrap());
+    // Least squares of s - s0 = a t^2 / 2 over the frames before the front
+    // reaches the foot of the slope (x = 1.9 m).
+    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
+    for (k, e) in cache.manifest.frames.iter().enumerate().skip(1) {
+        let f = cache.points(k as u32 + 1).unwrap();
+        if f.positions.iter().any(|p| p[0] > 1.9) {
+            break;
+        }
+        let q = e.time * e.time / 2.0;
+        let s = along(&f) - s0;
+        println!(
+            "t {:.3} s: centroid moved {s:.4} m along the slope, g sin(theta) t^2/2 = {:.4} m",
+            e.time,
+            G * theta.sin() * q
+        );
+        num += s * q;
+        den += q * q;
+        frames += 1;
+    }
+    assert!(
+        frames >= 8,
+        "the front reached the bottom after {frames} frames"
+    );
+    let a = num / den;
+    let ratio = a / (G * theta.sin());
+    println!("incline 30 deg, 1/32 m: centroid acceleration {a:.3} m/s^2 = {ratio:.4} g sin(theta) over {frames} frames");
+    assert!(
+        (ratio - 1.0).abs() <= 0.02,
+        "centroid acceleration {a:.3} m/s^2 is {ratio:.3} of g sin(theta)"
     );
 }

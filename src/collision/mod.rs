@@ -6,6 +6,7 @@
 pub mod bins;
 pub mod boxes;
 pub mod bvh;
+pub mod cut;
 pub mod sdf;
 pub mod stl;
 pub mod voxelize;
@@ -15,7 +16,7 @@ pub use walls::walls_ply;
 
 use crate::error::Result;
 use crate::grid::Grid;
-use crate::scene::{Obstacle, Scene};
+use crate::scene::{Fill, Obstacle, Scene};
 use std::path::Path;
 
 /// Distance reported far from every obstacle (metres); large but finite so
@@ -30,6 +31,12 @@ pub struct SolidField {
     /// Signed distance to the nearest obstacle surface at each cell centre,
     /// metres, negative inside.
     pub sdf: Vec<f32>,
+    /// Which sub-samples of each MAC face the obstacles and the domain
+    /// walls block: the open face shares of the cut-cell pressure stencil.
+    pub faces: cut::FaceSamples,
+    /// Per cell, what the density splat is multiplied by so that a cut cell
+    /// full of liquid reads rest density (`cut::density_scale`); 1 elsewhere.
+    pub density_scale: Vec<f32>,
     /// Things the user should hear about that did not stop the build
     /// (skipped degenerate triangles, an obstacle outside the domain); the
     /// CLI prints them.
@@ -43,12 +50,25 @@ impl SolidField {
             grid,
             solid: vec![0; n],
             sdf: vec![FAR; n],
+            faces: cut::FaceSamples::walls(&grid),
+            density_scale: vec![1.0; n],
             warnings: Vec::new(),
         }
     }
 
     pub fn solid_count(&self) -> usize {
         self.solid.iter().filter(|&&s| s != 0).count()
+    }
+
+    /// Open share of every MAC face (cut cells, `cut.rs`).
+    pub fn face_open(&self) -> Vec<f32> {
+        self.faces.open()
+    }
+
+    /// Cells with no open face: solid for the GPU passes. Equal to `solid`
+    /// where obstacles are boxes or shells; a slope's cut cells are not.
+    pub fn closed(&self) -> Vec<u8> {
+        self.faces.closed_cells(&self.grid)
     }
 
     /// Adds another obstacle: union of solids, minimum of distances.
@@ -79,6 +99,7 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
     for (i, o) in scene.obstacles.iter().enumerate() {
         if let Some(b) = &o.aabb {
             let (solid, sdf) = boxes::voxelize_box(&grid, b);
+            field.faces.block_cells(&grid, &solid);
             field.union(&solid, &sdf);
         }
         if let Some(rel) = &o.stl {
@@ -103,9 +124,21 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
             if !v.solid.contains(&1) {
                 field.warnings.push(format!("{name}: makes no cell solid (thinner than a cell, or fill mode {:?} finds no inside)", o.fill));
             }
+            match voxelize::fine_solid(&grid, &mesh.triangles, o.fill) {
+                Some(fine) => field.faces.block_fine(&grid, &fine),
+                None => {
+                    if o.fill != Fill::Shell {
+                        field.warnings.push(format!("{name}: grid too large for cut cells ({} cells): its faces are closed whole, a staircase", grid.cell_count()));
+                    }
+                    field.faces.block_cells(&grid, &v.solid);
+                }
+            }
             field.union(&v.solid, &v.sdf);
         }
     }
+    let closed = field.closed();
+    field.density_scale =
+        cut::density_scale(&grid, &field.sdf, &closed, scene.physics.particles_per_cell);
     Ok(field)
 }
 

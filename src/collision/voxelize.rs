@@ -57,6 +57,25 @@ pub fn voxelize(grid: &Grid, triangles: &[Triangle], fill: Fill) -> Voxels {
     Voxels { solid, sdf }
 }
 
+/// Most cells a grid may have for the 4x finer voxelisation of the cut
+/// cells (64 bytes per cell while it lasts).
+pub const FINE_MAX_CELLS: usize = 1 << 23;
+
+/// The mesh's solid on the grid `cut::SUB` times finer (`cut::fine_grid`),
+/// for the open shares of the faces; `None` for shells (their solid is the
+/// band of cells itself) and for grids over `FINE_MAX_CELLS`.
+pub fn fine_solid(grid: &Grid, triangles: &[Triangle], fill: Fill) -> Option<Vec<u8>> {
+    if grid.cell_count() > FINE_MAX_CELLS {
+        return None;
+    }
+    let fine = super::cut::fine_grid(grid);
+    match fill {
+        Fill::Solid => Some(classify_solid(&fine, triangles)),
+        Fill::Below => Some(classify_below(&fine, triangles)),
+        Fill::Shell => None,
+    }
+}
+
 /// One crossing of a ray with the surface: position along the ray and
 /// whether the triangle faces along (+1) or against (-1) the ray.
 type Crossing = (f64, i8);

@@ -5,6 +5,10 @@ pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
 /// Free-surface helpers, appended to the kernels that use them.
 pub const SURFACE: &str = include_str!("../../shaders/surface.wgsl");
+/// Distance-field helpers (they read a kernel's `sdf` binding).
+pub const DISTANCE: &str = include_str!("../../shaders/distance.wgsl");
+/// Helper files appended to the kernels that call one of their functions.
+const HELPERS: &[&str] = &[SURFACE, DISTANCE];
 
 /// (name, source) of every kernel file, for pipelines and for validation.
 pub const KERNELS: &[(&str, &str)] = &[
@@ -43,6 +47,10 @@ pub const KERNELS: &[(&str, &str)] = &[
     (
         "faces_psi_gradient",
         include_str!("../../shaders/faces_psi_gradient.wgsl"),
+    ),
+    (
+        "faces_constrain",
+        include_str!("../../shaders/faces_constrain.wgsl"),
     ),
     (
         "pressure_rhs",
@@ -111,9 +119,9 @@ pub const KERNELS: &[(&str, &str)] = &[
     ),
 ];
 
-/// Whether a kernel calls a function of the free-surface helpers.
-fn uses_surface(body: &str) -> bool {
-    SURFACE
+/// Whether a kernel calls a function of the helper file `helper`.
+fn uses(helper: &str, body: &str) -> bool {
+    helper
         .split("fn ")
         .skip(1)
         .filter_map(|f| f.split('(').next())
@@ -121,17 +129,21 @@ fn uses_surface(body: &str) -> bool {
 }
 
 /// Full source of kernel `name`: the common prelude, the kernel, and the
-/// free-surface helpers when it calls them (WGSL resolves module-scope
-/// names in any order, so they may follow the bindings they read).
+/// helper files (free surface, distance field) whose functions it calls
+/// (WGSL resolves module-scope names in any order, so they may follow the
+/// bindings they read).
 pub fn source(name: &str) -> String {
     let body = KERNELS
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)
         .unwrap_or_else(|| panic!("unknown kernel {name}: add it to gpu::shaders::KERNELS"));
-    if uses_surface(body) {
-        format!("{COMMON}\n{body}\n{SURFACE}")
-    } else {
-        format!("{COMMON}\n{body}")
+    let mut src = format!("{COMMON}\n{body}");
+    for h in HELPERS {
+        if uses(h, body) {
+            src.push('\n');
+            src.push_str(h);
+        }
     }
+    src
 }

@@ -61,7 +61,7 @@ pub fn measure(f: &PointFrame, grid: &Grid, ppc: u32) -> Measured {
         velocities,
         ids: Vec::new(),
     };
-    let volume = metrics::level_set_volume(&finite.positions, grid, ppc, None);
+    let volume = metrics::level_set_volume(&finite.positions, grid, ppc, None, None);
     let some = good > 0;
     Measured {
         particles: f.len() as u64,

@@ -501,6 +501,8 @@ mod tests {
             grid: g,
             solid: vec![1, 0],
             sdf: vec![-0.5, 0.5],
+            faces: crate::collision::cut::FaceSamples::walls(&g),
+            density_scale: vec![1.0; 2],
             warnings: Vec::new(),
         };
         assert!((solid_sdf_at(&s, [1.0, 0.5, 0.5])).abs() < 1e-12);

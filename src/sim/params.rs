@@ -58,7 +58,7 @@ impl Params {
             density_correction: scene.physics.density_correction as f32,
             rest_density: scene.physics.particles_per_cell as f32,
             fixed_scale: FIXED_SCALE,
-            collision_margin: 0.05 * h,
+            collision_margin: (crate::collision::cut::MARGIN_CELLS * grid.cell_size) as f32,
             ghost_fluid: match scene.physics.free_surface {
                 crate::scene::FreeSurface::GhostFluid => 1.0,
                 crate::scene::FreeSurface::CellCentre => 0.0,

@@ -16,8 +16,9 @@ pub struct Seeded {
     pub velocities: Vec<[f32; 4]>,
 }
 
-/// Seeds every fluid block; points in solid cells or already covered by an
-/// earlier block are skipped. Without `jitter`, each particle sits at its
+/// Seeds every fluid block; points in closed cells, closer to a solid than
+/// the collision margin (the open part of a cut cell is seeded), or
+/// already covered by an earlier block are skipped. Without `jitter`, each particle sits at its
 /// sub-cell's centre (the density a block should have: `FlipWorld::relax`).
 pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seeded {
     let grid = &solids.grid;
@@ -30,6 +31,8 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seede
     };
     let sub = [0, 1, 2].map(|a| grid.dims[a] as i64 * per_axis);
     let amplitude = scene.physics.jitter;
+    let closed = solids.closed();
+    let margin = crate::collision::cut::MARGIN_CELLS * h;
     for (bi, block) in scene.fluid.iter().enumerate() {
         let b = &block.aabb;
         // Sub-lattice points (centres of sub-cells) whose centre lies in the box.
@@ -41,7 +44,15 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seede
                 for i in lo[0]..=hi[0] {
                     let c = [i, j, k];
                     let cell = [0, 1, 2].map(|a| (c[a] / per_axis) as u32);
-                    if solids.solid[grid.index(cell[0], cell[1], cell[2])] != 0 {
+                    let ci = grid.index(cell[0], cell[1], cell[2]);
+                    if closed[ci] != 0 {
+                        continue;
+                    }
+                    // Only cells near a surface need the distance test.
+                    let centre = [0, 1, 2].map(|a| grid.origin[a] + (c[a] as f64 + 0.5) * s);
+                    if (solids.sdf[ci] as f64) < 2.0 * h
+                        && crate::collision::cut::sample_sdf(grid, &solids.sdf, centre) < margin
+                    {
                         continue;
                     }
                     let r = if jitter {

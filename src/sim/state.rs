@@ -32,8 +32,15 @@ pub struct SimState {
     pub faces_tmp: wgpu::Buffer,
     pub valid: wgpu::Buffer,
     pub valid_tmp: wgpu::Buffer,
-    /// Cells.
+    /// Open share of each face (cut cells, collision/cut.rs): the weights
+    /// of the pressure stencil; 0 closes a face.
+    pub face_open: wgpu::Buffer,
+    /// Its host copy, for the multigrid's coarse levels.
+    pub face_open_host: Vec<f32>,
+    /// Cells. `solid`: cells with no open face (`SolidField::closed`).
     pub solid: wgpu::Buffer,
+    /// Density splat factor of cut cells (`SolidField::density_scale`).
+    pub density_scale: wgpu::Buffer,
     pub sdf: wgpu::Buffer,
     pub cell_type: wgpu::Buffer,
     pub rhs: wgpu::Buffer,
@@ -55,12 +62,12 @@ pub struct SimState {
 
 /// Bytes the state needs for `cells` cells, `faces` faces, `particles`
 /// particles; used to refuse a scene before allocating anything. Particles:
-/// position and velocity (vec4 each); faces: 7 arrays (velocities, P2G sums,
-/// validity); cells: 12 arrays here plus the MGPCG solver's 7 work vectors and
+/// position and velocity (vec4 each); faces: 8 arrays (velocities, P2G sums,
+/// validity, open shares); cells: 13 arrays here plus the MGPCG solver's 7 work vectors and
 /// its coarse levels (1/7 of the fine grid, times its 5 arrays), rounded up
 /// to 20 per cell.
 pub fn estimate_bytes(cells: u64, faces: u64, particles: u64) -> u64 {
-    particles * 32 + faces * 4 * 7 + cells * 4 * 20 + 256
+    particles * 32 + faces * 4 * 8 + cells * 4 * 21 + 256
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -116,7 +123,8 @@ impl SimState {
                 ),
             });
         }
-        let solid_u32: Vec<u32> = solids.solid.iter().map(|&s| s as u32).collect();
+        let solid_u32: Vec<u32> = solids.closed().iter().map(|&s| s as u32).collect();
+        let face_open = solids.face_open();
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(params),
@@ -135,7 +143,14 @@ impl SimState {
             faces_tmp: storage(device, "faces_tmp", f * 4),
             valid: storage(device, "valid", f * 4),
             valid_tmp: storage(device, "valid_tmp", f * 4),
+            face_open: storage_init(device, "face_open", bytemuck::cast_slice(&face_open)),
+            face_open_host: face_open,
             solid: storage_init(device, "solid", bytemuck::cast_slice(&solid_u32)),
+            density_scale: storage_init(
+                device,
+                "density_scale",
+                bytemuck::cast_slice(&solids.density_scale),
+            ),
             sdf: storage_init(device, "sdf", bytemuck::cast_slice(&solids.sdf)),
             cell_type: storage(device, "cell_type", c * 4),
             rhs: storage(device, "rhs", c * 4),

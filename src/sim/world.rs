@@ -87,6 +87,7 @@ pub struct FlipWorld<'a> {
     density_rhs: SinglePass,
     density_correction: f32,
     extrapolate: FacesExtrapolate,
+    constrain: SinglePass,
     forces: SinglePass,
     boundary: SinglePass,
     rhs: SinglePass,
@@ -125,11 +126,9 @@ impl<'a> FlipWorld<'a> {
                 .map(|p| [p[0], p[1], p[2]])
                 .collect();
             let ppc = w.params.rest_density as f64;
-            let target: Vec<f32> =
-                crate::metrics::density(&lattice, &solids.grid, Some(&solids.solid))
-                    .iter()
-                    .map(|&r| (r / ppc) as f32)
-                    .collect();
+            let mut rho = crate::metrics::density(&lattice, &solids.grid, Some(&solids.closed()));
+            crate::metrics::scale_density(&mut rho, &solids.density_scale);
+            let target: Vec<f32> = rho.iter().map(|&r| (r / ppc) as f32).collect();
             gpu.queue
                 .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
             w.relax(SEED_RELAXATION)?;
@@ -251,6 +250,7 @@ impl<'a> FlipWorld<'a> {
             density_rhs: single::density_rhs(d, &state),
             density_correction: params.density_correction,
             extrapolate: FacesExtrapolate::new(d, &state),
+            constrain: single::faces_constrain(d, &state),
             forces: single::forces_apply(d, &state),
             boundary: single::boundary_enforce(d, &state),
             rhs: single::pressure_rhs(d, &state),
@@ -320,16 +320,12 @@ impl<'a> FlipWorld<'a> {
             self.ghost.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        let face_bytes = s.faces_n as u64 * 4;
+        let cell_bytes = s.cells_n as u64 * 4;
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         // The advection's start-of-step field: P2G velocities with the wall
         // condition enforced and the faces inside solids extrapolated, so a
         // particle's FLIP delta near a wall holds no hidden friction.
-        let face_bytes = s.faces_n as u64 * 4;
-        let cell_bytes = s.cells_n as u64 * 4;
         enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
         let project_density = self.density_correction > 0.0;
         {
@@ -408,11 +404,7 @@ impl<'a> FlipWorld<'a> {
             let mut pass = begin(&mut enc, &mut prof, "pressure_apply");
             self.apply.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         {
             let mut pass = begin(&mut enc, &mut prof, "g2p_gather");
             self.g2p.record(&mut pass, s);
@@ -462,6 +454,26 @@ impl<'a> FlipWorld<'a> {
             density,
             overflow,
         })
+    }
+
+    /// Extrapolation into invalid faces, then the solid condition on the
+    /// closed faces of obstacles (faces_constrain.wgsl, via the scratch buffer).
+    fn extrapolate_and_constrain(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        prof: &mut Option<Profiler>,
+    ) {
+        let s = &self.state;
+        {
+            let mut pass = begin(enc, prof, "faces_extrapolate");
+            self.extrapolate
+                .record(&mut pass, s, self.extrapolation_pairs);
+        }
+        {
+            let mut pass = begin(enc, prof, "faces_constrain");
+            self.constrain.record(&mut pass, s);
+        }
+        enc.copy_buffer_to_buffer(&s.faces_tmp, 0, &s.faces, 0, s.faces_n as u64 * 4);
     }
 
     /// Reads the particles back (ids are the seeding order, which never changes).

@@ -76,12 +76,19 @@ pub fn p2g_normalize(d: &wgpu::Device, s: &SimState) -> SinglePass {
 
 /// Cell types: solid, fluid, spray, air.
 pub fn cells_classify(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.solid, &s.count, &s.cell_type, &s.psi_target, &s.density];
+    let b = [
+        &s.solid,
+        &s.count,
+        &s.cell_type,
+        &s.psi_target,
+        &s.density,
+        &s.density_scale,
+    ];
     SinglePass::new(
         d,
         s,
         "cells_classify",
-        &[RO, RO, RW, RO, RO],
+        &[RO, RO, RW, RO, RW, RO],
         &b,
         Over::Cells,
     )
@@ -89,14 +96,21 @@ pub fn cells_classify(d: &wgpu::Device, s: &SimState) -> SinglePass {
 
 /// Ghost-fluid weights of the free surface.
 pub fn cells_ghost(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.cell_type, &s.density, &s.ghost];
-    SinglePass::new(d, s, "cells_ghost", &[RO, RO, RW], &b, Over::Cells)
+    let b = [&s.cell_type, &s.density, &s.ghost, &s.face_open];
+    SinglePass::new(d, s, "cells_ghost", &[RO, RO, RW, RO], &b, Over::Cells)
 }
 
-/// Wall condition on the faces; faces inside solids invalid.
+/// Wall condition on the faces: domain walls 0, closed obstacle faces invalid.
 pub fn boundary_enforce(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.faces, &s.cell_type, &s.valid];
-    SinglePass::new(d, s, "boundary_enforce", &[RW, RO, RW], &b, Over::Faces)
+    let b = [&s.faces, &s.valid, &s.face_open];
+    SinglePass::new(d, s, "boundary_enforce", &[RW, RW, RO], &b, Over::Faces)
+}
+
+/// Closed faces of obstacles: the velocity into the obstacle removed, into
+/// the scratch buffer (the step copies it back).
+pub fn faces_constrain(d: &wgpu::Device, s: &SimState) -> SinglePass {
+    let b = [&s.faces, &s.face_open, &s.sdf, &s.faces_tmp];
+    SinglePass::new(d, s, "faces_constrain", &[RO, RO, RO, RW], &b, Over::Faces)
 }
 
 /// Gravity on every face.
@@ -112,18 +126,25 @@ pub fn density_rhs(d: &wgpu::Device, s: &SimState) -> SinglePass {
 
 /// Divergence, the pressure projection's right-hand side.
 pub fn pressure_rhs(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.faces, &s.cell_type, &s.rhs, &s.reduce];
-    SinglePass::new(d, s, "pressure_rhs", &[RO, RO, RW, RW], &b, Over::Cells)
+    let b = [&s.faces, &s.cell_type, &s.rhs, &s.reduce, &s.face_open];
+    SinglePass::new(d, s, "pressure_rhs", &[RO, RO, RW, RW, RO], &b, Over::Cells)
 }
 
 /// u -= dt grad q, ghost-fluid across the surface.
 pub fn pressure_apply(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.faces, &s.valid, &s.cell_type, &s.pressure, &s.density];
+    let b = [
+        &s.faces,
+        &s.valid,
+        &s.cell_type,
+        &s.pressure,
+        &s.density,
+        &s.face_open,
+    ];
     SinglePass::new(
         d,
         s,
         "pressure_apply",
-        &[RW, RW, RO, RO, RO],
+        &[RW, RW, RO, RO, RO, RO],
         &b,
         Over::Faces,
     )
@@ -138,12 +159,12 @@ pub fn g2p_gather(d: &wgpu::Device, s: &SimState) -> SinglePass {
 /// The density projection's displacement grad psi on the faces, into the
 /// extrapolation's scratch buffer (free once G2P has run).
 pub fn faces_psi_gradient(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.psi, &s.cell_type, &s.density, &s.faces_tmp];
+    let b = [&s.psi, &s.cell_type, &s.density, &s.faces_tmp, &s.face_open];
     SinglePass::new(
         d,
         s,
         "faces_psi_gradient",
-        &[RO, RO, RO, RW],
+        &[RO, RO, RO, RW, RO],
         &b,
         Over::Faces,
     )

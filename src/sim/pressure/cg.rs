@@ -72,19 +72,30 @@ impl CgSolver {
             (r.clone(), Preconditioner::Identity)
         };
         let reduce = Reduce::new(device, n);
-        let start = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO]);
-        let laplacian = Kernel::new(device, "pressure_cg_laplacian", &[RO, RO, RW, RO]);
+        let start = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO, RO]);
+        let laplacian = Kernel::new(device, "pressure_cg_laplacian", &[RO, RO, RW, RO, RO]);
         let update = Kernel::new(device, "pressure_cg_update", &[RO, RO, RO, RO, RW, RW]);
         let direction = Kernel::new(device, "pressure_cg_direction", &[RO, RO, RW]);
-        let check = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO]);
+        let check = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO, RO]);
         let sp = &s.params;
         CgSolver {
             start_group: start.bind(
                 device,
                 sp,
-                &[&s.cell_type, &s.rhs, &s.pressure, &r, &s.ghost],
+                &[
+                    &s.cell_type,
+                    &s.rhs,
+                    &s.pressure,
+                    &r,
+                    &s.ghost,
+                    &s.face_open,
+                ],
             ),
-            laplacian_group: laplacian.bind(device, sp, &[&s.cell_type, &p, &ap, &s.ghost]),
+            laplacian_group: laplacian.bind(
+                device,
+                sp,
+                &[&s.cell_type, &p, &ap, &s.ghost, &s.face_open],
+            ),
             update_group: update.bind(
                 device,
                 sp,
@@ -94,7 +105,14 @@ impl CgSolver {
             check_group: check.bind(
                 device,
                 sp,
-                &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce, &s.ghost],
+                &[
+                    &s.cell_type,
+                    &s.rhs,
+                    &s.pressure,
+                    &s.reduce,
+                    &s.ghost,
+                    &s.face_open,
+                ],
             ),
             rz: reduce.dot(device, sp, &r, &z, Feeds::Beta),
             pap: reduce.dot(device, sp, &p, &ap, Feeds::Alpha),

@@ -21,22 +21,43 @@ pub struct JacobiSolver {
 
 impl JacobiSolver {
     pub fn new(device: &wgpu::Device, s: &SimState) -> Self {
-        let sweep = Kernel::new(device, "pressure_jacobi", &[RO, RO, RO, RW, RO]);
+        let sweep = Kernel::new(device, "pressure_jacobi", &[RO, RO, RO, RW, RO, RO]);
         let forth = sweep.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure, &s.pressure_tmp, &s.ghost],
+            &[
+                &s.cell_type,
+                &s.rhs,
+                &s.pressure,
+                &s.pressure_tmp,
+                &s.ghost,
+                &s.face_open,
+            ],
         );
         let back = sweep.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure_tmp, &s.pressure, &s.ghost],
+            &[
+                &s.cell_type,
+                &s.rhs,
+                &s.pressure_tmp,
+                &s.pressure,
+                &s.ghost,
+                &s.face_open,
+            ],
         );
-        let residual = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO]);
+        let residual = Kernel::new(device, "pressure_residual", &[RO, RO, RO, RW, RO, RO]);
         let residual_group = residual.bind(
             device,
             &s.params,
-            &[&s.cell_type, &s.rhs, &s.pressure, &s.reduce, &s.ghost],
+            &[
+                &s.cell_type,
+                &s.rhs,
+                &s.pressure,
+                &s.reduce,
+                &s.ghost,
+                &s.face_open,
+            ],
         );
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("jacobi residual readback"),

@@ -67,6 +67,9 @@ struct LevelBuffers {
     /// Ghost-fluid extra diagonal: the state's on the finest level, zeros
     /// (never written) on coarser ones, whose operator is the plain one.
     ghost: wgpu::Buffer,
+    /// Open shares of the level's faces: the state's on the finest level,
+    /// averaged 2 x 2 per coarser level (collision/cut.rs `coarsen_open`).
+    face_open: wgpu::Buffer,
 }
 
 pub struct Multigrid {
@@ -110,8 +113,8 @@ impl Multigrid {
     ) -> Multigrid {
         let coarsen = Kernel::new(device, "mg_coarsen", &[Binding::Uniform, RO, RW]);
         let weights = Kernel::new(device, "mg_weights", &[Binding::Uniform, RO, RO, RW]);
-        let smooth = Kernel::new(device, "mg_smooth", &[Binding::Uniform, RO, RO, RW, RO]);
-        let residual = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO]);
+        let smooth = Kernel::new(device, "mg_smooth", &[Binding::Uniform, RO, RO, RW, RO, RO]);
+        let residual = Kernel::new(device, "mg_residual", &[RO, RO, RO, RW, RO, RO]);
         let restrict = Kernel::new(device, "mg_restrict", &[Binding::Uniform, RO, RO, RO, RW]);
         let prolong = Kernel::new(
             device,
@@ -130,11 +133,16 @@ impl Multigrid {
         let dims = level_dims([fine.dims[0], fine.dims[1], fine.dims[2]]);
         // Level 0 is the simulation grid; coarser levels own their buffers.
         let mut owned: Vec<LevelBuffers> = Vec::with_capacity(dims.len());
+        let mut open = s.face_open_host.clone();
         for (l, d) in dims.iter().enumerate() {
             let cells = d[0] * d[1] * d[2];
             let mut p = *fine;
             p.dims = [d[0], d[1], d[2], p.dims[3]];
-            p.face_off[3] = cells;
+            // The level's own face layout: its face_open is indexed with it.
+            let nu = (d[0] + 1) * d[1] * d[2];
+            let nv = d[0] * (d[1] + 1) * d[2];
+            let nw = d[0] * d[1] * (d[2] + 1);
+            p.face_off = [nu, nu + nv, nu + nv + nw, cells];
             let params = uniform(device, "mg level params", bytemuck::bytes_of(&p));
             if l == 0 {
                 owned.push(LevelBuffers {
@@ -143,14 +151,22 @@ impl Multigrid {
                     b: b.clone(),
                     x: x.clone(),
                     ghost: s.ghost.clone(),
+                    face_open: s.face_open.clone(),
                 });
             } else {
+                let finer = dims[l - 1].map(|n| n as usize);
+                open = crate::collision::cut::coarsen_open(finer, &open, d.map(|n| n as usize));
                 owned.push(LevelBuffers {
                     params,
                     cell_type: cell_buffer(device, "mg cell_type", cells),
                     b: cell_buffer(device, "mg b", cells),
                     x: cell_buffer(device, "mg x", cells),
                     ghost: cell_buffer(device, "mg ghost (zero)", cells),
+                    face_open: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("mg face_open"),
+                        contents: bytemuck::cast_slice(&open),
+                        usage: wgpu::BufferUsages::STORAGE,
+                    }),
                 });
             }
         }
@@ -162,7 +178,7 @@ impl Multigrid {
                 smooth.bind(
                     device,
                     &me.params,
-                    &[u, &me.cell_type, &me.b, &me.x, &me.ghost],
+                    &[u, &me.cell_type, &me.b, &me.x, &me.ghost, &me.face_open],
                 )
             };
             let down = owned.get(l + 1).map(|co| {
@@ -184,7 +200,7 @@ impl Multigrid {
                     residual: residual.bind(
                         device,
                         &me.params,
-                        &[&me.cell_type, &me.b, &me.x, &res, &me.ghost],
+                        &[&me.cell_type, &me.b, &me.x, &res, &me.ghost, &me.face_open],
                     ),
                     restrict: restrict.bind(
                         device,
