@@ -234,8 +234,8 @@ fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
     // Only gravity and the incline's normal force act on the water (free
     // slip, no air pressure), so its centroid moves along the slope at
     // g sin(theta) however the block deforms, until it reaches the bottom.
-    // A voxel staircase reads about 0.58 g sin(theta) here (0.29 at 1/16 m):
-    // the figure sees the solid boundary's error (docs/method.md).
+    // The voxel staircase before cut cells read 0.76 g sin(theta) here: the
+    // figure sees the solid boundary's error (docs/method.md).
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let theta = 30f64.to_radians();
