@@ -90,7 +90,13 @@ pub fn frame_entry(
         substeps: 0,
         pressure_iterations: 0,
         pressure_residual: 0.0,
-        fluid_volume: metrics::level_set_volume(&points.positions, grid, ppc, Some(&solids.solid)),
+        fluid_volume: metrics::level_set_volume(
+            &points.positions,
+            grid,
+            ppc,
+            Some(&solids.closed()),
+            Some(&solids.density_scale),
+        ),
         kinetic_energy: energy.kinetic,
         potential_energy: energy.potential,
         mesh: None,
@@ -210,21 +216,18 @@ pub fn check_hydraulics(
         Some(&t) => Some(collision::build_at(scene, scene_dir, t)?),
         None => None,
     };
-    let solid_last = last.as_ref().map_or(&solids.solid, |f| &f.solid);
-    crate::scene::hydraulics::check_against_solids(
-        scene,
-        solids.grid.dims,
-        &solids.solid,
-        solid_last,
-    )
-    .map_err(|(field, message)| {
-        SceneError::Invalid {
-            path: path.to_owned(),
-            field,
-            message,
-        }
-        .into()
-    })
+    // Closed cells (no open face, cut cells): what the GPU sees as solid.
+    let closed = solids.closed();
+    let closed_last = last.as_ref().map_or_else(|| closed.clone(), |f| f.closed());
+    crate::scene::hydraulics::check_against_solids(scene, solids.grid.dims, &closed, &closed_last)
+        .map_err(|(field, message)| {
+            SceneError::Invalid {
+                path: path.to_owned(),
+                field,
+                message,
+            }
+            .into()
+        })
 }
 
 /// Manifest fields of the volume bookkeeping (docs/flood.md), m^3: the

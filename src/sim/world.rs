@@ -60,6 +60,16 @@ pub struct Tally {
     pub removed: u64,
 }
 
+/// What the GPU holds of a solid field (collision::SolidField): closed
+/// cells, distance field, open face shares, cut cells' density factors.
+struct Removal {
+    time: f64,
+    solid: Vec<u32>,
+    sdf: Vec<f32>,
+    face_open: Vec<f32>,
+    density_scale: Vec<f32>,
+}
+
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
 type Lane = [f32; 4];
 
@@ -98,6 +108,7 @@ pub struct FlipWorld<'a> {
     density_rhs: SinglePass,
     density_correction: f32,
     extrapolate: FacesExtrapolate,
+    constrain: SinglePass,
     forces: SinglePass,
     boundary: SinglePass,
     rhs: SinglePass,
@@ -115,9 +126,9 @@ pub struct FlipWorld<'a> {
     seeded: u32,
     capacity: u32,
     scene: Scene,
-    /// Solid cells (as u32) and distance fields from a time on, not yet
-    /// uploaded (obstacles removed at a time).
-    removals: Vec<(f64, Vec<u32>, Vec<f32>)>,
+    /// Solid fields from a time on, not yet uploaded (obstacles removed at
+    /// a time).
+    removals: Vec<Removal>,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -147,11 +158,9 @@ impl<'a> FlipWorld<'a> {
                 .map(|p| [p[0], p[1], p[2]])
                 .collect();
             let ppc = w.params.rest_density as f64;
-            let target: Vec<f32> =
-                crate::metrics::density(&lattice, &solids.grid, Some(&solids.solid))
-                    .iter()
-                    .map(|&r| (r / ppc) as f32)
-                    .collect();
+            let mut rho = crate::metrics::density(&lattice, &solids.grid, Some(&solids.closed()));
+            crate::metrics::scale_density(&mut rho, &solids.density_scale);
+            let target: Vec<f32> = rho.iter().map(|&r| (r / ppc) as f32).collect();
             gpu.queue
                 .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
             w.relax(SEED_RELAXATION)?;
@@ -290,6 +299,7 @@ impl<'a> FlipWorld<'a> {
             density_rhs: single::density_rhs(d, &state),
             density_correction: params.density_correction,
             extrapolate: FacesExtrapolate::new(d, &state),
+            constrain: single::faces_constrain(d, &state),
             forces: single::forces_apply(d, &state),
             boundary: single::boundary_enforce(d, &state),
             rhs: single::pressure_rhs(d, &state),
@@ -342,19 +352,35 @@ impl<'a> FlipWorld<'a> {
     /// uploads, before its first substep, every field whose time has
     /// passed, so it continues as the uninterrupted one.
     pub fn schedule_solids(&mut self, t: f64, field: &SolidField) {
-        let solid = field.solid.iter().map(|&s| s as u32).collect();
-        self.removals.push((t, solid, field.sdf.clone()));
-        self.removals.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.removals.push(Removal {
+            time: t,
+            solid: field.closed().iter().map(|&s| s as u32).collect(),
+            sdf: field.sdf.clone(),
+            face_open: field.face_open(),
+            density_scale: field.density_scale.clone(),
+        });
+        self.removals.sort_by(|a, b| a.time.total_cmp(&b.time));
     }
 
-    /// Uploads the latest scheduled solid field whose time has come.
+    /// Uploads the latest scheduled solid field whose time has come, and
+    /// rebuilds the pressure solver (the multigrid's coarse levels are made
+    /// from the open face shares).
     fn apply_removals(&mut self) {
-        let due = self.removals.iter().rposition(|r| r.0 <= self.time);
+        let due = self.removals.iter().rposition(|r| r.time <= self.time);
         if let Some(k) = due {
-            let (_, solid, sdf) = &self.removals[k];
-            let queue = &self.gpu.queue;
-            queue.write_buffer(&self.state.solid, 0, bytemuck::cast_slice(solid));
-            queue.write_buffer(&self.state.sdf, 0, bytemuck::cast_slice(sdf));
+            let r = &self.removals[k];
+            let (queue, s) = (&self.gpu.queue, &mut self.state);
+            queue.write_buffer(&s.solid, 0, bytemuck::cast_slice(&r.solid));
+            queue.write_buffer(&s.sdf, 0, bytemuck::cast_slice(&r.sdf));
+            queue.write_buffer(&s.face_open, 0, bytemuck::cast_slice(&r.face_open));
+            queue.write_buffer(&s.density_scale, 0, bytemuck::cast_slice(&r.density_scale));
+            s.face_open_host = r.face_open.clone();
+            self.pressure = PressureSolver::new(
+                &self.gpu.device,
+                &self.params,
+                &self.state,
+                self.scene.pressure.solver,
+            );
             self.removals.drain(..=k);
         }
     }
@@ -418,16 +444,12 @@ impl<'a> FlipWorld<'a> {
             self.ghost.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        let face_bytes = s.faces_n as u64 * 4;
+        let cell_bytes = s.cells_n as u64 * 4;
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         // The advection's start-of-step field: P2G velocities with the wall
         // condition enforced and the faces inside solids extrapolated, so a
         // particle's FLIP delta near a wall holds no hidden friction.
-        let face_bytes = s.faces_n as u64 * 4;
-        let cell_bytes = s.cells_n as u64 * 4;
         enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
         let project_density = self.density_correction > 0.0;
         {
@@ -509,11 +531,7 @@ impl<'a> FlipWorld<'a> {
             let mut pass = begin(&mut enc, &mut prof, "pressure_apply");
             self.apply.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         {
             let mut pass = begin(&mut enc, &mut prof, "g2p_gather");
             self.g2p.record(&mut pass, s);
@@ -563,6 +581,26 @@ impl<'a> FlipWorld<'a> {
             density,
             overflow,
         })
+    }
+
+    /// Extrapolation into invalid faces, then the solid condition on the
+    /// closed faces of obstacles (faces_constrain.wgsl, via the scratch buffer).
+    fn extrapolate_and_constrain(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        prof: &mut Option<Profiler>,
+    ) {
+        let s = &self.state;
+        {
+            let mut pass = begin(enc, prof, "faces_extrapolate");
+            self.extrapolate
+                .record(&mut pass, s, self.extrapolation_pairs);
+        }
+        {
+            let mut pass = begin(enc, prof, "faces_constrain");
+            self.constrain.record(&mut pass, s);
+        }
+        enc.copy_buffer_to_buffer(&s.faces_tmp, 0, &s.faces, 0, s.faces_n as u64 * 4);
     }
 
     /// Reads the particles back (ids are the slots: the seeding order, then
