@@ -5,6 +5,9 @@
 //! a constant inflow that must leave as fast as it enters, and the scene
 //! errors of the new sections.
 
+#[path = "common/shapes.rs"]
+#[allow(dead_code)]
+mod shapes;
 #[path = "common/bake.rs"]
 mod shared_bake;
 #[path = "common/gpu.rs"]
@@ -623,4 +626,64 @@ fn a_gate_holds_the_water_until_it_is_removed() {
         reached_outlet,
         "no water left once the outlet gate was removed"
     );
+}
+
+/// An open face cut by a sloped terrain (cut cells): the boundary faces the
+/// terrain covers stay closed, the rest let the water out; on a rough slope
+/// no particle ends up inside the terrain and the books close.
+#[test]
+fn water_leaves_through_an_open_face_a_sloped_terrain_cuts() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let slope = 0.25;
+    let ground = |x: f64, _y: f64| 0.4375 - slope * x;
+    let tris = shapes::heightfield(ground, [-0.1, 1.6], [-0.1, 0.35], 1, 1);
+    let stl = dir.path().join("slope.stl");
+    std::fs::write(&stl, flip::collision::stl::to_binary_stl(&tris)).unwrap();
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [1.5,0.25,0.75], "cell_size": 0.0625 }},
+             "fluid": [ {{ "box": {{ "min": [0,0,0], "max": [0.5,0.25,0.5625] }} }} ],
+             "obstacles": [ {{ "stl": {stl:?}, "fill": "below" }} ],
+             "boundaries": {{ "x_max": "open" }},
+             "physics": {{ "manning_n": 0.03 }},
+             "output": {{ "fps": 20, "frames": 41 }} }}"#,
+        stl = stl.to_str().unwrap(),
+    );
+    let sc = scene(&json);
+    let solids = flip::collision::build(&sc, Path::new(".")).unwrap();
+    // The outlet's boundary faces: closed below the terrain (z < 0.0625 at
+    // x = 1.5), open above it.
+    let open = solids.face_open();
+    let g = &solids.grid;
+    let share = |k: usize| open[flip::collision::cut::face_index(g, 0, [24, 1, k])];
+    assert_eq!(share(0), 0.0, "the terrain leaves the bottom face open");
+    assert_eq!(share(5), 1.0, "the outlet is closed above the terrain");
+    let out = dir.path().join("cache");
+    let cache = bake_to(gpu, &json, &out);
+    let m = &cache.manifest;
+    let (first, last) = (&m.frames[0], m.frames.last().unwrap());
+    let d0 = vol(first, "volume_domain");
+    let left = vol(last, "volume_out");
+    println!(
+        "sloped outlet: {:.1}% of the water left in {} s, level-set volume {:.5} + out {:.5} vs {:.5} at t = 0",
+        100.0 * left / d0,
+        last.time,
+        last.fluid_volume,
+        left,
+        first.fluid_volume
+    );
+    assert!(left > 0.3 * d0, "only {left} of {d0} m^3 left");
+    for e in &m.frames {
+        let (vd, vout) = (vol(e, "volume_domain"), vol(e, "volume_out"));
+        assert!((vd + vout - d0).abs() <= 1e-9 * d0, "frame {}", e.frame);
+        let f = cache.points(e.frame).unwrap();
+        for p in &f.positions {
+            let z = ground(p[0] as f64, 0.0);
+            assert!(
+                p[2] as f64 >= z - 0.5 * 0.0625,
+                "frame {}: particle at {p:?} inside the terrain (ground {z})",
+                e.frame
+            );
+        }
+    }
 }

@@ -349,6 +349,33 @@ mod tests {
     }
 
     #[test]
+    fn an_open_boundary_is_open_where_no_obstacle_blocks_it() {
+        let g = grid(3);
+        let mut s = FaceSamples::walls(&g);
+        s.open_boundary(&g, 0, 1);
+        // A solid cell in the boundary layer closes its boundary face.
+        let mut solid = vec![0u8; 27];
+        solid[2] = 1; // cell (2, 0, 0)
+        s.block_cells(&g, &solid);
+        // An obstacle's fine voxels on the inner side of the open face.
+        let mut fine = vec![0u8; 12 * 12 * 12];
+        let fi = |c: [usize; 3]| c[0] + 12 * (c[1] + 12 * c[2]);
+        for t in 0..4 {
+            for u in 0..2 {
+                fine[fi([11, 4 + u, 8 + t])] = 1; // half of face (3, 1, 2)
+            }
+        }
+        s.block_fine(&g, &fine);
+        let open = s.open();
+        assert_eq!(open[face_index(&g, 0, [3, 1, 1])], 1.0);
+        assert_eq!(open[face_index(&g, 0, [3, 0, 0])], 0.0);
+        assert_eq!(open[face_index(&g, 0, [3, 1, 2])], 0.5);
+        // The other walls stay closed.
+        assert_eq!(open[face_index(&g, 0, [0, 1, 1])], 0.0);
+        assert_eq!(open[face_index(&g, 2, [1, 1, 3])], 0.0);
+    }
+
+    #[test]
     fn walls_close_only_the_boundary() {
         let g = grid(3);
         let s = FaceSamples::walls(&g);
