@@ -6,7 +6,6 @@
 //! errors of the new sections.
 
 #[path = "common/shapes.rs"]
-#[allow(dead_code)]
 mod shapes;
 #[path = "common/bake.rs"]
 mod shared_bake;
