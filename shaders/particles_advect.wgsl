@@ -74,7 +74,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     // the particle stop where it is. A one-cell wall spans four steps, so no
     // particle jumps it.
     let m = P.collision_margin;
-    if (sample_sdf(x) >= 0.0) {
+    // The interpolated distance changes by at most sqrt(3) per metre, so a
+    // path shorter than the clearance at its start needs no march.
+    let phi0 = sample_sdf(x);
+    if (phi0 >= 0.0 && phi0 < 1.7321 * length(xn - x) + m) {
         let steps = max(min(u32(ceil(length(xn - x) * P.inv_h * 4.0)), 256u), 1u);
         var dd = (xn - x) / f32(steps);
         var q = x;

@@ -131,6 +131,30 @@ impl FaceSamples {
         }
     }
 
+    /// Whether any face inside the domain is closed (an obstacle is there):
+    /// without one, the solid condition of faces_constrain.wgsl has nothing
+    /// to do.
+    pub fn any_closed_inside(&self, grid: &Grid) -> bool {
+        let d = grid.dims.map(|n| n as usize);
+        for axis in 0..3 {
+            let g = face_grid(d, axis);
+            for k in 0..g[2] {
+                for j in 0..g[1] {
+                    for i in 0..g[0] {
+                        let c = [i, j, k];
+                        if c[axis] == 0 || c[axis] == d[axis] {
+                            continue;
+                        }
+                        if self.bits[face_index(grid, axis, c)] == ALL {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Open share of every face, in [0, 1] (the pressure stencil's weights).
     pub fn open(&self) -> Vec<f32> {
         let n = (SUB * SUB) as f32;
@@ -331,6 +355,14 @@ mod tests {
         assert_eq!(open[face_index(&g, 0, [3, 1, 1])], 0.0);
         assert_eq!(open[face_index(&g, 0, [1, 1, 1])], 1.0);
         assert!(s.closed_cells(&g).iter().all(|&c| c == 0));
+        assert!(!s.any_closed_inside(&g));
+        let mut t = s.clone();
+        t.block_cells(&g, &{
+            let mut m = vec![0u8; g.cell_count()];
+            m[g.index(1, 1, 1)] = 1;
+            m
+        });
+        assert!(t.any_closed_inside(&g));
     }
 
     #[test]

@@ -88,6 +88,8 @@ pub struct FlipWorld<'a> {
     density_correction: f32,
     extrapolate: FacesExtrapolate,
     constrain: SinglePass,
+    /// Whether the scene has obstacle faces for `constrain` to hold.
+    has_obstacle_faces: bool,
     forces: SinglePass,
     boundary: SinglePass,
     rhs: SinglePass,
@@ -251,6 +253,7 @@ impl<'a> FlipWorld<'a> {
             density_correction: params.density_correction,
             extrapolate: FacesExtrapolate::new(d, &state),
             constrain: single::faces_constrain(d, &state),
+            has_obstacle_faces: solids.faces.any_closed_inside(&solids.grid),
             forces: single::forces_apply(d, &state),
             boundary: single::boundary_enforce(d, &state),
             rhs: single::pressure_rhs(d, &state),
@@ -469,11 +472,13 @@ impl<'a> FlipWorld<'a> {
             self.extrapolate
                 .record(&mut pass, s, self.extrapolation_pairs);
         }
-        {
-            let mut pass = begin(enc, prof, "faces_constrain");
-            self.constrain.record(&mut pass, s);
+        if self.has_obstacle_faces {
+            {
+                let mut pass = begin(enc, prof, "faces_constrain");
+                self.constrain.record(&mut pass, s);
+            }
+            enc.copy_buffer_to_buffer(&s.faces_tmp, 0, &s.faces, 0, s.faces_n as u64 * 4);
         }
-        enc.copy_buffer_to_buffer(&s.faces_tmp, 0, &s.faces, 0, s.faces_n as u64 * 4);
     }
 
     /// Reads the particles back (ids are the seeding order, which never changes).

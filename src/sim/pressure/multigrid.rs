@@ -41,6 +41,8 @@ pub fn level_dims(fine: [u32; 3]) -> Vec<[u32; 3]> {
 /// Bind groups of one level (built once).
 struct Level {
     cells: u32,
+    /// Threads of one red-black sweep: a cell pair per thread along x.
+    sweep_threads: u32,
     /// Sweeps: red from zero, red, black.
     zero_red: wgpu::BindGroup,
     red: wgpu::BindGroup,
@@ -223,6 +225,7 @@ impl Multigrid {
             });
             levels.push(Level {
                 cells,
+                sweep_threads: d[0].div_ceil(2) * d[1] * d[2],
                 zero_red: sweep_group(&zero_red_u),
                 red: sweep_group(&red_u),
                 black: sweep_group(&black_u),
@@ -262,7 +265,7 @@ impl Multigrid {
     /// x = M b: one V-cycle from x = 0.
     pub fn record_vcycle(&self, pass: &mut wgpu::ComputePass<'_>) {
         let sweep = |pass: &mut wgpu::ComputePass<'_>, l: &Level, g: &wgpu::BindGroup| {
-            self.smooth.dispatch(pass, g, l.cells)
+            self.smooth.dispatch(pass, g, l.sweep_threads)
         };
         let last = self.levels.len() - 1;
         for l in &self.levels[..last] {
