@@ -68,6 +68,7 @@ struct Removal {
     sdf: Vec<f32>,
     face_open: Vec<f32>,
     density_scale: Vec<f32>,
+    obstacle_faces: bool,
 }
 
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
@@ -361,6 +362,7 @@ impl<'a> FlipWorld<'a> {
             sdf: field.sdf.clone(),
             face_open: field.face_open(),
             density_scale: field.density_scale.clone(),
+            obstacle_faces: field.faces.any_closed_inside(&field.grid),
         });
         self.removals.sort_by(|a, b| a.time.total_cmp(&b.time));
     }
@@ -378,6 +380,7 @@ impl<'a> FlipWorld<'a> {
             queue.write_buffer(&s.face_open, 0, bytemuck::cast_slice(&r.face_open));
             queue.write_buffer(&s.density_scale, 0, bytemuck::cast_slice(&r.density_scale));
             s.face_open_host = r.face_open.clone();
+            self.has_obstacle_faces = r.obstacle_faces;
             self.pressure = PressureSolver::new(
                 &self.gpu.device,
                 &self.params,
