@@ -314,7 +314,7 @@ fn dam_break_through_an_open_end_follows_ritter() {
         report.join("; "),
         arrivals.join(", ")
     );
-    // Measured (lavapipe): mean 6.1% / 4.4%, max 17.6% / 19.1% at t = 1 /
+    // Measured (lavapipe): mean 6.1% / 4.4%, max 16.9% / 20.1% at t = 1 /
     // 1.5 s, the max at the thin end (under 2/3 of a cell deep, where the
     // simulated wave is thinner than Ritter's); arrival of h0/10 2.4 to 3.7
     // frames late. The 10% holds on the mean, not slab by slab at
