@@ -90,7 +90,13 @@ pub fn frame_entry(
         substeps: 0,
         pressure_iterations: 0,
         pressure_residual: 0.0,
-        fluid_volume: metrics::level_set_volume(&points.positions, grid, ppc, Some(&solids.solid)),
+        fluid_volume: metrics::level_set_volume(
+            &points.positions,
+            grid,
+            ppc,
+            Some(&solids.closed()),
+            Some(&solids.density_scale),
+        ),
         kinetic_energy: energy.kinetic,
         potential_energy: energy.potential,
         mesh: None,
@@ -196,6 +202,51 @@ fn advance_frame(
     Ok((n as u32, iterations, last))
 }
 
+/// The scene checks that need the solid cells (an open face blocked
+/// entirely once every removable obstacle is gone, a source inside solids),
+/// naming `path` and the field. `solids` is the t = 0 field of the scene;
+/// STL paths are relative to `scene_dir`.
+pub fn check_hydraulics(
+    scene: &Scene,
+    solids: &SolidField,
+    scene_dir: &Path,
+    path: &Path,
+) -> Result<()> {
+    let last = match collision::removal_times(scene).last() {
+        Some(&t) => Some(collision::build_at(scene, scene_dir, t)?),
+        None => None,
+    };
+    // Closed cells (no open face, cut cells): what the GPU sees as solid.
+    let closed = solids.closed();
+    let closed_last = last.as_ref().map_or_else(|| closed.clone(), |f| f.closed());
+    crate::scene::hydraulics::check_against_solids(scene, solids.grid.dims, &closed, &closed_last)
+        .map_err(|(field, message)| {
+            SceneError::Invalid {
+                path: path.to_owned(),
+                field,
+                message,
+            }
+            .into()
+        })
+}
+
+/// Manifest fields of the volume bookkeeping (docs/flood.md), m^3: the
+/// water in the domain (particles in it times `Scene::particle_volume`),
+/// what the sources have emitted and what has left through open faces, all
+/// since t = 0; `volume_in = volume_domain - volume_domain(0) + volume_out`
+/// holds to the particle. `fluid_volume` stays the level-set measure.
+pub fn add_volumes(entry: &mut FrameEntry, tally: &crate::sim::Tally, scene: &Scene) {
+    let vp = scene.particle_volume();
+    let alive = tally.seeded + tally.emitted - tally.removed;
+    for (k, v) in [
+        ("volume_domain", alive as f64 * vp),
+        ("volume_in", tally.emitted as f64 * vp),
+        ("volume_out", tally.removed as f64 * vp),
+    ] {
+        entry.extra.insert(k.into(), serde_json::json!(v));
+    }
+}
+
 /// Everything a bake needs, prepared before the first frame.
 pub struct Prepared {
     pub scene: Scene,
@@ -207,6 +258,7 @@ pub fn prepare(scene_path: &Path) -> Result<Prepared> {
     let scene = Scene::load(scene_path)?;
     let scene_dir = scene_path.parent().map(Path::to_owned).unwrap_or_default();
     let solids = collision::build(&scene, &scene_dir)?;
+    check_hydraulics(&scene, &solids, &scene_dir, scene_path)?;
     Ok(Prepared {
         scene,
         scene_dir,
@@ -296,6 +348,14 @@ impl<'a> Bake<'a> {
         let scene = scene_for(prep, opts)?;
         crate::budget::check(&scene, &gpu.limits)?;
         let solids = &prep.solids;
+        // (bake::prepare checked this naming the file; a Prepared built by
+        // hand is checked here.)
+        check_hydraulics(
+            &scene,
+            solids,
+            &prep.scene_dir,
+            &prep.scene_dir.join("scene.json"),
+        )?;
         let (mut world, mut writer, first) = match &opts.resume {
             Some(c) => (
                 FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
@@ -310,6 +370,11 @@ impl<'a> Bake<'a> {
         };
         if opts.profile {
             world.enable_profiling();
+        }
+        // Obstacles removed at a time (gates, breaches): the solid cells
+        // from then on, swapped in on the GPU by the world.
+        for t in collision::removal_times(&scene) {
+            world.schedule_solids(t, &collision::build_at(&scene, &prep.scene_dir, t)?);
         }
         writer.bundle_scene(&scene, &prep.scene_dir)?;
         writer.set_crs(solids.crs.as_ref())?;
@@ -373,7 +438,7 @@ impl<'a> Bake<'a> {
 
     /// Reads the particles back and writes them as the frame (checked finite).
     fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
-        let points = self.world.read_particles()?;
+        let (points, tally) = self.world.read_particles_tallied()?;
         if let Some(cause) = check_finite(&points) {
             return Err(SimError::BlowUp {
                 frame,
@@ -384,6 +449,7 @@ impl<'a> Bake<'a> {
         }
         let (solids, physics) = (self.solids, &self.scene.physics);
         let mut entry = frame_entry(frame, self.world.time, &points, solids, physics);
+        add_volumes(&mut entry, &tally, &self.scene);
         entry.substeps = step.substeps;
         if let Some(st) = step.last {
             entry.pressure_iterations = st.pressure.iterations;

@@ -5,7 +5,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+pub mod hydraulics;
 mod mesh;
+pub use hydraulics::{Boundaries, Boundary, Source};
 pub use mesh::MeshSettings;
 
 /// A scene file that cannot be read, parsed or accepted.
@@ -61,6 +63,12 @@ pub struct Scene {
     /// grid-local scene [`Scene::to_local`] makes. Not part of the file.
     #[serde(skip)]
     pub world_offset: Vec3,
+    /// What each face of the domain is: a wall (default) or open (docs/flood.md).
+    #[serde(default)]
+    pub boundaries: Boundaries,
+    /// Inflows with a discharge hydrograph (docs/flood.md).
+    #[serde(default)]
+    pub sources: Vec<Source>,
 }
 
 fn default_version() -> u32 {
@@ -160,6 +168,21 @@ pub struct Obstacle {
     /// solid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip: Option<Clip>,
+    /// Manning's n of this obstacle's top as a bed (box obstacles only);
+    /// `physics.manning_n` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub manning_n: Option<f64>,
+    /// Time, s, from which the obstacle is gone (a gate that opens, a
+    /// breach): present while t < remove_at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remove_at: Option<f64>,
+}
+
+impl Obstacle {
+    /// Whether the obstacle stands at time `t`.
+    pub fn present_at(&self, t: f64) -> bool {
+        self.remove_at.is_none_or(|r| t < r)
+    }
 }
 
 fn one() -> f64 {
@@ -202,6 +225,8 @@ pub struct Physics {
     pub jitter: f64,
     /// Upper bound on substeps per frame; more is reported as a blow-up.
     pub max_substeps: u32,
+    /// Manning's roughness of the bed, s/m^(1/3) (0: free slip; docs/flood.md).
+    pub manning_n: f64,
 }
 
 impl Default for Physics {
@@ -216,6 +241,7 @@ impl Default for Physics {
             free_surface: FreeSurface::GhostFluid,
             jitter: 0.9,
             max_substeps: 64,
+            manning_n: 0.0,
         }
     }
 }
@@ -381,6 +407,7 @@ impl Scene {
         self.pressure.validate(&bad)?;
         self.output.validate(&self.domain, &bad)?;
         self.flood.validate(&bad)?;
+        hydraulics::validate(self, &bad)?;
         if let Err((field, message)) = self.mesh.check() {
             return Err(bad.at(&format!("mesh.{field}"), message));
         }
@@ -425,6 +452,10 @@ impl Scene {
                     c.max[a] -= off;
                 }
             }
+        }
+        for src in &mut s.sources {
+            shift(&mut src.aabb.min);
+            shift(&mut src.aabb.max);
         }
         for g in &mut s.output.gauges {
             g.x -= o[0];
@@ -798,6 +829,7 @@ mod tests {
             "obstacles":[{"box":{"min":[500001,4000000,100],"max":[500001.5,4000000.5,100.25]}},
                          {"stl":"a.stl","translate":[500001,4000000.25,100]},
                          {"dem":"v.asc","clip":{"min":[500000.5,4000000],"max":[500001,4000001]}}],
+            "sources":[{"box":{"min":[500001,4000000,100.5],"max":[500001.5,4000000.5,101]},"hydrograph":[[0,1],[1,1]]}],
             "output":{"gauges":[{"name":"g","x":500001.75,"y":4000000.5}]}}"#;
         let s = parse(far).unwrap();
         let l = s.to_local();
@@ -809,6 +841,7 @@ mod tests {
         assert_eq!(l.obstacles[1].translate, [1.0, 0.25, 0.0]);
         assert_eq!(l.obstacles[2].clip.unwrap().min, [0.5, 0.0]);
         assert_eq!((l.output.gauges[0].x, l.output.gauges[0].y), (1.75, 0.5));
+        assert_eq!(l.sources[0].aabb.min, [1.0, 0.0, 0.5]);
         // Idempotent, and validation still accepts it.
         assert_eq!(l.to_local(), l);
         l.validate(Path::new("s.json")).unwrap();
@@ -1067,6 +1100,37 @@ mod tests {
                 "mesh resolution zero",
                 plus(r#""mesh":{"resolution":0}"#),
                 "mesh.resolution",
+            ),
+            (
+                "unknown boundary kind",
+                plus(r#""boundaries":{"x_max":"porous"}"#),
+                "boundaries.x_max",
+            ),
+            (
+                "hydrograph times going back",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"hydrograph":[[0,1],[2,1],[1,1]]}]"#,
+                ),
+                "sources[0].hydrograph[2]",
+            ),
+            (
+                "negative discharge",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"hydrograph":[[0,1],[1,-1]]}]"#,
+                ),
+                "sources[0].hydrograph[1]",
+            ),
+            (
+                "source outside the domain",
+                plus(
+                    r#""sources":[{"box":{"min":[0.5,0,0],"max":[1.5,0.25,0.25]},"hydrograph":[[0,1],[1,1]]}]"#,
+                ),
+                "sources[0].box",
+            ),
+            (
+                "negative Manning n",
+                plus(r#""physics":{"manning_n":-0.02}"#),
+                "physics.manning_n",
             ),
         ];
         let path = Path::new("s.json");

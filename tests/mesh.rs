@@ -268,6 +268,8 @@ fn obstacles_are_cut_out_of_the_surface() {
         grid,
         solid,
         sdf,
+        faces: flip::collision::cut::FaceSamples::walls(&grid),
+        density_scale: vec![1.0; grid.cell_count()],
         warnings: Vec::new(),
         crs: None,
     };
@@ -320,6 +322,8 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
         grid,
         solid,
         sdf,
+        faces: flip::collision::cut::FaceSamples::walls(&grid),
+        density_scale: vec![1.0; grid.cell_count()],
         warnings: Vec::new(),
         crs: None,
     };

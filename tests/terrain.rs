@@ -289,6 +289,54 @@ fn the_sample_dem_regenerates_byte_for_byte() {
     assert_eq!(prj.trim(), wkt_of_epsg(32632).unwrap());
 }
 
+#[test]
+fn the_breach_valley_sample_bakes_at_its_utm_position() {
+    // The sample as committed, coarsened to 8 m cells and 6 frames so that
+    // it bakes in seconds: DEM, sources, open face and Manning together.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/breach_valley");
+    let text = std::fs::read_to_string(dir.join("scene.json")).unwrap();
+    let mut scene = Scene::parse(&text, &dir.join("scene.json")).unwrap();
+    scene.domain.cell_size = 8.0;
+    scene.output.frames = 6;
+    scene.output.checkpoint_every = 0;
+    scene.validate(&dir.join("scene.json")).unwrap();
+    let solids = collision::build(&scene, &dir).unwrap();
+    assert!(solids.warnings.is_empty(), "{:?}", solids.warnings);
+    let t = tempfile::tempdir().unwrap();
+    let prep = bake::Prepared {
+        scene,
+        scene_dir: dir.clone(),
+        solids,
+    };
+    let opts = BakeOptions {
+        out: t.path().join("cache"),
+        force: true,
+        ..Default::default()
+    };
+    bake::bake(gpu::gpu(), &prep, &opts, &AtomicBool::new(false), |_| {}).unwrap();
+    let cache = Cache::open(&t.path().join("cache")).unwrap();
+    assert_eq!(cache.manifest.world_offset(), [500000.0, 4000000.0, 100.0]);
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cache.dir.join("flood/flood.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        (s["xllcorner"].as_f64(), s["yllcorner"].as_f64()),
+        (Some(500000.0), Some(4000000.0))
+    );
+    assert_eq!(s["gauges"][0]["x"].as_f64(), Some(500200.0));
+    assert!(
+        s["volume_out_m3"].as_f64().is_some(),
+        "the bake books its volumes: {s}"
+    );
+    assert!(s["flooded_area_m2"].as_f64().unwrap() > 10_000.0, "{s}");
+    let prj = std::fs::read_to_string(cache.dir.join("flood/max_wse.prj")).unwrap();
+    assert!(prj.contains("UTM zone 32N"), "{prj}");
+    assert!(
+        cache.dir.join("scene/valley.prj").is_file(),
+        "the .prj is bundled"
+    );
+}
+
 fn utm_scene(ox: f64, oy: f64) -> String {
     let x = |v: f64| v + ox;
     let y = |v: f64| v + oy;
@@ -468,7 +516,10 @@ fn a_scene_moved_to_utm_bakes_the_same_particles_and_maps_shifted() {
     );
     assert_eq!(sa["flooded_area_m2"], sb["flooded_area_m2"]);
     assert!(sa["flooded_area_m2"].as_f64().unwrap() > 0.1, "{sa}");
-    assert_eq!(sb["volume_out_m3"], serde_json::Value::Null);
+    // The summary's volume out is the manifest's bookkeeping (null without it).
+    let last = far.manifest.frames.last().unwrap();
+    let booked = last.extra.get("volume_out").cloned().unwrap_or_default();
+    assert_eq!(sb["volume_out_m3"], booked);
     assert_eq!(sb["crs"]["epsg"], 32632);
 }
 

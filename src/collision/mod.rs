@@ -6,6 +6,7 @@
 pub mod bins;
 pub mod boxes;
 pub mod bvh;
+pub mod cut;
 pub mod dem;
 pub mod sdf;
 pub mod stl;
@@ -16,7 +17,7 @@ pub use walls::walls_ply;
 
 use crate::error::Result;
 use crate::grid::Grid;
-use crate::scene::{Obstacle, Scene};
+use crate::scene::{Fill, Obstacle, Scene};
 use std::path::Path;
 
 /// Distance reported far from every obstacle (metres); large but finite so
@@ -31,6 +32,12 @@ pub struct SolidField {
     /// Signed distance to the nearest obstacle surface at each cell centre,
     /// metres, negative inside.
     pub sdf: Vec<f32>,
+    /// Which sub-samples of each MAC face the obstacles and the domain
+    /// walls block: the open face shares of the cut-cell pressure stencil.
+    pub faces: cut::FaceSamples,
+    /// Per cell, what the density splat is multiplied by so that a cut cell
+    /// full of liquid reads rest density (`cut::density_scale`); 1 elsewhere.
+    pub density_scale: Vec<f32>,
     /// Things the user should hear about that did not stop the build
     /// (skipped degenerate triangles, an obstacle outside the domain); the
     /// CLI prints them.
@@ -47,6 +54,8 @@ impl SolidField {
             grid,
             solid: vec![0; n],
             sdf: vec![FAR; n],
+            faces: cut::FaceSamples::walls(&grid),
+            density_scale: vec![1.0; n],
             warnings: Vec::new(),
             crs: None,
         }
@@ -54,6 +63,17 @@ impl SolidField {
 
     pub fn solid_count(&self) -> usize {
         self.solid.iter().filter(|&&s| s != 0).count()
+    }
+
+    /// Open share of every MAC face (cut cells, `cut.rs`).
+    pub fn face_open(&self) -> Vec<f32> {
+        self.faces.open()
+    }
+
+    /// Cells with no open face: solid for the GPU passes. Equal to `solid`
+    /// where obstacles are boxes or shells; a slope's cut cells are not.
+    pub fn closed(&self) -> Vec<u8> {
+        self.faces.closed_cells(&self.grid)
     }
 
     /// Adds another obstacle: union of solids, minimum of distances.
@@ -79,16 +99,45 @@ pub fn scene_grid(scene: &Scene) -> Grid {
     }
 }
 
-/// Builds the solid field of every obstacle of the scene, on the grid-local
-/// grid (world scenes are moved by `Scene::to_local` first). `scene_dir` is
-/// the folder STL and DEM paths are relative to.
+/// Builds the solid field of every obstacle of the scene at t = 0, on the
+/// grid-local grid (world scenes are moved by `Scene::to_local` first).
+/// `scene_dir` is the folder STL and DEM paths are relative to.
 pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
+    build_at(scene, scene_dir, 0.0)
+}
+
+/// The times at which obstacles are removed (`remove_at` > 0), increasing,
+/// each once.
+pub fn removal_times(scene: &Scene) -> Vec<f64> {
+    let mut t: Vec<f64> = scene
+        .obstacles
+        .iter()
+        .filter_map(|o| o.remove_at)
+        .filter(|&t| t > 0.0)
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t.dedup();
+    t
+}
+
+/// The solid field of the obstacles that stand at time `t` (those with a
+/// `remove_at` at or before `t` are gone).
+pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
     let scene = &scene.to_local();
     let grid = scene_grid(scene);
     let mut field = SolidField::empty(grid);
+    for k in 0..6 {
+        if scene.boundaries.is_open(k / 2, k % 2) {
+            field.faces.open_boundary(&grid, k / 2, k % 2);
+        }
+    }
     for (i, o) in scene.obstacles.iter().enumerate() {
+        if !o.present_at(t) {
+            continue;
+        }
         if let Some(b) = &o.aabb {
             let (solid, sdf) = boxes::voxelize_box(&grid, b);
+            field.faces.block_cells(&grid, &solid);
             field.union(&solid, &sdf);
         }
         if let Some(rel) = &o.stl {
@@ -113,16 +162,29 @@ pub fn build(scene: &Scene, scene_dir: &Path) -> Result<SolidField> {
             if !v.solid.contains(&1) {
                 field.warnings.push(format!("{name}: makes no cell solid (thinner than a cell, or fill mode {:?} finds no inside)", o.fill));
             }
+            match voxelize::fine_solid(&grid, &mesh.triangles, o.fill) {
+                Some(fine) => field.faces.block_fine(&grid, &fine),
+                None => {
+                    if o.fill != Fill::Shell {
+                        field.warnings.push(format!("{name}: grid too large for cut cells ({} cells): its faces are closed whole, a staircase", grid.cell_count()));
+                    }
+                    field.faces.block_cells(&grid, &v.solid);
+                }
+            }
             field.union(&v.solid, &v.sdf);
         }
         if let Some(rel) = &o.dem {
             add_dem(&mut field, scene, o, i, &scene_dir.join(rel))?;
         }
     }
+    let closed = field.closed();
+    field.density_scale =
+        cut::density_scale(&grid, &field.sdf, &closed, scene.physics.particles_per_cell);
     Ok(field)
 }
 
-/// Adds a DEM obstacle (`o.dem`, read from `path`) to the field.
+/// Adds a DEM obstacle (`o.dem`, read from `path`) to the field: solid
+/// cells, distances and (cut cells) the faces its finer solid blocks.
 fn add_dem(
     field: &mut SolidField,
     scene: &Scene,
@@ -143,8 +205,9 @@ fn add_dem(
         clip: o.clip,
     };
     let ground = dem::terrain::Ground::new(&raster, &placement, path)?;
-    let (v, covered) = dem::terrain::voxelize(&field.grid, &ground);
-    let columns = (field.grid.dims[0] * field.grid.dims[1]) as usize;
+    let grid = field.grid;
+    let (v, covered) = dem::terrain::voxelize(&grid, &ground);
+    let columns = (grid.dims[0] * grid.dims[1]) as usize;
     if covered == 0 {
         let e = raster.extent();
         field.warnings.push(format!(
@@ -158,7 +221,7 @@ fn add_dem(
             "{name}: covers {covered} of the domain's {columns} columns; the others have no ground but the domain floor"
         ));
     }
-    if let Some(crs) = raster.crs {
+    if let Some(crs) = raster.crs.clone() {
         match &field.crs {
             None => field.crs = Some(crs),
             Some(c) if *c != crs => field.warnings.push(format!(
@@ -166,6 +229,13 @@ fn add_dem(
                 crs.source, c.source
             )),
             Some(_) => {}
+        }
+    }
+    match dem::terrain::fine_solid(&grid, &ground) {
+        Some(fine) => field.faces.block_fine(&grid, &fine),
+        None => {
+            field.warnings.push(format!("{name}: grid too large for cut cells ({} cells): its faces are closed whole, a staircase", grid.cell_count()));
+            field.faces.block_cells(&grid, &v.solid);
         }
     }
     field.union(&v.solid, &v.sdf);

@@ -501,6 +501,8 @@ mod tests {
             grid: g,
             solid: vec![1, 0],
             sdf: vec![-0.5, 0.5],
+            faces: crate::collision::cut::FaceSamples::walls(&g),
+            density_scale: vec![1.0; 2],
             warnings: Vec::new(),
             crs: None,
         };

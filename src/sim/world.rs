@@ -14,6 +14,7 @@ use super::kernels::*;
 use super::params::Params;
 use super::pressure::{PressureSolver, SolveReport};
 use super::seed::seed_particles;
+use super::sources::SourceSites;
 use super::state::{slot, SimState};
 use crate::collision::SolidField;
 use crate::error::GpuError;
@@ -47,6 +48,27 @@ pub struct StepStats {
     /// Non-zero when a P2G fixed-point sum overflowed (1) or a particle was
     /// faster than the fixed point takes (2): the step's grid is wrong.
     pub overflow: u32,
+}
+
+/// Where the particles of a frame came from and went: seeded, emitted by
+/// the sources, removed through open faces (counts of particles, each
+/// carrying `Scene::particle_volume`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Tally {
+    pub seeded: u64,
+    pub emitted: u64,
+    pub removed: u64,
+}
+
+/// What the GPU holds of a solid field (collision::SolidField): closed
+/// cells, distance field, open face shares, cut cells' density factors.
+struct Removal {
+    time: f64,
+    solid: Vec<u32>,
+    sdf: Vec<f32>,
+    face_open: Vec<f32>,
+    density_scale: Vec<f32>,
+    obstacle_faces: bool,
 }
 
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
@@ -87,6 +109,9 @@ pub struct FlipWorld<'a> {
     density_rhs: SinglePass,
     density_correction: f32,
     extrapolate: FacesExtrapolate,
+    constrain: SinglePass,
+    /// Whether the scene has obstacle faces for `constrain` to hold.
+    has_obstacle_faces: bool,
     forces: SinglePass,
     boundary: SinglePass,
     rhs: SinglePass,
@@ -95,7 +120,18 @@ pub struct FlipWorld<'a> {
     g2p: SinglePass,
     advect: SinglePass,
     psi_gradient: SinglePass,
+    friction: Option<BedFriction>,
     extrapolation_pairs: u32,
+    /// The sources' emission sites, and what each has emitted so far.
+    sources: Vec<SourceSites>,
+    emitted: Vec<u64>,
+    /// Particles seeded at t = 0 (the first slots), and slots allocated.
+    seeded: u32,
+    capacity: u32,
+    scene: Scene,
+    /// Solid fields from a time on, not yet uploaded (obstacles removed at
+    /// a time).
+    removals: Vec<Removal>,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
     /// Per-pass GPU times, when profiling is on.
@@ -128,11 +164,9 @@ impl<'a> FlipWorld<'a> {
                 .map(|p| [p[0], p[1], p[2]])
                 .collect();
             let ppc = w.params.rest_density as f64;
-            let target: Vec<f32> =
-                crate::metrics::density(&lattice, &solids.grid, Some(&solids.solid))
-                    .iter()
-                    .map(|&r| (r / ppc) as f32)
-                    .collect();
+            let mut rho = crate::metrics::density(&lattice, &solids.grid, Some(&solids.closed()));
+            crate::metrics::scale_density(&mut rho, &solids.density_scale);
+            let target: Vec<f32> = rho.iter().map(|&r| (r / ppc) as f32).collect();
             gpu.queue
                 .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
             w.relax(SEED_RELAXATION)?;
@@ -230,9 +264,30 @@ impl<'a> FlipWorld<'a> {
         positions: &[[f32; 4]],
         velocities: &[[f32; 4]],
     ) -> Result<FlipWorld<'a>, GpuError> {
+        // Sources, bed friction and the world's own copy of the scene are
+        // in grid-local coordinates, as the solids are.
+        let local = scene.to_local();
+        let scene = &local;
         let params = Params::new(scene, &solids.grid, positions.len() as u32);
         let d = &gpu.device;
-        let state = SimState::new(d, &gpu.limits, &params, positions, velocities, solids)?;
+        // Particles seeded (vel.w = 0) and emitted by source s (vel.w = s + 1).
+        let seeded = velocities.iter().filter(|v| v[3] == 0.0).count() as u32;
+        let emitted: Vec<u64> = (0..scene.sources.len())
+            .map(|s| velocities.iter().filter(|v| v[3] == (s + 1) as f32).count() as u64)
+            .collect();
+        let capacity = seeded as u64 + scene.source_particle_bound();
+        if capacity < positions.len() as u64 || capacity > u32::MAX as u64 {
+            return Err(GpuError::TooLarge {
+                what: "particles (seeded plus the sources' hydrograph volume)".into(),
+                needed: format!("{} particles", capacity.max(positions.len() as u64)),
+                limit: format!("{} slots", capacity.min(u32::MAX as u64)),
+            });
+        }
+        let capacity = capacity as u32;
+        let (mut pos, mut vel) = (positions.to_vec(), velocities.to_vec());
+        pos.resize(capacity as usize, [0.0; 4]);
+        vel.resize(capacity as usize, [0.0; 4]);
+        let state = SimState::new(d, &gpu.limits, &params, &pos, &vel, solids)?;
         let staging = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("step readback"),
             size: slot::COUNT * 4,
@@ -254,6 +309,8 @@ impl<'a> FlipWorld<'a> {
             density_rhs: single::density_rhs(d, &state),
             density_correction: params.density_correction,
             extrapolate: FacesExtrapolate::new(d, &state),
+            constrain: single::faces_constrain(d, &state),
+            has_obstacle_faces: solids.faces.any_closed_inside(&solids.grid),
             forces: single::forces_apply(d, &state),
             boundary: single::boundary_enforce(d, &state),
             rhs: single::pressure_rhs(d, &state),
@@ -262,6 +319,15 @@ impl<'a> FlipWorld<'a> {
             g2p: single::g2p_gather(d, &state),
             advect: single::particles_advect(d, &state),
             psi_gradient: single::faces_psi_gradient(d, &state),
+            friction: BedFriction::new(d, &state, scene, &solids.grid),
+            sources: (0..scene.sources.len())
+                .map(|i| SourceSites::new(scene, solids, i))
+                .collect(),
+            emitted,
+            seeded,
+            capacity,
+            scene: scene.clone(),
+            removals: Vec::new(),
             extrapolation_pairs: extrapolation_pairs(scene.physics.cfl),
             params,
             state,
@@ -291,8 +357,76 @@ impl<'a> FlipWorld<'a> {
         self.state.particles
     }
 
+    /// From time `t` on the grid's solids are `field` (an obstacle removed
+    /// at `t`, collision::build_at): uploaded before the first substep that
+    /// starts at or after `t`. A restored world given the same schedule
+    /// uploads, before its first substep, every field whose time has
+    /// passed, so it continues as the uninterrupted one.
+    pub fn schedule_solids(&mut self, t: f64, field: &SolidField) {
+        self.removals.push(Removal {
+            time: t,
+            solid: field.closed().iter().map(|&s| s as u32).collect(),
+            sdf: field.sdf.clone(),
+            face_open: field.face_open(),
+            density_scale: field.density_scale.clone(),
+            obstacle_faces: field.faces.any_closed_inside(&field.grid),
+        });
+        self.removals.sort_by(|a, b| a.time.total_cmp(&b.time));
+    }
+
+    /// Uploads the latest scheduled solid field whose time has come, and
+    /// rebuilds the pressure solver (the multigrid's coarse levels are made
+    /// from the open face shares).
+    fn apply_removals(&mut self) {
+        let due = self.removals.iter().rposition(|r| r.time <= self.time);
+        if let Some(k) = due {
+            let r = &self.removals[k];
+            let (queue, s) = (&self.gpu.queue, &mut self.state);
+            queue.write_buffer(&s.solid, 0, bytemuck::cast_slice(&r.solid));
+            queue.write_buffer(&s.sdf, 0, bytemuck::cast_slice(&r.sdf));
+            queue.write_buffer(&s.face_open, 0, bytemuck::cast_slice(&r.face_open));
+            queue.write_buffer(&s.density_scale, 0, bytemuck::cast_slice(&r.density_scale));
+            s.face_open_host = r.face_open.clone();
+            self.has_obstacle_faces = r.obstacle_faces;
+            self.pressure = PressureSolver::new(
+                &self.gpu.device,
+                &self.params,
+                &self.state,
+                self.scene.pressure.solver,
+            );
+            self.removals.drain(..=k);
+        }
+    }
+
+    /// Emits the sources' particles for the substep [time, time + dt] into
+    /// the next free slots (before the step, so they move with it).
+    fn emit(&mut self, dt: f64) {
+        let t1 = self.time + dt;
+        for i in 0..self.sources.len() {
+            let target = self.scene.emitted_by(i, t1);
+            let first = self.emitted[i];
+            if target <= first {
+                continue;
+            }
+            let room = (self.capacity - self.state.particles) as u64;
+            let n = (target - first).min(room);
+            let (pos, vel): (Vec<Lane>, Vec<Lane>) = (first..first + n)
+                .map(|k| self.sources[i].particle(k))
+                .unzip();
+            let offset = self.state.particles as u64 * 16;
+            let queue = &self.gpu.queue;
+            queue.write_buffer(&self.state.pos, offset, bytemuck::cast_slice(&pos));
+            queue.write_buffer(&self.state.vel, offset, bytemuck::cast_slice(&vel));
+            self.state.particles += n as u32;
+            self.emitted[i] = first + n;
+        }
+        self.params.dims[3] = self.state.particles;
+    }
+
     /// One FLIP substep of length `dt`.
     pub fn step(&mut self, dt: f64) -> Result<StepStats, GpuError> {
+        self.apply_removals();
+        self.emit(dt);
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         self.params.dt = dt as f32;
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
@@ -323,22 +457,21 @@ impl<'a> FlipWorld<'a> {
             self.ghost.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        let face_bytes = s.faces_n as u64 * 4;
+        let cell_bytes = s.cells_n as u64 * 4;
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         // The advection's start-of-step field: P2G velocities with the wall
         // condition enforced and the faces inside solids extrapolated, so a
         // particle's FLIP delta near a wall holds no hidden friction.
-        let face_bytes = s.faces_n as u64 * 4;
-        let cell_bytes = s.cells_n as u64 * 4;
         enc.copy_buffer_to_buffer(&s.faces, 0, &s.faces_old, 0, face_bytes);
         let project_density = self.density_correction > 0.0;
         {
             let mut pass = begin(&mut enc, &mut prof, "forces+boundary+density_rhs");
             self.forces.record(&mut pass, s);
             self.boundary.record(&mut pass, s);
+            if let Some(f) = &self.friction {
+                f.record(&mut pass, s);
+            }
             if project_density {
                 self.density_rhs.record(&mut pass, s);
             }
@@ -411,11 +544,7 @@ impl<'a> FlipWorld<'a> {
             let mut pass = begin(&mut enc, &mut prof, "pressure_apply");
             self.apply.record(&mut pass, s);
         }
-        {
-            let mut pass = begin(&mut enc, &mut prof, "faces_extrapolate");
-            self.extrapolate
-                .record(&mut pass, s, self.extrapolation_pairs);
-        }
+        self.extrapolate_and_constrain(&mut enc, &mut prof);
         {
             let mut pass = begin(&mut enc, &mut prof, "g2p_gather");
             self.g2p.record(&mut pass, s);
@@ -467,18 +596,59 @@ impl<'a> FlipWorld<'a> {
         })
     }
 
-    /// Reads the particles back (ids are the seeding order, which never changes).
-    pub fn read_particles(&self) -> Result<PointFrame, GpuError> {
+    /// Extrapolation into invalid faces, then the solid condition on the
+    /// closed faces of obstacles (faces_constrain.wgsl, via the scratch buffer).
+    fn extrapolate_and_constrain(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        prof: &mut Option<Profiler>,
+    ) {
         let s = &self.state;
+        {
+            let mut pass = begin(enc, prof, "faces_extrapolate");
+            self.extrapolate
+                .record(&mut pass, s, self.extrapolation_pairs);
+        }
+        if self.has_obstacle_faces {
+            {
+                let mut pass = begin(enc, prof, "faces_constrain");
+                self.constrain.record(&mut pass, s);
+            }
+            enc.copy_buffer_to_buffer(&s.faces_tmp, 0, &s.faces, 0, s.faces_n as u64 * 4);
+        }
+    }
+
+    /// Reads the particles back (ids are the slots: the seeding order, then
+    /// the order the sources emitted them; a removed particle's id is never
+    /// reused).
+    pub fn read_particles(&self) -> Result<PointFrame, GpuError> {
+        Ok(self.read_particles_tallied()?.0)
+    }
+
+    /// The particles in the domain (removed ones left out) and the tally of
+    /// where all of them came from and went.
+    pub fn read_particles_tallied(&self) -> Result<(PointFrame, Tally), GpuError> {
+        let s = &self.state;
+        let mut tally = Tally {
+            seeded: self.seeded as u64,
+            emitted: self.emitted.iter().sum(),
+            removed: 0,
+        };
         if s.particles == 0 {
-            return Ok(PointFrame::default());
+            return Ok((PointFrame::default(), tally));
         }
         let (pos, vel) = self.read_lanes()?;
-        Ok(PointFrame {
-            positions: pos.iter().map(|p| [p[0], p[1], p[2]]).collect(),
-            velocities: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            ids: (0..s.particles).collect(),
-        })
+        let mut frame = PointFrame::default();
+        for (i, (p, v)) in pos.iter().zip(&vel).enumerate() {
+            if p[3] != 0.0 {
+                tally.removed += 1;
+                continue;
+            }
+            frame.positions.push([p[0], p[1], p[2]]);
+            frame.velocities.push([v[0], v[1], v[2]]);
+            frame.ids.push(i as u32);
+        }
+        Ok((frame, tally))
     }
 
     /// Particle positions and velocities as the GPU holds them (vec4 lanes),

@@ -234,6 +234,41 @@ impl Lattice {
     }
 }
 
+/// The DEM's solid on the cut cells' finer grid (`cut::fine_grid`): the
+/// same rule, `z < g(x, y)` at each fine cell's centre. None for grids over
+/// `voxelize::FINE_MAX_CELLS` (the faces are then closed whole).
+pub fn fine_solid(grid: &Grid, ground: &Ground) -> Option<Vec<u8>> {
+    if grid.cell_count() > crate::collision::voxelize::FINE_MAX_CELLS {
+        return None;
+    }
+    let fine = crate::collision::cut::fine_grid(grid);
+    let [nx, ny, nz] = fine.dims.map(|n| n as usize);
+    let h = fine.cell_size;
+    let g: Vec<f64> = (0..nx * ny)
+        .into_par_iter()
+        .map(|c| {
+            let (i, j) = (c % nx, c / nx);
+            ground
+                .height(
+                    fine.origin[0] + (i as f64 + 0.5) * h,
+                    fine.origin[1] + (j as f64 + 0.5) * h,
+                )
+                .unwrap_or(f64::NEG_INFINITY)
+        })
+        .collect();
+    let mut solid = vec![0u8; nx * ny * nz];
+    solid
+        .par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(k, plane)| {
+            let z = fine.origin[2] + (k as f64 + 0.5) * h;
+            for (s, &gz) in plane.iter_mut().zip(&g) {
+                *s = u8::from(z < gz);
+            }
+        });
+    Some(solid)
+}
+
 /// Solid cells and signed distances of one DEM on `grid`, and how many
 /// columns it covers.
 pub fn voxelize(grid: &Grid, ground: &Ground) -> (Voxels, usize) {
