@@ -468,7 +468,10 @@ fn a_scene_moved_to_utm_bakes_the_same_particles_and_maps_shifted() {
     );
     assert_eq!(sa["flooded_area_m2"], sb["flooded_area_m2"]);
     assert!(sa["flooded_area_m2"].as_f64().unwrap() > 0.1, "{sa}");
-    assert_eq!(sb["volume_out_m3"], serde_json::Value::Null);
+    // The summary's volume out is the manifest's bookkeeping (null without it).
+    let last = far.manifest.frames.last().unwrap();
+    let booked = last.extra.get("volume_out").cloned().unwrap_or_default();
+    assert_eq!(sb["volume_out_m3"], booked);
     assert_eq!(sb["crs"]["epsg"], 32632);
 }
 
