@@ -13,6 +13,17 @@
 @group(0) @binding(4) var<storage, read> rest_target: array<f32>;
 @group(0) @binding(5) var<storage, read_write> density: array<i32>;
 @group(0) @binding(6) var<storage, read> density_scale: array<f32>;
+@group(0) @binding(7) var<storage, read> face_open: array<f32>;
+
+// Whether a neighbour across an open face holds a particle.
+fn wet_neighbour(c: vec3<i32>) -> bool {
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        let jn = neighbour_cell(c, k);
+        if (jn < 0 || face_open[neighbour_face(c, k)] == 0.0) { continue; }
+        if (count[u32(jn)] > 0u) { return true; }
+    }
+    return false;
+}
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -28,6 +39,14 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         t = SOLID;
     } else if (P.relax_to_target != 0.0) {
         if (count[c] > 0u || rest_target[c] > 1.0e-3) { t = FLUID; }
+    } else if (scale > 1.0 && (count[c] > 0u || wet_neighbour(cell_decode(c)))) {
+        // A cut cell (collision/cut.rs) with liquid in it or next to it is
+        // liquid, whatever its density reads: its open part may be too thin
+        // for a particle, and as air (or spray) it would be a q = 0 sink
+        // under water into which the liquid drains. (Measured on water at
+        // rest over a 30 degree slope, docs/method.md: of the rules tried,
+        // this one leaves the least spurious motion.)
+        t = FLUID;
     } else if (count[c] > 0u) {
         t = select(SPRAY, FLUID, density_ratio(density[c]) >= 0.5);
     }

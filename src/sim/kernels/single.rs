@@ -83,12 +83,13 @@ pub fn cells_classify(d: &wgpu::Device, s: &SimState) -> SinglePass {
         &s.psi_target,
         &s.density,
         &s.density_scale,
+        &s.face_open,
     ];
     SinglePass::new(
         d,
         s,
         "cells_classify",
-        &[RO, RO, RW, RO, RW, RO],
+        &[RO, RO, RW, RO, RW, RO, RO],
         &b,
         Over::Cells,
     )
