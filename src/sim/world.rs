@@ -35,6 +35,14 @@ fn extrapolation_pairs(cfl: f64) -> u32 {
 /// of a fraction of a cell, re-solved every substep.
 const DENSITY_TOLERANCE: f64 = 1e-3;
 
+/// MGPCG iterations of the density projection per substep. It is a
+/// correction re-solved every substep from the current density, so a
+/// partial solve is enough: measured on the 1/16 m dam break (3 s), 2
+/// iterations instead of the 4 the tolerance took keep the volume figure
+/// (-1.99% .. +0.55% vs -2.11% .. +0.60%) and the energy (+0.36% vs +0.37%
+/// of the releasable), for 12% less CPU time (docs/performance.md).
+const DENSITY_ITERATIONS: u32 = 2;
+
 /// Density projections applied to the seeded particles before frame 1.
 const SEED_RELAXATION: u32 = 8;
 
@@ -500,7 +508,7 @@ impl<'a> FlipWorld<'a> {
                 queue,
                 s,
                 self.tolerance.max(DENSITY_TOLERANCE),
-                self.max_iterations,
+                self.max_iterations.min(DENSITY_ITERATIONS),
             )?;
             if let Some(p) = prof.as_mut() {
                 p.add_wall("density solve (wall)", t0.elapsed().as_secs_f64());
