@@ -74,6 +74,19 @@ def configure_object(obj):
         mesh.materials.append(mat)
 
 
+# Largest |component| of a cache's world offset the object is moved to:
+# beyond it (UTM metres) Blender's float32 locations lose centimetres, so the
+# object stays at the origin, the cache in its local frame.
+WORLD_OFFSET_MAX = 10000.0
+
+
+def place_at_world_offset(obj, offset):
+    """The PLY frames are grid-local; put the object where the scene was."""
+    obj["flip_world_offset"] = list(offset)
+    if all(abs(c) <= WORLD_OFFSET_MAX for c in offset):
+        obj.location = offset
+
+
 def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON", frame_offset=0,
                   speed=1.0, hold_start=True, hold_end=True, use_preview=False, preview_step=10,
                   set_scene_range=False, name=None):
@@ -106,6 +119,7 @@ def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON",
     s.preview_step = preview_step
     s.particle_radius = m.particle_radius
     del obj["_flip_building"]
+    place_at_world_offset(obj, m.world_offset)
     context.collection.objects.link(obj)
     scene = context.scene
     if set_scene_range:

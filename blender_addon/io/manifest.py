@@ -73,6 +73,14 @@ class Manifest:
         dom = data.get("domain") or {}
         self.domain_min = tuple(dom.get("min", (0.0, 0.0, 0.0)))
         self.domain_max = tuple(dom.get("max", (0.0, 0.0, 0.0)))
+        # World position of the cache's local origin (absent in older caches).
+        try:
+            off = [float(c) for c in (data.get("world_offset") or (0.0, 0.0, 0.0))]
+        except (TypeError, ValueError):
+            raise ManifestError("%s: 'world_offset' must be three numbers" % path)
+        if len(off) != 3:
+            raise ManifestError("%s: 'world_offset' must be three numbers" % path)
+        self.world_offset = tuple(off)
         self.complete = bool(data.get("complete", False))
         gen = data.get("generator") or {}
         self.generator = "%s %s" % (gen.get("name", "?"), gen.get("version", "?"))

@@ -81,7 +81,7 @@ def write_mesh(path, frame):
 
 
 def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=None,
-               scene=None, progress=None, delay=0.0):
+               scene=None, progress=None, delay=0.0, world_offset=None):
     os.makedirs(os.path.join(out, "points"), exist_ok=True)
     if mesh:
         os.makedirs(os.path.join(out, "mesh"), exist_ok=True)
@@ -103,6 +103,8 @@ def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=No
         "frames": [],
         "future_field_readers_must_ignore": {"x": 1},
     }
+    if world_offset is not None:
+        manifest["world_offset"] = list(world_offset)
     for f in range(1, frames + 1):
         n = point_count(f, count)
         rel = "points/frame_%06d.ply" % f

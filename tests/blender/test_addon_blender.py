@@ -328,6 +328,23 @@ class CompatTest(unittest.TestCase):
         close(self.c.node_input(bsdf[0], "IOR").default_value, 1.333, 1e-5, "IOR")
 
 
+class WorldOffsetTest(unittest.TestCase):
+    """Frames are grid-local; the object goes where the scene's domain was."""
+
+    def test_object_at_the_world_offset(self):
+        for name, off, expect in (("cache_off", (1.5, -2.0, 0.25), (1.5, -2.0, 0.25)),
+                                  ("cache_utm", (500000.0, 4000000.0, 120.0), (0.0, 0.0, 0.0))):
+            d = os.path.join(TMP, name)
+            make_cache.make_cache(d, frames=2, count=50, world_offset=off)
+            new_scene()
+            r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+            eq(r, {"FINISHED"}, "import " + name)
+            obj = bpy.context.object
+            for a in range(3):
+                close(obj.location[a], expect[a], 1e-6, "%s location[%d]" % (name, a))
+                close(obj["flip_world_offset"][a], off[a], 1e-6, "%s offset[%d]" % (name, a))
+
+
 class PointsTimelineTest(unittest.TestCase):
     """A generated cache in points mode: attributes, timeline, modes."""
 
