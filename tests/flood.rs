@@ -141,7 +141,7 @@ fn tank_at_rest_maps_its_own_depth() {
         }
     }
     let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.join("flood/summary.json")).unwrap()).unwrap();
     // 4 x 8 wet columns of 0.125 m.
     assert!(
         (summary["flooded_area_m2"].as_f64().unwrap() - 32.0 * H * H).abs() < 1e-9,
@@ -193,7 +193,7 @@ fn dam_break_front_arrives_later_further_away() {
     }
     assert!(last > 0.4, "the front reached far columns late ({last})");
     let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("flood/flood.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.join("flood/summary.json")).unwrap()).unwrap();
     assert!(
         (summary["last_arrival_s"].as_f64().unwrap() - 0.5).abs() < 1e-9,
         "{summary}"

@@ -317,7 +317,7 @@ fn the_breach_valley_sample_bakes_at_its_utm_position() {
     let cache = Cache::open(&t.path().join("cache")).unwrap();
     assert_eq!(cache.manifest.world_offset(), [500000.0, 4000000.0, 100.0]);
     let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(cache.dir.join("flood/flood.json")).unwrap())
+        serde_json::from_slice(&std::fs::read(cache.dir.join("flood/summary.json")).unwrap())
             .unwrap();
     assert_eq!(
         (s["xllcorner"].as_f64(), s["yllcorner"].as_f64()),
@@ -502,7 +502,7 @@ fn a_scene_moved_to_utm_bakes_the_same_particles_and_maps_shifted() {
         assert!(!near.dir.join(format!("flood/{name}.prj")).exists());
     }
     let summary = |c: &Cache| -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(c.dir.join("flood/flood.json")).unwrap()).unwrap()
+        serde_json::from_slice(&std::fs::read(c.dir.join("flood/summary.json")).unwrap()).unwrap()
     };
     let (sa, sb) = (summary(&near), summary(&far));
     assert_eq!(sb["gauges"][0]["x"].as_f64().unwrap(), 500000.4375);

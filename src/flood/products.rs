@@ -67,7 +67,7 @@ pub fn write_products(
             save_csv(&gdir.join(format!("{}.csv", s.gauge.name)), s)?;
         }
     }
-    let path = dir.join("flood.json");
+    let path = dir.join("summary.json");
     let text = serde_json::to_vec_pretty(&summary)
         .map_err(|e| CacheError::format(&path, e.to_string()))?;
     write_atomic(&path, &text)?;

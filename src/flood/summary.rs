@@ -1,4 +1,4 @@
-//! `flood/flood.json`: the headline figures of the flood products (flooded
+//! `flood/summary.json`: the headline figures of the flood products (flooded
 //! area, depths, speeds, water-surface elevation, volumes, arrival at each
 //! gauge), the raster's world georeference and the files written.
 
@@ -111,7 +111,7 @@ pub fn summarize_with(
     };
     let has_prj = geo.crs.as_ref().is_some_and(|c| c.wkt.is_some());
     let mut files = BTreeMap::new();
-    files.insert("summary".to_string(), "flood/flood.json".to_string());
+    files.insert("summary".to_string(), "flood/summary.json".to_string());
     for l in Layer::ALL {
         files.insert(l.name().to_string(), format!("flood/{}.asc", l.name()));
         files.insert(
