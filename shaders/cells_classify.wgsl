@@ -25,6 +25,12 @@ fn wet_neighbour(c: vec3<i32>) -> bool {
     return false;
 }
 
+// Whether the cell above c holds particles (c is not a dry bank cell).
+fn wet_above(c: vec3<i32>) -> bool {
+    let jn = neighbour_cell(c, 5u);
+    return jn >= 0 && count[u32(jn)] > 0u;
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
@@ -39,11 +45,13 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         t = SOLID;
     } else if (P.relax_to_target != 0.0) {
         if (count[c] > 0u || rest_target[c] > 1.0e-3) { t = FLUID; }
-    } else if (scale > 1.0 && (count[c] > 0u || wet_neighbour(cell_decode(c)))) {
-        // A cut cell (collision/cut.rs) with liquid in it or next to it is
-        // liquid, whatever its density reads: its open part may be too thin
-        // for a particle, and as air (or spray) it would be a q = 0 sink
-        // under water into which the liquid drains. (Measured on water at
+    } else if (scale > 1.0 && (count[c] > 0u || (wet_neighbour(cell_decode(c)) && wet_above(cell_decode(c))))) {
+        // A cut cell (collision/cut.rs) with liquid in it, or next to it
+        // and under it, is liquid whatever its density reads: its open part
+        // may be too thin for a particle, and as air (or spray) it would be
+        // a q = 0 sink under water into which the liquid drains. A dry bank
+        // cell (nothing above it) stays air: as liquid it would hold no
+        // pressure and pull the shore water down. (Measured on water at
         // rest over a 30 degree slope, docs/method.md: of the rules tried,
         // this one leaves the least spurious motion.)
         t = FLUID;
