@@ -447,9 +447,9 @@ fn bad_hydraulic_inputs_are_refused_naming_the_field() {
             "must be in",
         ),
         (
-            r#", "obstacles":[{"stl":"a.stl","manning_n":0.03}]"#.to_string(),
+            r#", "obstacles":[{"stl":"a.stl","manning_n":1.5}]"#.to_string(),
             "obstacles[0].manning_n",
-            "box obstacles",
+            "must be in",
         ),
         (
             r#", "obstacles":[{"box":{"min":[0.5,0,0],"max":[0.75,0.25,0.25]},"remove_at":-1}]"#
@@ -685,4 +685,43 @@ fn water_leaves_through_an_open_face_a_sloped_terrain_cuts() {
             );
         }
     }
+}
+
+#[test]
+fn each_obstacle_kind_carries_its_own_manning_n() {
+    // A box, an STL slab and a DEM, each with its roughness; the domain
+    // floor takes physics.manning_n. CPU only: the per-cell n the bed
+    // friction pass reads.
+    let dir = tempfile::tempdir().unwrap();
+    let slab = shapes::cuboid([0.5, -0.1, -0.1], [0.75, 0.35, 0.1]);
+    std::fs::write(
+        dir.path().join("slab.stl"),
+        flip::collision::stl::to_binary_stl(&slab),
+    )
+    .unwrap();
+    let mut asc = String::from(
+        "ncols 4\nnrows 4\nxllcorner -0.5\nyllcorner -0.5\ncellsize 0.5\nNODATA_value -9999\n",
+    );
+    for _ in 0..4 {
+        asc.push_str("0.08 0.08 0.08 0.08\n");
+    }
+    std::fs::write(dir.path().join("ground.asc"), asc).unwrap();
+    let json = r#"{ "domain": { "min": [0,0,0], "max": [1,0.25,0.5], "cell_size": 0.0625 },
+         "fluid": [ { "box": { "min": [0,0,0.2], "max": [0.2,0.25,0.4] } } ],
+         "obstacles": [ { "box": { "min": [0.25,0,0], "max": [0.5,0.25,0.125] }, "manning_n": 0.02 },
+                        { "stl": "slab.stl", "manning_n": 0.05 },
+                        { "dem": "ground.asc", "manning_n": 0.01 } ],
+         "physics": { "manning_n": 0.03 } }"#;
+    let sc = flip::scene::Scene::parse(json, &dir.path().join("scene.json")).unwrap();
+    sc.validate(&dir.path().join("scene.json")).unwrap();
+    let solids = flip::collision::build(&sc, dir.path()).unwrap();
+    let n = flip::sim::kernels::bed_roughness(&sc, &solids);
+    let g = solids.grid;
+    let at = |x: f64, z: f64| n[g.index((x / 0.0625) as u32, 1, (z / 0.0625) as u32)];
+    // The DEM (last) owns the lowest cells it makes solid; above its ground
+    // the box and the slab own theirs; open water takes physics.manning_n.
+    assert_eq!(at(0.9, 0.01), 0.01, "DEM cell");
+    assert_eq!(at(0.3, 0.1), 0.02, "box cell above the DEM's ground");
+    assert_eq!(at(0.6, 0.09), 0.05, "STL cell above the DEM's ground");
+    assert_eq!(at(0.1, 0.3), 0.03, "open water");
 }

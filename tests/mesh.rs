@@ -270,6 +270,7 @@ fn obstacles_are_cut_out_of_the_surface() {
         sdf,
         faces: flip::collision::cut::FaceSamples::walls(&grid),
         density_scale: vec![1.0; grid.cell_count()],
+        owner: vec![0; grid.cell_count()],
         warnings: Vec::new(),
         crs: None,
     };
@@ -324,6 +325,7 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
         sdf,
         faces: flip::collision::cut::FaceSamples::walls(&grid),
         density_scale: vec![1.0; grid.cell_count()],
+        owner: vec![0; grid.cell_count()],
         warnings: Vec::new(),
         crs: None,
     };

@@ -38,6 +38,9 @@ pub struct SolidField {
     /// Per cell, what the density splat is multiplied by so that a cut cell
     /// full of liquid reads rest density (`cut::density_scale`); 1 elsewhere.
     pub density_scale: Vec<f32>,
+    /// Per cell, 1 + the index of the last obstacle that makes it solid (0:
+    /// none): what a bed made of that cell is made of (its Manning n).
+    pub owner: Vec<u16>,
     /// Things the user should hear about that did not stop the build
     /// (skipped degenerate triangles, an obstacle outside the domain); the
     /// CLI prints them.
@@ -56,6 +59,7 @@ impl SolidField {
             sdf: vec![FAR; n],
             faces: cut::FaceSamples::walls(&grid),
             density_scale: vec![1.0; n],
+            owner: vec![0; n],
             warnings: Vec::new(),
             crs: None,
         }
@@ -77,7 +81,14 @@ impl SolidField {
     }
 
     /// Adds another obstacle: union of solids, minimum of distances.
-    pub fn union(&mut self, solid: &[u8], sdf: &[f32]) {
+    /// `obstacle` (its index in the scene) owns the cells it makes solid.
+    pub fn union(&mut self, obstacle: usize, solid: &[u8], sdf: &[f32]) {
+        let tag = (obstacle + 1).min(u16::MAX as usize) as u16;
+        for (o, &s) in self.owner.iter_mut().zip(solid) {
+            if s != 0 {
+                *o = tag;
+            }
+        }
         for (a, &b) in self.solid.iter_mut().zip(solid) {
             *a |= b;
         }
@@ -138,7 +149,7 @@ pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
         if let Some(b) = &o.aabb {
             let (solid, sdf) = boxes::voxelize_box(&grid, b);
             field.faces.block_cells(&grid, &solid);
-            field.union(&solid, &sdf);
+            field.union(i, &solid, &sdf);
         }
         if let Some(rel) = &o.stl {
             let path = scene_dir.join(rel);
@@ -171,7 +182,7 @@ pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
                     field.faces.block_cells(&grid, &v.solid);
                 }
             }
-            field.union(&v.solid, &v.sdf);
+            field.union(i, &v.solid, &v.sdf);
         }
         if let Some(rel) = &o.dem {
             add_dem(&mut field, scene, o, i, &scene_dir.join(rel))?;
@@ -238,7 +249,7 @@ fn add_dem(
             field.faces.block_cells(&grid, &v.solid);
         }
     }
-    field.union(&v.solid, &v.sdf);
+    field.union(i, &v.solid, &v.sdf);
     Ok(())
 }
 

@@ -503,6 +503,7 @@ mod tests {
             sdf: vec![-0.5, 0.5],
             faces: crate::collision::cut::FaceSamples::walls(&g),
             density_scale: vec![1.0; 2],
+            owner: vec![0; 2],
             warnings: Vec::new(),
             crs: None,
         };

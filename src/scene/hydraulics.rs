@@ -218,12 +218,6 @@ pub(super) fn validate(scene: &super::Scene, bad: &Invalid) -> Result<(), SceneE
             if !(n.is_finite() && (0.0..1.0).contains(&n)) {
                 return Err(bad.at(&field, format!("must be in [0, 1) s/m^(1/3), got {n}")));
             }
-            if o.aabb.is_none() {
-                return Err(bad.at(
-                    &field,
-                    "is only supported on box obstacles; give an stl obstacle's roughness with physics.manning_n".into(),
-                ));
-            }
         }
     }
     Ok(())

@@ -327,7 +327,7 @@ impl<'a> FlipWorld<'a> {
             g2p: single::g2p_gather(d, &state),
             advect: single::particles_advect(d, &state),
             psi_gradient: single::faces_psi_gradient(d, &state),
-            friction: BedFriction::new(d, &state, scene, &solids.grid),
+            friction: BedFriction::new(d, &state, scene, solids),
             sources: (0..scene.sources.len())
                 .map(|i| SourceSites::new(scene, solids, i))
                 .collect(),

@@ -3,9 +3,8 @@
 //! n per solid cell (the roughness of a bed made of that cell), built once
 //! from the scene; the domain floor's n is `Params::manning_n`.
 
-use crate::collision::boxes::voxelize_box;
+use crate::collision::SolidField;
 use crate::gpu::kernel::{Kernel, RO, RW};
-use crate::grid::Grid;
 use crate::scene::Scene;
 use crate::sim::state::SimState;
 use wgpu::util::DeviceExt;
@@ -16,27 +15,36 @@ pub struct BedFriction {
     _bed_n: wgpu::Buffer,
 }
 
-/// Manning's n per cell: `physics.manning_n`, or the last box obstacle
-/// with its own `manning_n` that covers the cell.
-pub fn bed_roughness(scene: &Scene, grid: &Grid) -> Vec<f32> {
-    let mut n = vec![scene.physics.manning_n as f32; grid.cell_count()];
-    for o in &scene.obstacles {
-        if let (Some(b), Some(m)) = (&o.aabb, o.manning_n) {
-            let (solid, _) = voxelize_box(grid, b);
-            for (x, &s) in n.iter_mut().zip(&solid) {
-                if s != 0 {
-                    *x = m as f32;
-                }
-            }
-        }
-    }
-    n
+/// Manning's n per cell: the `manning_n` of the obstacle that makes the
+/// cell solid (box, STL or DEM: `SolidField::owner`), else `physics.manning_n`.
+pub fn bed_roughness(scene: &Scene, solids: &SolidField) -> Vec<f32> {
+    let uniform = scene.physics.manning_n;
+    solids
+        .owner
+        .iter()
+        .map(|&o| {
+            let n = match o {
+                0 => uniform,
+                k => scene
+                    .obstacles
+                    .get(k as usize - 1)
+                    .and_then(|ob| ob.manning_n)
+                    .unwrap_or(uniform),
+            };
+            n as f32
+        })
+        .collect()
 }
 
 impl BedFriction {
     /// `None` when no bed is rough (free slip everywhere): the pass is not
     /// recorded, so such scenes run as before.
-    pub fn new(device: &wgpu::Device, s: &SimState, scene: &Scene, grid: &Grid) -> Option<Self> {
+    pub fn new(
+        device: &wgpu::Device,
+        s: &SimState,
+        scene: &Scene,
+        solids: &SolidField,
+    ) -> Option<Self> {
         let rough = scene.physics.manning_n > 0.0
             || scene
                 .obstacles
@@ -45,7 +53,7 @@ impl BedFriction {
         if !rough {
             return None;
         }
-        let n = bed_roughness(scene, grid);
+        let n = bed_roughness(scene, solids);
         let bed_n = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("bed manning n"),
             contents: bytemuck::cast_slice(&n),
