@@ -9,6 +9,7 @@
 @group(0) @binding(3) var<storage, read> density: array<i32>;
 @group(0) @binding(4) var<storage, read_write> shift: array<f32>;
 @group(0) @binding(5) var<storage, read> face_open: array<f32>;
+@group(0) @binding(6) var<storage, read> density_scale: array<f32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,

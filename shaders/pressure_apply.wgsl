@@ -15,6 +15,7 @@
 @group(0) @binding(4) var<storage, read> q: array<f32>;
 @group(0) @binding(5) var<storage, read> density: array<i32>;
 @group(0) @binding(6) var<storage, read> face_open: array<f32>;
+@group(0) @binding(7) var<storage, read> density_scale: array<f32>;
 
 fn q_at(c: vec3<i32>, t: u32) -> f32 {
     if (t != FLUID) { return 0.0; }

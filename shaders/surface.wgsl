@@ -1,5 +1,6 @@
 // Free-surface helpers, appended to the kernels that call surface_theta_at
-// (they declare `density: array<i32>` and `cell_type: array<u32>`).
+// (they declare `density: array<i32>`, `cell_type: array<u32>` and
+// `density_scale: array<f32>`).
 //
 // The ghost-fluid share theta between a fluid and an air cell comes from
 // the liquid level set phi = 1/2 - rho/rho0 (common.wgsl), with rho
@@ -19,8 +20,13 @@ fn type_at(c: vec3<i32>) -> u32 {
 fn tangential_density(c: vec3<i32>, axis: u32) -> f32 {
     let t1 = unit((axis + 1u) % 3u);
     let t2 = unit((axis + 2u) % 3u);
+    // Cut cells (density_scale > 1, collision/cut.rs) read their density
+    // through a scale factor, noisy where few particles fit: the surface
+    // is taken from the whole cells around when there are any.
     var s = 0.0;
     var wsum = 0.0;
+    var s_cut = 0.0;
+    var w_cut = 0.0;
     for (var a = -1; a <= 1; a = a + 1) {
         for (var b = -1; b <= 1; b = b + 1) {
             let q = c + t1 * a + t2 * b;
@@ -28,11 +34,18 @@ fn tangential_density(c: vec3<i32>, axis: u32) -> f32 {
             let j = cell_index(q);
             if (cell_type[j] == SOLID) { continue; }
             let w = f32((2 - abs(a)) * (2 - abs(b)));
-            s = s + w * density_ratio(density[j]);
-            wsum = wsum + w;
+            let r = density_ratio(density[j]);
+            if (density_scale[j] > 1.0) {
+                s_cut = s_cut + w * r;
+                w_cut = w_cut + w;
+            } else {
+                s = s + w * r;
+                wsum = wsum + w;
+            }
         }
     }
-    return select(0.0, s / wsum, wsum > 0.0);
+    if (wsum > 0.0) { return s / wsum; }
+    return select(0.0, s_cut / w_cut, w_cut > 0.0);
 }
 
 // Gradient along `axis` of a cell field across the face from c0 to c1 =

@@ -97,8 +97,14 @@ pub fn cells_classify(d: &wgpu::Device, s: &SimState) -> SinglePass {
 
 /// Ghost-fluid weights of the free surface.
 pub fn cells_ghost(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.cell_type, &s.density, &s.ghost, &s.face_open];
-    SinglePass::new(d, s, "cells_ghost", &[RO, RO, RW, RO], &b, Over::Cells)
+    let b = [
+        &s.cell_type,
+        &s.density,
+        &s.ghost,
+        &s.face_open,
+        &s.density_scale,
+    ];
+    SinglePass::new(d, s, "cells_ghost", &[RO, RO, RW, RO, RO], &b, Over::Cells)
 }
 
 /// Wall condition on the faces: domain walls 0, closed obstacle faces invalid.
@@ -140,12 +146,13 @@ pub fn pressure_apply(d: &wgpu::Device, s: &SimState) -> SinglePass {
         &s.pressure,
         &s.density,
         &s.face_open,
+        &s.density_scale,
     ];
     SinglePass::new(
         d,
         s,
         "pressure_apply",
-        &[RW, RW, RO, RO, RO, RO],
+        &[RW, RW, RO, RO, RO, RO, RO],
         &b,
         Over::Faces,
     )
@@ -160,12 +167,19 @@ pub fn g2p_gather(d: &wgpu::Device, s: &SimState) -> SinglePass {
 /// The density projection's displacement grad psi on the faces, into the
 /// extrapolation's scratch buffer (free once G2P has run).
 pub fn faces_psi_gradient(d: &wgpu::Device, s: &SimState) -> SinglePass {
-    let b = [&s.psi, &s.cell_type, &s.density, &s.faces_tmp, &s.face_open];
+    let b = [
+        &s.psi,
+        &s.cell_type,
+        &s.density,
+        &s.faces_tmp,
+        &s.face_open,
+        &s.density_scale,
+    ];
     SinglePass::new(
         d,
         s,
         "faces_psi_gradient",
-        &[RO, RO, RO, RW, RO],
+        &[RO, RO, RO, RW, RO, RO],
         &b,
         Over::Faces,
     )
