@@ -294,3 +294,35 @@ fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
         "centroid acceleration {a:.3} m/s^2 is {ratio:.3} of g sin(theta)"
     );
 }
+
+#[test]
+#[ignore = "open (issue 11): currents at the shoreline of water resting on a slope, 0.49 m/s measured; docs/method.md"]
+fn water_at_rest_over_a_30_degree_slope_stays_at_rest() {
+    // A tank whose floor is a 30 degree STL slope, filled flat to 0.3 m: the
+    // water must not move. Measured 0.49 m/s at the shoreline (the voxel
+    // staircase before cut cells: 0.49 too). The bar is the flat tank's.
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let theta = 30f64.to_radians();
+    let ground = |x: f64, _y: f64| 0.3 - x * theta.tan();
+    let tris = shapes::heightfield(ground, [-0.1, 0.6], [-0.1, 0.35], 1, 1);
+    let stl = dir.path().join("slope.stl");
+    std::fs::write(&stl, flip::collision::stl::to_binary_stl(&tris)).unwrap();
+    let json = format!(
+        r#"{{ "domain": {{ "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 }},
+             "fluid": [ {{ "box": {{ "min": [0,0,0], "max": [0.5,0.25,0.3] }} }} ],
+             "obstacles": [ {{ "stl": {stl:?}, "fill": "below" }} ],
+             "output": {{ "fps": 30, "frames": 31 }} }}"#,
+        stl = stl.to_str().unwrap(),
+    );
+    let cache = bake_to(gpu, &json, &dir.path().join("cache"));
+    let worst = cache
+        .manifest
+        .frames
+        .iter()
+        .map(|f| f.max_speed)
+        .fold(0.0, f64::max);
+    println!("water at rest over a 30 degree slope, 1 s: max speed {worst:.4} m/s");
+    let limit = 0.02 * (G * 0.3).sqrt();
+    assert!(worst < limit, "max speed {worst} m/s >= {limit}");
+}
