@@ -6,7 +6,6 @@
 //! surge front of a laboratory dam break (Martin & Moyce 1952).
 
 #[path = "common/shapes.rs"]
-#[allow(dead_code)]
 mod shapes;
 #[path = "common/bake.rs"]
 mod shared_bake;
