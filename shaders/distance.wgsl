@@ -1,7 +1,7 @@
 // Distance-field helpers, appended to the kernels that call them (they
 // declare `sdf: array<f32>`, the obstacles' signed distance at cell
 // centres, negative inside; collision/sdf.rs). The CPU twin of
-// `sample_sdf` is collision::cut::sample_sdf (the seeding and the cut
+// `sample_sdf` is `SolidField::sdf_at` (the seeding, the cut
 // cells' density scale use it, so they agree with the particles).
 
 // Trilinear between cell centres, clamped into the grid.

@@ -296,7 +296,7 @@ fn obstacles_are_cut_out_of_the_surface() {
     // exact box differs from that field by a fraction of a cell at its edges.
     for p in &m.positions {
         let p = p.map(f64::from);
-        let seen = flip::mesh::levelset::solid_sdf_at(&field, p);
+        let seen = field.sdf_at(p);
         assert!(
             seen > -0.01 * h,
             "vertex {p:?} is {seen} inside the obstacle's field"

@@ -21,13 +21,19 @@ const ALL: u16 = u16::MAX;
 /// Index of face (axis, c) in the MAC layout of `shaders/common.wgsl`
 /// (u, then v, then w; x fastest in each).
 pub fn face_index(grid: &Grid, axis: usize, c: [usize; 3]) -> usize {
-    let d = grid.dims.map(|n| n as usize);
-    let mut off = 0;
-    for a in 0..axis {
-        off += face_grid(d, a).iter().product::<usize>();
-    }
+    face_index_in(grid.dims.map(|n| n as usize), axis, c)
+}
+
+/// `face_index` for a grid of `d` cells.
+fn face_index_in(d: [usize; 3], axis: usize, c: [usize; 3]) -> usize {
     let fd = face_grid(d, axis);
-    off + c[0] + fd[0] * (c[1] + fd[1] * c[2])
+    face_offsets(d)[axis] + c[0] + fd[0] * (c[1] + fd[1] * c[2])
+}
+
+/// Start of the u, v and w faces in the MAC layout of a grid of `d` cells.
+fn face_offsets(d: [usize; 3]) -> [usize; 3] {
+    let n = |a: usize| face_grid(d, a).iter().product::<usize>();
+    [0, n(0), n(0) + n(1)]
 }
 
 /// Dimensions of the face grid along `axis`.
@@ -39,9 +45,7 @@ pub fn face_grid(d: [usize; 3], axis: usize) -> [usize; 3] {
 
 pub fn face_count(grid: &Grid) -> usize {
     let d = grid.dims.map(|n| n as usize);
-    (0..3)
-        .map(|a| face_grid(d, a).iter().product::<usize>())
-        .sum()
+    face_offsets(d)[2] + face_grid(d, 2).iter().product::<usize>()
 }
 
 /// The blocked sub-samples of every face (bit s + 4 t), one obstacle after
@@ -226,17 +230,7 @@ pub fn fine_grid(grid: &Grid) -> Grid {
 /// `coarse`): the mean of the 2 x 2 finer faces each covers, those beyond
 /// the finer grid closed, like the cells beyond it.
 pub fn coarsen_open(fine: [usize; 3], open: &[f32], coarse: [usize; 3]) -> Vec<f32> {
-    let offsets = |d: [usize; 3]| {
-        let mut off = [0usize; 3];
-        for a in 1..3 {
-            off[a] = off[a - 1] + face_grid(d, a - 1).iter().product::<usize>();
-        }
-        off
-    };
-    let (foff, coff) = (offsets(fine), offsets(coarse));
-    let total: usize = (0..3)
-        .map(|a| face_grid(coarse, a).iter().product::<usize>())
-        .sum();
+    let total = face_offsets(coarse)[2] + face_grid(coarse, 2).iter().product::<usize>();
     let mut out = vec![0f32; total];
     for axis in 0..3 {
         let (t1, t2) = ((axis + 1) % 3, (axis + 2) % 3);
@@ -256,10 +250,10 @@ pub fn coarsen_open(fine: [usize; 3], open: &[f32], coarse: [usize; 3]) -> Vec<f
                             if q[axis] >= fg[axis] || q[t1] >= fine[t1] || q[t2] >= fine[t2] {
                                 continue;
                             }
-                            sum += open[foff[axis] + q[0] + fg[0] * (q[1] + fg[1] * q[2])];
+                            sum += open[face_index_in(fine, axis, q)];
                         }
                     }
-                    out[coff[axis] + c[0] + cg[0] * (c[1] + cg[1] * c[2])] = sum / 4.0;
+                    out[face_index_in(coarse, axis, c)] = sum / 4.0;
                 }
             }
         }
@@ -270,32 +264,6 @@ pub fn coarsen_open(fine: [usize; 3], open: &[f32], coarse: [usize; 3]) -> Vec<f
 /// Distance (metres) particles keep from solids, in cells (the GPU's
 /// `collision_margin`).
 pub const MARGIN_CELLS: f64 = 0.05;
-
-/// The signed distance at `p`, trilinear between cell centres and clamped
-/// into the grid as `sample_sdf` of particles_advect.wgsl does.
-pub fn sample_sdf(grid: &Grid, sdf: &[f32], p: [f64; 3]) -> f64 {
-    let d = grid.dims.map(|n| n as i64);
-    let mut base = [0i64; 3];
-    let mut fr = [0f64; 3];
-    for a in 0..3 {
-        let g = ((p[a] - grid.origin[a]) / grid.cell_size - 0.5).clamp(0.0, (d[a] - 1) as f64);
-        let b = g.floor().min((d[a] - 2).max(0) as f64);
-        base[a] = b as i64;
-        fr[a] = g - b;
-    }
-    let mut s = 0.0;
-    for k in 0..8i64 {
-        let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
-        let mut w = 1.0;
-        let mut c = [0u32; 3];
-        for a in 0..3 {
-            w *= if o[a] == 1 { fr[a] } else { 1.0 - fr[a] };
-            c[a] = (base[a] + o[a]).min(d[a] - 1) as u32;
-        }
-        s += w * sdf[grid.index(c[0], c[1], c[2])] as f64;
-    }
-    s
-}
 
 /// Smallest fill share a cut cell's density is scaled up from: a sliver
 /// reads at most 10x its particles.
@@ -308,7 +276,8 @@ const MIN_FILL: f64 = 0.1;
 /// Elsewhere 1, so walls, boxes and open water read as before. Without it a
 /// cut cell under water would read light, be taken for the free surface,
 /// and the density projection would pull particles into the solid.
-pub fn density_scale(grid: &Grid, sdf: &[f32], closed: &[u8], ppc: u32) -> Vec<f32> {
+pub fn density_scale(field: &super::SolidField, closed: &[u8], ppc: u32) -> Vec<f32> {
+    let (grid, sdf) = (&field.grid, &field.sdf[..]);
     let per_axis = (ppc as f64).cbrt().round().max(1.0) as usize;
     let h = grid.cell_size;
     let s = h / per_axis as f64;
@@ -336,7 +305,7 @@ pub fn density_scale(grid: &Grid, sdf: &[f32], closed: &[u8], ppc: u32) -> Vec<f
                             let p: [f64; 3] = [0, 1, 2].map(|a| {
                                 grid.origin[a] + c[a] as f64 * h + (sub[a] as f64 + 0.5) * s
                             });
-                            if sample_sdf(grid, sdf, p) >= margin {
+                            if field.sdf_at(p) >= margin {
                                 pts.push([p[0] as f32, p[1] as f32, p[2] as f32]);
                             }
                         }

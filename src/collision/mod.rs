@@ -69,6 +69,39 @@ impl SolidField {
         self.solid.iter().filter(|&&s| s != 0).count()
     }
 
+    /// Trilinear interpolation of the obstacles' distance (stored at cell
+    /// centres), clamped at the grid's edge: the CPU twin of `sample_sdf` in
+    /// shaders/distance.wgsl (seeding, cut cells' density scale, the mesher).
+    pub fn sdf_at(&self, p: [f64; 3]) -> f64 {
+        let s = self;
+        let g = &s.grid;
+        if s.sdf.len() != g.cell_count() || g.cell_count() == 0 {
+            return f64::from(crate::collision::FAR);
+        }
+        let mut i0 = [0u32; 3];
+        let mut f = [0f64; 3];
+        for a in 0..3 {
+            let u = ((p[a] - g.origin[a]) / g.cell_size - 0.5).clamp(0.0, (g.dims[a] - 1) as f64);
+            let i = (u.floor() as u32).min(g.dims[a].saturating_sub(2));
+            i0[a] = i;
+            f[a] = if g.dims[a] > 1 { u - i as f64 } else { 0.0 };
+        }
+        let mut acc = 0.0;
+        for c in 0..8u32 {
+            let mut w = 1.0;
+            let mut n = [0u32; 3];
+            for a in 0..3 {
+                let bit = (c >> a) & 1;
+                n[a] = (i0[a] + bit).min(g.dims[a] - 1);
+                w *= if bit == 1 { f[a] } else { 1.0 - f[a] };
+            }
+            if w != 0.0 {
+                acc += w * f64::from(s.sdf[g.index(n[0], n[1], n[2])]);
+            }
+        }
+        acc
+    }
+
     /// Open share of every MAC face (cut cells, `cut.rs`).
     pub fn face_open(&self) -> Vec<f32> {
         self.faces.open()
@@ -189,8 +222,7 @@ pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
         }
     }
     let closed = field.closed();
-    field.density_scale =
-        cut::density_scale(&grid, &field.sdf, &closed, scene.physics.particles_per_cell);
+    field.density_scale = cut::density_scale(&field, &closed, scene.physics.particles_per_cell);
     Ok(field)
 }
 

@@ -200,7 +200,7 @@ impl Clip<'_> {
             return wall;
         }
         match self.solid {
-            Some(s) => -solid_sdf_at(s, p),
+            Some(s) => -s.sdf_at(p),
             None => f64::NEG_INFINITY,
         }
     }
@@ -217,37 +217,6 @@ impl Clip<'_> {
             None
         }
     }
-}
-
-/// Trilinear interpolation of the obstacles' distance (stored at cell
-/// centres), clamped at the grid's edge.
-pub fn solid_sdf_at(s: &SolidField, p: [f64; 3]) -> f64 {
-    let g = &s.grid;
-    if s.sdf.len() != g.cell_count() || g.cell_count() == 0 {
-        return f64::from(crate::collision::FAR);
-    }
-    let mut i0 = [0u32; 3];
-    let mut f = [0f64; 3];
-    for a in 0..3 {
-        let u = ((p[a] - g.origin[a]) / g.cell_size - 0.5).clamp(0.0, (g.dims[a] - 1) as f64);
-        let i = (u.floor() as u32).min(g.dims[a].saturating_sub(2));
-        i0[a] = i;
-        f[a] = if g.dims[a] > 1 { u - i as f64 } else { 0.0 };
-    }
-    let mut acc = 0.0;
-    for c in 0..8u32 {
-        let mut w = 1.0;
-        let mut n = [0u32; 3];
-        for a in 0..3 {
-            let bit = (c >> a) & 1;
-            n[a] = (i0[a] + bit).min(g.dims[a] - 1);
-            w *= if bit == 1 { f[a] } else { 1.0 - f[a] };
-        }
-        if w != 0.0 {
-            acc += w * f64::from(s.sdf[g.index(n[0], n[1], n[2])]);
-        }
-    }
-    acc
 }
 
 /// Particle indices grouped by the blocks their kernel reaches: `(block, list)`.
@@ -507,8 +476,8 @@ mod tests {
             warnings: Vec::new(),
             crs: None,
         };
-        assert!((solid_sdf_at(&s, [1.0, 0.5, 0.5])).abs() < 1e-12);
-        assert!((solid_sdf_at(&s, [1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);
-        assert!((solid_sdf_at(&s, [9.0, 0.5, 0.5]) - 0.5).abs() < 1e-12);
+        assert!((s.sdf_at([1.0, 0.5, 0.5])).abs() < 1e-12);
+        assert!((s.sdf_at([1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);
+        assert!((s.sdf_at([9.0, 0.5, 0.5]) - 0.5).abs() < 1e-12);
     }
 }

@@ -200,7 +200,7 @@ fn locks(pos: &[[f32; 3]], clip: &Clip, spacing: f64) -> Vec<smooth::Lock> {
                 }
             }
             if let Some(s) = clip.solid {
-                if levelset::solid_sdf_at(s, p) < 0.5 * spacing {
+                if s.sdf_at(p) < 0.5 * spacing {
                     l = 0b111;
                 }
             }

@@ -50,9 +50,7 @@ pub fn seed_particles(scene: &Scene, solids: &SolidField, jitter: bool) -> Seede
                     }
                     // Only cells near a surface need the distance test.
                     let centre = [0, 1, 2].map(|a| grid.origin[a] + (c[a] as f64 + 0.5) * s);
-                    if (solids.sdf[ci] as f64) < 2.0 * h
-                        && crate::collision::cut::sample_sdf(grid, &solids.sdf, centre) < margin
-                    {
+                    if (solids.sdf[ci] as f64) < 2.0 * h && solids.sdf_at(centre) < margin {
                         continue;
                     }
                     let r = if jitter {

@@ -141,9 +141,7 @@ impl Multigrid {
             let mut p = *fine;
             p.dims = [d[0], d[1], d[2], p.dims[3]];
             // The level's own face layout: its face_open is indexed with it.
-            let nu = (d[0] + 1) * d[1] * d[2];
-            let nv = d[0] * (d[1] + 1) * d[2];
-            let nw = d[0] * d[1] * (d[2] + 1);
+            let [nu, nv, nw] = crate::sim::params::face_counts(*d);
             p.face_off = [nu, nu + nv, nu + nv + nw, cells];
             let params = uniform(device, "mg level params", bytemuck::bytes_of(&p));
             if l == 0 {
