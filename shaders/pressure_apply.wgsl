@@ -22,6 +22,16 @@ fn q_at(c: vec3<i32>, t: u32) -> f32 {
     return q[cell_index(c)];
 }
 
+// Whether c is a spray cell next to a fluid cell.
+fn on_skin(c: vec3<i32>, t: u32) -> bool {
+    if (t != SPRAY) { return false; }
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        let jn = neighbour_cell(c, k);
+        if (jn >= 0 && cell_type[u32(jn)] == FLUID) { return true; }
+    }
+    return false;
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
@@ -45,8 +55,16 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         faces[f] = faces[f] - P.dt * face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
         valid[f] = 1u;
     } else if (t0 == SPRAY || t1 == SPRAY) {
-        // Spray: q = 0 on both sides, the face keeps its velocity.
-        valid[f] = 1u;
+        // Spray away from the liquid is ballistic: q = 0 on both sides, the
+        // face keeps its velocity. Spray on the liquid's skin (a spray cell
+        // with a fluid neighbour: the level set crosses below its centre)
+        // is the top of the liquid, not a droplet: its faces are left to
+        // the extrapolation, so it moves with the liquid under it, as in
+        // Bridson's FLIP where only faces next to the solved liquid keep a
+        // velocity. Kept, such faces fell freely: a resting tank whose
+        // surface lay just below a row of cell centres rained its top
+        // particles at 0.46 m/s (docs/method.md).
+        valid[f] = select(1u, 0u, on_skin(c0, t0) || on_skin(c1, t1));
     } else {
         valid[f] = 0u;
     }

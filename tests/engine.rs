@@ -42,9 +42,9 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
     );
     let m = &cache.manifest;
     assert!(m.complete);
-    // Measured 0.012-0.020 m/s (surface particles at the level-set crossing,
-    // docs/method.md); the 1e-3 m/s is not reached yet.
-    let limit = 0.02 * (G * 0.25).sqrt();
+    // The bar. Measured 0.0003 m/s; 0.018 m/s before the seeding's
+    // cell-scale density error was relaxed (particles_relax.wgsl).
+    let limit = 1e-3;
     let v0 = m.frames[0].fluid_volume;
     let e0 = m.frames[0].kinetic_energy + m.frames[0].potential_energy;
     for f in &m.frames {

@@ -110,6 +110,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         include_str!("../../shaders/particles_advect.wgsl"),
     ),
     (
+        "particles_relax",
+        include_str!("../../shaders/particles_relax.wgsl"),
+    ),
+    (
         "flood_scatter",
         include_str!("../../shaders/flood_scatter.wgsl"),
     ),

@@ -43,8 +43,17 @@ const DENSITY_TOLERANCE: f64 = 1e-3;
 /// of the releasable), for 12% less CPU time (docs/performance.md).
 const DENSITY_ITERATIONS: u32 = 2;
 
-/// Density projections applied to the seeded particles before frame 1.
+/// Density projections applied to the seeded particles before frame 1:
+/// they remove the smooth part of the jittered seeding's density error.
 const SEED_RELAXATION: u32 = 8;
+
+/// Gradient steps on the seeding's density error after the projections
+/// (particles_relax.wgsl): they remove its cell-scale part. Measured on the
+/// resting tank of tests/engine.rs (1/32 m, 2 s), max speed: 0 steps
+/// 0.018 m/s, 32 steps 0.0007, 64 steps 0.0003 m/s (the projections alone
+/// reach 0.0003 only after 128 of them, 9x the start-up time). On the
+/// 65k-particle dam break the 64 steps take 3 s.
+const SEED_GRADIENT_STEPS: u32 = 64;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StepStats {
@@ -128,6 +137,7 @@ pub struct FlipWorld<'a> {
     g2p: SinglePass,
     advect: SinglePass,
     psi_gradient: SinglePass,
+    relax_step: SinglePass,
     friction: Option<BedFriction>,
     extrapolation_pairs: u32,
     /// The sources' emission sites, and what each has emitted so far.
@@ -177,7 +187,7 @@ impl<'a> FlipWorld<'a> {
             let target: Vec<f32> = rho.iter().map(|&r| (r / ppc) as f32).collect();
             gpu.queue
                 .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
-            w.relax(SEED_RELAXATION)?;
+            w.relax(SEED_RELAXATION, SEED_GRADIENT_STEPS)?;
             // Relaxed particles stay inside the block they were seeded in:
             // one pushed past a block's free surface would start as spray.
             let (mut pos, _) = w.read_lanes()?;
@@ -200,7 +210,7 @@ impl<'a> FlipWorld<'a> {
     /// Density projections alone (no time passes, velocities untouched):
     /// brings jittered seeding to rest density before the first frame, so
     /// the liquid does not spend its first substeps rearranging.
-    fn relax(&mut self, iterations: u32) -> Result<(), GpuError> {
+    fn relax(&mut self, iterations: u32, gradient_steps: u32) -> Result<(), GpuError> {
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         let cell_bytes = s.cells_n as u64 * 4;
         let mut params = self.params;
@@ -253,6 +263,21 @@ impl<'a> FlipWorld<'a> {
             }
             crate::gpu::counters::submit(queue, enc.finish());
         }
+        // The cell-scale error: density splat, cut-cell scale (classify),
+        // one gradient step; all of them in one submission.
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("relax: gradient steps"),
+        });
+        for _ in 0..gradient_steps {
+            for b in [&s.mom, &s.wsum, &s.density, &s.count] {
+                enc.clear_buffer(b, 0, None);
+            }
+            let mut pass = begin(&mut enc, &mut None, "relax");
+            self.p2g.record(&mut pass, s);
+            self.classify.record(&mut pass, s);
+            self.relax_step.record(&mut pass, s);
+        }
+        crate::gpu::counters::submit(queue, enc.finish());
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("relax: done"),
         });
@@ -327,6 +352,7 @@ impl<'a> FlipWorld<'a> {
             g2p: single::g2p_gather(d, &state),
             advect: single::particles_advect(d, &state),
             psi_gradient: single::faces_psi_gradient(d, &state),
+            relax_step: single::particles_relax(d, &state),
             friction: BedFriction::new(d, &state, scene, solids),
             sources: (0..scene.sources.len())
                 .map(|i| SourceSites::new(scene, solids, i))

@@ -185,6 +185,27 @@ pub fn faces_psi_gradient(d: &wgpu::Device, s: &SimState) -> SinglePass {
     )
 }
 
+/// One gradient step of the seeding's density error over the particle
+/// positions (before the first frame only).
+pub fn particles_relax(d: &wgpu::Device, s: &SimState) -> SinglePass {
+    let b = [
+        &s.pos,
+        &s.density,
+        &s.psi_target,
+        &s.solid,
+        &s.density_scale,
+        &s.sdf,
+    ];
+    SinglePass::new(
+        d,
+        s,
+        "particles_relax",
+        &[RW, RO, RO, RO, RO, RO],
+        &b,
+        Over::Particles,
+    )
+}
+
 /// RK2 advection plus the displacement, wall marching and collisions.
 pub fn particles_advect(d: &wgpu::Device, s: &SimState) -> SinglePass {
     let b = [
