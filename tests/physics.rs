@@ -295,11 +295,11 @@ fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
 }
 
 #[test]
-#[ignore = "open (issue 11): currents at the shoreline of water resting on a slope, 0.49 m/s measured; docs/method.md"]
+#[ignore = "open (issue 11): 0.53 m/s measured; its surface lies on a row of cell centres (the flat tank below: 0.19 m/s); docs/method.md"]
 fn water_at_rest_over_a_30_degree_slope_stays_at_rest() {
     // A tank whose floor is a 30 degree STL slope, filled flat to 0.3 m: the
-    // water must not move. Measured 0.49 m/s at the shoreline (the voxel
-    // staircase before cut cells: 0.49 too). The bar is the flat tank's.
+    // water must not move. Measured 0.53 m/s; filled to 0.3125 m (a cell
+    // face) 0.08 m/s; 0.49 and 0.65 before the spray-skin rule.
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let theta = 30f64.to_radians();
@@ -324,4 +324,29 @@ fn water_at_rest_over_a_30_degree_slope_stays_at_rest() {
     println!("water at rest over a 30 degree slope, 1 s: max speed {worst:.4} m/s");
     let limit = 0.02 * (G * 0.3).sqrt();
     assert!(worst < limit, "max speed {worst} m/s >= {limit}");
+}
+
+#[test]
+#[ignore = "open (issue 11): 0.19 m/s measured (0.46 before the spray-skin rule); docs/method.md"]
+fn a_tank_filled_to_a_row_of_cell_centres_stays_at_rest() {
+    // The resting tank of tests/engine.rs, 0.30 m deep instead of 0.25: the
+    // seeded surface lies on the centres of a row of cells, which then read
+    // half density and flip between fluid and spray. The bar is the issue's.
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let cache = bake_to(
+        gpu,
+        r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 },
+             "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.25,0.3] } } ],
+             "output": { "fps": 30, "frames": 31 } }"#,
+        &dir.path().join("cache"),
+    );
+    let worst = cache
+        .manifest
+        .frames
+        .iter()
+        .map(|f| f.max_speed)
+        .fold(0.0, f64::max);
+    println!("tank filled to a row of cell centres, 1 s: max speed {worst:.4} m/s");
+    assert!(worst <= 1e-3, "max speed {worst} m/s > 1e-3");
 }
