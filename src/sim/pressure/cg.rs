@@ -14,18 +14,27 @@ use crate::gpu::readback::map_staging;
 use crate::sim::params::Params;
 use crate::sim::state::{slot, SimState};
 
-/// Iterations between residual readbacks.
+/// Iterations before the first residual readback, and between readbacks of
+/// plain CG.
 pub const CHECK_EVERY: u32 = 4;
-/// Checks in a row without a 30% gain after which a solve stops: in f32 the
+/// Iterations between readbacks of MGPCG after the first batch. An MGPCG
+/// iteration sweeps every multigrid level (~35 ms at 64 x 32 x 32 on
+/// lavapipe), a check costs one residual pass and a round trip (~1 ms): a
+/// solve that converges at 5 should not run to 8. Measured on the res-64
+/// dam break, 10 frames: pressure solve 281 -> 222 ms per substep, whole
+/// bake 25.4 -> 23.4 s, the same energy and volume (docs/performance.md).
+const CHECK_EVERY_MGPCG: u32 = 1;
+/// Iterations without a 30% gain after which a solve stops: in f32 the
 /// true residual has a floor (about 1e-7 times max|q| / max|b|), and waiting
 /// for a tolerance below it would run to `max_iterations`. The report stays
 /// truthful: it carries the residual reached.
-const STALL_CHECKS_MGPCG: u32 = 3;
-const STALL_CHECKS_CG: u32 = 25;
-/// Stalled checks after which CG restarts from the true residual (plain CG's
-/// max-norm residual plateaus for a while in normal progress: restart late).
-const RESTART_MGPCG: u32 = 1;
-const RESTART_CG: u32 = 10;
+const STALL_MGPCG: u32 = 6;
+const STALL_CG: u32 = 100;
+/// Stalled iterations after which CG restarts from the true residual (plain
+/// CG's max-norm residual plateaus for a while in normal progress: restart
+/// late).
+const RESTART_MGPCG: u32 = 3;
+const RESTART_CG: u32 = 40;
 
 pub struct CgSolver {
     precond: Preconditioner,
@@ -166,10 +175,10 @@ impl CgSolver {
         let mut batch = 0;
         let mut restart = true;
         let (mut best, mut stalled) = (f64::INFINITY, 0);
-        let (stall_limit, restart_every) = if self.levels() > 0 {
-            (STALL_CHECKS_MGPCG, RESTART_MGPCG)
+        let (stall_limit, restart_every, every) = if self.levels() > 0 {
+            (STALL_MGPCG, RESTART_MGPCG, CHECK_EVERY_MGPCG)
         } else {
-            (STALL_CHECKS_CG, RESTART_CG)
+            (STALL_CG, RESTART_CG, CHECK_EVERY)
         };
         loop {
             let mut enc = device
@@ -208,7 +217,7 @@ impl CgSolver {
             if rel < 0.7 * best {
                 (best, stalled) = (rel, 0);
             } else {
-                stalled += 1;
+                stalled += batch.max(1);
             }
             if rel <= tolerance || iterations >= max_iterations || stalled >= stall_limit {
                 return Ok(SolveReport {
@@ -218,8 +227,12 @@ impl CgSolver {
             }
             // In f32 the updated r drifts from b - A q; when progress stalls,
             // restart from the true residual (and a fresh search direction).
-            restart = stalled > 0 && stalled % restart_every == 0;
-            batch = CHECK_EVERY.min(max_iterations - iterations);
+            // (Every `restart_every` stalled iterations, however they fell
+            // into checks.)
+            restart = stalled >= restart_every
+                && (stalled / restart_every) > ((stalled - batch.max(1)) / restart_every);
+            batch = (if iterations == 0 { CHECK_EVERY } else { every })
+                .min(max_iterations - iterations);
         }
     }
 }
