@@ -56,7 +56,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         // this one leaves the least spurious motion.)
         t = FLUID;
     } else if (count[c] > 0u) {
-        t = select(SPRAY, FLUID, density_ratio(density[c]) >= 0.5);
+        t = select(SPRAY, FLUID, density_ratio(density[c]) >= FLUID_MIN_DENSITY);
     }
     cell_type[c] = t;
 }

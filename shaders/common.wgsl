@@ -222,6 +222,19 @@ fn density_ratio(raw: i32) -> f32 {
 // Smallest share of a cell left between a fluid cell centre and the free
 // surface: keeps the ghost-fluid coefficient 1/theta bounded (Gibou 2002).
 const THETA_MIN: f32 = 0.1;
+// Farthest past the air cell's centre the surface is placed (above).
+const THETA_MAX: f32 = 1.5;
+// Least density ratio of a fluid cell. Half density is the level set's
+// zero, but a cell just above it would take theta below THETA_MIN towards
+// the air over it, and the floor would put a pressure of THETA_MIN h rho g
+// into a cell that sits on the surface: between two such cells of one row
+// that pressure drove the surface sideways (a tank filled to a row of cell
+// centres sloshed). A cell under this bound is spray (on the liquid's skin
+// it moves with the liquid, pressure_apply.wgsl), q = 0 at its centre, and
+// the surface found from the cell below reaches past it (THETA_MAX):
+// 1/2 + THETA_MIN (1/2) / (1 - THETA_MIN), the density at which theta
+// towards an empty cell is exactly THETA_MIN.
+const FLUID_MIN_DENSITY: f32 = 0.5556;
 
 // Ghost-fluid free surface: the liquid level set is phi = 1/2 - rho/rho0
 // (negative inside); between a fluid cell (ratio rf) and an air cell (ra)
@@ -231,6 +244,13 @@ const THETA_MIN: f32 = 0.1;
 fn surface_theta(rf: f32, ra: f32) -> f32 {
     let pf = 0.5 - rf;
     let pa = 0.5 - ra;
-    if (P.ghost_fluid == 0.0 || pf >= 0.0 || pa <= 0.0) { return 1.0; }
+    if (P.ghost_fluid == 0.0 || pf >= 0.0) { return 1.0; }
+    if (pa <= 0.0) {
+        // The neighbour reads inside the liquid but is not fluid (a spray
+        // cell under FLUID_MIN_DENSITY): the surface lies beyond its
+        // centre, where the line through both values crosses zero.
+        if (pa <= pf) { return 1.0; }
+        return min(pf / (pf - pa), THETA_MAX);
+    }
     return clamp(pf / (pf - pa), THETA_MIN, 1.0);
 }

@@ -295,10 +295,10 @@ fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
 }
 
 #[test]
-#[ignore = "open (issue 11): 0.53 m/s measured; its surface lies on a row of cell centres (the flat tank below: 0.19 m/s); docs/method.md"]
+#[ignore = "open (issue 11): 0.42 m/s measured at the shoreline (the flat tank of the same depth: 0.0001 m/s); docs/method.md"]
 fn water_at_rest_over_a_30_degree_slope_stays_at_rest() {
     // A tank whose floor is a 30 degree STL slope, filled flat to 0.3 m: the
-    // water must not move. Measured 0.53 m/s; filled to 0.3125 m (a cell
+    // water must not move. Measured 0.42 m/s; filled to 0.3125 m (a cell
     // face) 0.08 m/s; 0.49 and 0.65 before the spray-skin rule.
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
@@ -327,11 +327,12 @@ fn water_at_rest_over_a_30_degree_slope_stays_at_rest() {
 }
 
 #[test]
-#[ignore = "open (issue 11): 0.19 m/s measured (0.46 before the spray-skin rule); docs/method.md"]
 fn a_tank_filled_to_a_row_of_cell_centres_stays_at_rest() {
     // The resting tank of tests/engine.rs, 0.30 m deep instead of 0.25: the
-    // seeded surface lies on the centres of a row of cells, which then read
-    // half density and flip between fluid and spray. The bar is the issue's.
+    // seeded surface lies on the centres of a row of cells, which read half
+    // density. Measured 0.0001 m/s; 0.46 m/s before spray on the liquid's
+    // skin followed the liquid, 0.19 before fluid cells needed
+    // FLUID_MIN_DENSITY (common.wgsl). The bar is the issue's.
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let cache = bake_to(
