@@ -168,10 +168,17 @@ pub struct Obstacle {
     /// solid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip: Option<Clip>,
-    /// Manning's n of this obstacle's top as a bed (box obstacles only);
+    /// Manning's n of this obstacle's top as a bed (box, STL or DEM);
     /// `physics.manning_n` when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub manning_n: Option<f64>,
+    /// Manning's n per DEM sample (`dem` obstacles only): an ESRI ASCII grid
+    /// or GeoTIFF on the DEM's own grid (same origin, spacing and size),
+    /// relative to the scene file. NODATA samples take their neighbours'
+    /// mean, as the DEM's do; a bed cell takes the sample nearest its
+    /// centre (docs/flood.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub manning_n_raster: Option<PathBuf>,
     /// Time, s, from which the obstacle is gone (a gate that opens, a
     /// breach): present while t < remove_at.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -592,6 +599,10 @@ impl FluidBlock {
 impl Obstacle {
     fn validate(&self, field: &str, bad: &Invalid) -> Result<(), SceneError> {
         match (&self.aabb, &self.stl, &self.dem) {
+            _ if self.manning_n_raster.is_some() && self.dem.is_none() => Err(bad.at(
+                &format!("{field}.manning_n_raster"),
+                "a roughness raster lies on a DEM's grid: it applies to \"dem\" obstacles only (give a box or STL one manning_n)".into(),
+            )),
             (Some(b), None, None) => b.validate(&format!("{field}.box"), bad),
             (None, Some(_), None) => {
                 if !(self.scale.is_finite() && self.scale > 0.0) {

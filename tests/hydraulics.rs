@@ -725,3 +725,120 @@ fn each_obstacle_kind_carries_its_own_manning_n() {
     assert_eq!(at(0.6, 0.09), 0.05, "STL cell above the DEM's ground");
     assert_eq!(at(0.1, 0.3), 0.03, "open water");
 }
+
+/// ESRI ASCII grid of 8 x 4 samples of 0.25 m from (-0.5, -0.5), each
+/// sample's value from its column.
+fn asc_8x4(cellsize: f64, value: impl Fn(usize) -> String) -> String {
+    let mut t = format!(
+        "ncols 8\nnrows 4\nxllcorner -0.5\nyllcorner -0.5\ncellsize {cellsize}\nNODATA_value -9999\n"
+    );
+    for _ in 0..4 {
+        let row: Vec<String> = (0..8).map(&value).collect();
+        t.push_str(&row.join(" "));
+        t.push('\n');
+    }
+    t
+}
+
+#[test]
+fn a_roughness_raster_on_the_dem_grid_sets_each_bed_cells_n() {
+    // A flat DEM 0.08 m high and a land-cover raster on its grid: samples
+    // west of x = 0.5 m n = 0.02, east of it 0.06, one NODATA sample (it
+    // takes its neighbours' mean, as the DEM's do). A uniform raster gives
+    // what the obstacle's own manning_n gives.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("ground.asc"), asc_8x4(0.25, |_| "0.08".into())).unwrap();
+    let cover = |i: usize| {
+        // Sample centres at x = -0.375 + 0.25 i.
+        if i == 7 {
+            "-9999".into()
+        } else if i < 4 {
+            "0.02".into()
+        } else {
+            "0.06".into()
+        }
+    };
+    std::fs::write(d.join("cover.asc"), asc_8x4(0.25, cover)).unwrap();
+    std::fs::write(d.join("flat.asc"), asc_8x4(0.25, |_| "0.035".into())).unwrap();
+    let scene = |obstacle: &str| {
+        format!(
+            r#"{{ "domain": {{ "min": [0,0,0], "max": [1,0.25,0.5], "cell_size": 0.0625 }},
+                 "fluid": [ {{ "box": {{ "min": [0,0,0.2], "max": [0.2,0.25,0.4] }} }} ],
+                 "obstacles": [ {obstacle} ], "physics": {{ "manning_n": 0.03 }} }}"#
+        )
+    };
+    let roughness = |obstacle: &str| {
+        let path = d.join("scene.json");
+        let sc = flip::scene::Scene::parse(&scene(obstacle), &path).unwrap();
+        sc.validate(&path).unwrap();
+        let solids = flip::collision::build(&sc, d).unwrap();
+        (flip::sim::kernels::bed_roughness(&sc, &solids), solids.grid)
+    };
+    let (n, g) = roughness(r#"{ "dem": "ground.asc", "manning_n_raster": "cover.asc" }"#);
+    let at = |n: &[f32], x: f64, z: f64| n[g.index((x / 0.0625) as u32, 1, (z / 0.0625) as u32)];
+    assert_eq!(at(&n, 0.2, 0.03), 0.02, "bed cell west of 0.5 m");
+    assert_eq!(at(&n, 0.9, 0.03), 0.06, "bed cell east of 0.5 m");
+    assert_eq!(at(&n, 0.2, 0.3), 0.03, "open water keeps physics.manning_n");
+    let (uniform, _) = roughness(r#"{ "dem": "ground.asc", "manning_n_raster": "flat.asc" }"#);
+    let (own, _) = roughness(r#"{ "dem": "ground.asc", "manning_n": 0.035 }"#);
+    assert_eq!(uniform, own, "a uniform raster is the obstacle's own n");
+}
+
+#[test]
+fn bad_roughness_rasters_are_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("ground.asc"), asc_8x4(0.25, |_| "0.08".into())).unwrap();
+    std::fs::write(d.join("coarse.asc"), asc_8x4(0.5, |_| "0.03".into())).unwrap();
+    std::fs::write(
+        d.join("negative.asc"),
+        asc_8x4(0.25, |i| {
+            if i == 2 {
+                "-0.01".into()
+            } else {
+                "0.03".into()
+            }
+        }),
+    )
+    .unwrap();
+    let slab = shapes::cuboid([0.5, -0.1, -0.1], [0.75, 0.35, 0.1]);
+    std::fs::write(
+        d.join("slab.stl"),
+        flip::collision::stl::to_binary_stl(&slab),
+    )
+    .unwrap();
+    let attempt = |obstacle: &str| -> String {
+        let json = format!(
+            r#"{{ "domain": {{ "min": [0,0,0], "max": [1,0.25,0.5], "cell_size": 0.0625 }},
+                 "fluid": [ {{ "box": {{ "min": [0,0,0.2], "max": [0.2,0.25,0.4] }} }} ],
+                 "obstacles": [ {obstacle} ] }}"#
+        );
+        let path = d.join("scene.json");
+        let sc = match flip::scene::Scene::parse(&json, &path) {
+            Ok(sc) => sc,
+            Err(e) => return e.to_string(),
+        };
+        if let Err(e) = sc.validate(&path) {
+            return e.to_string();
+        }
+        match flip::collision::build(&sc, d) {
+            Ok(_) => "built".into(),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = attempt(r#"{ "dem": "ground.asc", "manning_n_raster": "coarse.asc" }"#);
+    assert!(
+        e.contains("coarse.asc") && e.contains("manning_n_raster") && e.contains("DEM's grid"),
+        "{e}"
+    );
+    let e = attempt(r#"{ "dem": "ground.asc", "manning_n_raster": "negative.asc" }"#);
+    assert!(
+        e.contains("negative.asc") && e.contains("column 2") && e.contains("-0.01"),
+        "{e}"
+    );
+    let e = attempt(r#"{ "stl": "slab.stl", "manning_n_raster": "coarse.asc" }"#);
+    assert!(e.contains("obstacles[0].manning_n_raster"), "{e}");
+    let e = attempt(r#"{ "dem": "ground.asc", "manning_n_raster": "missing.asc" }"#);
+    assert!(e.contains("missing.asc"), "{e}");
+}

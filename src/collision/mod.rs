@@ -41,6 +41,9 @@ pub struct SolidField {
     /// Per cell, 1 + the index of the last obstacle that makes it solid (0:
     /// none): what a bed made of that cell is made of (its Manning n).
     pub owner: Vec<u16>,
+    /// Per cell, Manning's n from the owning DEM's roughness raster
+    /// (`manning_n_raster`); NaN where no raster applies.
+    pub bed_n: Vec<f32>,
     /// Things the user should hear about that did not stop the build
     /// (skipped degenerate triangles, an obstacle outside the domain); the
     /// CLI prints them.
@@ -60,6 +63,7 @@ impl SolidField {
             faces: cut::FaceSamples::walls(&grid),
             density_scale: vec![1.0; n],
             owner: vec![0; n],
+            bed_n: vec![f32::NAN; n],
             warnings: Vec::new(),
             crs: None,
         }
@@ -218,7 +222,7 @@ pub fn build_at(scene: &Scene, scene_dir: &Path, t: f64) -> Result<SolidField> {
             field.union(i, &v.solid, &v.sdf);
         }
         if let Some(rel) = &o.dem {
-            add_dem(&mut field, scene, o, i, &scene_dir.join(rel))?;
+            add_dem(&mut field, scene, o, i, scene_dir, &scene_dir.join(rel))?;
         }
     }
     let closed = field.closed();
@@ -233,6 +237,7 @@ fn add_dem(
     scene: &Scene,
     o: &Obstacle,
     i: usize,
+    scene_dir: &Path,
     path: &Path,
 ) -> Result<()> {
     let (raster, filled) = dem::Dem::load(path)?;
@@ -279,6 +284,15 @@ fn add_dem(
         None => {
             field.warnings.push(format!("{name}: grid too large for cut cells ({} cells): its faces are closed whole, a staircase", grid.cell_count()));
             field.faces.block_cells(&grid, &v.solid);
+        }
+    }
+    if let Some(rel) = &o.manning_n_raster {
+        let n_path = scene_dir.join(rel);
+        let n = dem::roughness::bed_n(&n_path, &raster, &grid, scene.world_offset, &v.solid)?;
+        for (b, x) in field.bed_n.iter_mut().zip(&n) {
+            if x.is_finite() {
+                *b = *x;
+            }
         }
     }
     field.union(i, &v.solid, &v.sdf);

@@ -7,6 +7,7 @@
 pub mod asc;
 pub mod crs;
 pub mod geotiff;
+pub mod roughness;
 pub mod terrain;
 
 pub use crs::Crs;

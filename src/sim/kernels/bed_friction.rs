@@ -15,23 +15,24 @@ pub struct BedFriction {
     _bed_n: wgpu::Buffer,
 }
 
-/// Manning's n per cell: the `manning_n` of the obstacle that makes the
-/// cell solid (box, STL or DEM: `SolidField::owner`), else `physics.manning_n`.
+/// Manning's n per cell: the roughness raster of the DEM that makes the
+/// cell solid, else the `manning_n` of the obstacle that does (box, STL or
+/// DEM: `SolidField::owner`), else `physics.manning_n`.
 pub fn bed_roughness(scene: &Scene, solids: &SolidField) -> Vec<f32> {
     let uniform = scene.physics.manning_n;
     solids
         .owner
         .iter()
-        .map(|&o| {
-            let n = match o {
-                0 => uniform,
-                k => scene
-                    .obstacles
-                    .get(k as usize - 1)
-                    .and_then(|ob| ob.manning_n)
-                    .unwrap_or(uniform),
-            };
-            n as f32
+        .zip(&solids.bed_n)
+        .map(|(&o, &raster)| {
+            let ob = (o > 0)
+                .then(|| scene.obstacles.get(o as usize - 1))
+                .flatten();
+            // A DEM's roughness raster, where that DEM owns the cell.
+            if ob.is_some_and(|ob| ob.manning_n_raster.is_some()) && raster.is_finite() {
+                return raster;
+            }
+            ob.and_then(|ob| ob.manning_n).unwrap_or(uniform) as f32
         })
         .collect()
 }
@@ -49,7 +50,7 @@ impl BedFriction {
             || scene
                 .obstacles
                 .iter()
-                .any(|o| o.manning_n.is_some_and(|n| n > 0.0));
+                .any(|o| o.manning_n.is_some_and(|n| n > 0.0) || o.manning_n_raster.is_some());
         if !rough {
             return None;
         }
