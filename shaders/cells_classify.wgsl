@@ -14,6 +14,7 @@
 @group(0) @binding(5) var<storage, read_write> density: array<i32>;
 @group(0) @binding(6) var<storage, read> density_scale: array<f32>;
 @group(0) @binding(7) var<storage, read> face_open: array<f32>;
+@group(0) @binding(8) var<storage, read_write> reduce: array<atomic<u32>>;
 
 // Whether a neighbour across an open face holds a particle.
 fn wet_neighbour(c: vec3<i32>) -> bool {
@@ -59,4 +60,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         t = select(SPRAY, FLUID, density_ratio(density[c]) >= FLUID_MIN_DENSITY);
     }
     cell_type[c] = t;
+    if (t == FLUID) {
+        // The z-slab the solvers run over (common.wgsl active_cell).
+        let k = c / (P.dims.x * P.dims.y);
+        atomicMax(&reduce[SLOT_FLUID_TOP], k + 1u);
+        atomicMax(&reduce[SLOT_FLUID_BOTTOM], P.dims.z - k);
+    }
 }

@@ -25,9 +25,22 @@ struct Params {
     relax_to_target: f32,   // 1 while seeding: density_rhs aims at `rest_target`, both signs
     open_faces: u32,        // bit 2 * axis + side: that face of the domain is open (side 0: min)
     manning_n: f32,         // Manning's n of the domain floor (bed_friction.wgsl)
+    solver_cells: vec4<u32>, // the solvers' cells: first, count (a z-slab holding every fluid cell)
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
+
+// The solver kernels (pressure_cg_*, pressure_residual, mg_*) run over
+// P.solver_cells only: the z-slab of cells from the lowest to the highest layer
+// holding a fluid cell, plus a margin (sim/pressure/mod.rs). Cells are
+// stored z-slowest, so the slab is one contiguous range of indices.
+fn active_cell(t: u32) -> u32 {
+    return P.solver_cells.x + t;
+}
+
+fn active_end() -> u32 {
+    return P.solver_cells.x + P.solver_cells.y;
+}
 
 const WG: u32 = 64u;
 const AIR: u32 = 0u;
@@ -212,6 +225,9 @@ const SLOT_MAX_SPEED: u32 = 0u;
 const SLOT_MAX_RESIDUAL: u32 = 1u;
 const SLOT_MAX_RHS: u32 = 2u;
 const SLOT_OVERFLOW: u32 = 3u;
+// 1 + the highest z layer holding a fluid cell, and nz - the lowest.
+const SLOT_FLUID_TOP: u32 = 4u;
+const SLOT_FLUID_BOTTOM: u32 = 5u;
 
 // Liquid density of cell i relative to rest (the P2G splat, mirrored at
 // walls and obstacles): about 1 inside the liquid, 1/2 on its surface.

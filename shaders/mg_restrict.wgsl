@@ -14,8 +14,8 @@
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
-    let i = thread_id(wg, nwg, lid);
-    if (i >= cell_count()) { return; }
+    let i = active_cell(thread_id(wg, nwg, lid));
+    if (i >= active_end()) { return; }
     if (coarse_type[i] != FLUID) {
         coarse_b[i] = 0.0;
         return;

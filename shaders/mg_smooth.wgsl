@@ -29,11 +29,12 @@ struct Sweep {
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
-    let t = thread_id(wg, nwg, lid);
     let nx = P.dims.x;
     let half = (nx + 1u) / 2u;
+    // Rows of the active slab only (common.wgsl active_cell).
+    let t = thread_id(wg, nwg, lid) + (P.solver_cells.x / nx) * half;
     let row = t / half;
-    if (row >= P.dims.y * P.dims.z) { return; }
+    if (row >= active_end() / nx) { return; }
     let y = row % P.dims.y;
     let z = row / P.dims.y;
     let x0 = (S.color + y + z) & 1u;

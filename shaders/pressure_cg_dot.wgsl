@@ -12,9 +12,9 @@ var<workgroup> part: array<f32, 64>;
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
-    let i = thread_id(wg, nwg, lid);
+    let i = active_cell(thread_id(wg, nwg, lid));
     var v = 0.0;
-    if (i < cell_count()) { v = a[i] * b[i]; }
+    if (i < active_end()) { v = a[i] * b[i]; }
     part[lid] = v;
     workgroupBarrier();
     for (var s = 32u; s > 0u; s = s >> 1u) {

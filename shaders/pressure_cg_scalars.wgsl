@@ -27,7 +27,9 @@ fn finite(x: f32) -> bool {
 
 @compute @workgroup_size(64)
 fn main(@builtin(local_invocation_index) lid: u32) {
-    let n = arrayLength(&partial);
+    // The dot's workgroups: one per 64 solver cells (those of a larger
+    // earlier dispatch are stale).
+    let n = min(arrayLength(&partial), (P.solver_cells.y + 63u) / 64u);
     var sum = 0.0;
     var comp = 0.0;
     for (var k = lid; k < n; k = k + 64u) {

@@ -32,6 +32,8 @@ pub struct Params {
     pub open_faces: u32,
     /// Manning's n of the domain floor, s/m^(1/3) (bed_friction.wgsl).
     pub manning_n: f32,
+    /// The solver kernels' cells: first index, count (`pressure::slab`).
+    pub solver_cells: [u32; 4],
 }
 
 /// Face counts of the three MAC grids.
@@ -70,6 +72,7 @@ impl Params {
             relax_to_target: 0.0,
             open_faces: scene.boundaries.open_mask(),
             manning_n: scene.physics.manning_n as f32,
+            solver_cells: [0, grid.cell_count() as u32, 0, 0],
         }
     }
 

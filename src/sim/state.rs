@@ -14,7 +14,11 @@ pub mod slot {
     /// Non-zero when a P2G fixed-point sum left the i32 range (1) or a
     /// particle was faster than the fixed point takes (2).
     pub const OVERFLOW: u64 = 3;
-    pub const COUNT: u64 = 4;
+    /// 1 + the highest z layer holding a fluid cell, and nz - the lowest
+    /// (cells_classify.wgsl; 0 when no cell is fluid).
+    pub const FLUID_TOP: u64 = 4;
+    pub const FLUID_BOTTOM: u64 = 5;
+    pub const COUNT: u64 = 6;
 }
 
 pub struct SimState {

@@ -524,6 +524,8 @@ impl<'a> FlipWorld<'a> {
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }
+        self.restrict_solvers_to_the_liquid()?;
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
 
         // 3b: density projection solve.
         let mut density = SolveReport::default();
@@ -687,6 +689,30 @@ impl<'a> FlipWorld<'a> {
 
     /// Particle positions and velocities as the GPU holds them (vec4 lanes),
     /// in one round trip.
+    /// Narrows both solves of this step to the z-slab that holds every fluid
+    /// cell (the layers cells_classify recorded; `pressure::slab`): one
+    /// small readback, and every solver dispatch shrinks to the liquid's
+    /// height (docs/performance.md).
+    fn restrict_solvers_to_the_liquid(&mut self) -> Result<(), GpuError> {
+        let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
+        let raw = read_buffers(dev, queue, &[(&s.reduce, slot::COUNT * 4)])?;
+        let word = |k: u64| {
+            raw.first()
+                .and_then(|b| b.get(k as usize * 4..k as usize * 4 + 4))
+                .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+                .unwrap_or(0)
+        };
+        let (top, bottom) = (word(slot::FLUID_TOP), word(slot::FLUID_BOTTOM));
+        let nz = self.params.dims[2];
+        let layers = (top > 0 && bottom > 0).then(|| (nz - bottom.min(nz), top - 1));
+        let dims = [self.params.dims[0], self.params.dims[1], nz];
+        let [first, count] = crate::sim::pressure::slab(dims, layers);
+        self.params.solver_cells = [first, count, 0, 0];
+        queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
+        self.pressure.set_layers(queue, layers);
+        Ok(())
+    }
+
     fn read_lanes(&self) -> Result<(Vec<Lane>, Vec<Lane>), GpuError> {
         let s = &self.state;
         let bytes = s.particles as u64 * 16;

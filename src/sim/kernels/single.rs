@@ -84,12 +84,13 @@ pub fn cells_classify(d: &wgpu::Device, s: &SimState) -> SinglePass {
         &s.density,
         &s.density_scale,
         &s.face_open,
+        &s.reduce,
     ];
     SinglePass::new(
         d,
         s,
         "cells_classify",
-        &[RO, RO, RW, RO, RW, RO, RO],
+        &[RO, RO, RW, RO, RW, RO, RO, RW],
         &b,
         Over::Cells,
     )

@@ -53,6 +53,9 @@ pub struct CgSolver {
     pap: Dot,
     p: wgpu::Buffer,
     staging: wgpu::Buffer,
+    dims: [u32; 3],
+    /// Cells of the slab the kernels run over (`super::slab`).
+    active: std::cell::Cell<u32>,
 }
 
 fn cell_buffer(device: &wgpu::Device, label: &str, cells: u32) -> wgpu::Buffer {
@@ -139,6 +142,16 @@ impl CgSolver {
             direction,
             check,
             p,
+            dims: [params.dims[0], params.dims[1], params.dims[2]],
+            active: std::cell::Cell::new(n),
+        }
+    }
+
+    /// Restricts the kernels to the slab of `layers` (`super::slab`).
+    pub fn set_layers(&self, queue: &wgpu::Queue, layers: Option<(u32, u32)>) {
+        self.active.set(super::slab(self.dims, layers)[1]);
+        if let Preconditioner::Multigrid(mg) = &self.precond {
+            mg.set_layers(queue, layers);
         }
     }
 
@@ -154,10 +167,10 @@ impl CgSolver {
     /// sets p = z, so start-up needs no special kernels.
     fn record_iteration(&self, pass: &mut wgpu::ComputePass<'_>, cells: u32) {
         self.precond.record_apply(pass);
-        self.reduce.record(pass, &self.rz);
+        self.reduce.record(pass, &self.rz, cells);
         self.direction.dispatch(pass, &self.direction_group, cells);
         self.laplacian.dispatch(pass, &self.laplacian_group, cells);
-        self.reduce.record(pass, &self.pap);
+        self.reduce.record(pass, &self.pap, cells);
         self.update.dispatch(pass, &self.update_group, cells);
     }
 
@@ -171,6 +184,7 @@ impl CgSolver {
         tolerance: f64,
         max_iterations: u32,
     ) -> Result<SolveReport, GpuError> {
+        let cells = self.active.get();
         let mut iterations = 0;
         let mut batch = 0;
         let mut restart = true;
@@ -197,12 +211,12 @@ impl CgSolver {
                     self.precond.record_setup(&mut pass);
                 }
                 if restart {
-                    self.start.dispatch(&mut pass, &self.start_group, s.cells_n);
+                    self.start.dispatch(&mut pass, &self.start_group, cells);
                 }
                 for _ in 0..batch {
-                    self.record_iteration(&mut pass, s.cells_n);
+                    self.record_iteration(&mut pass, cells);
                 }
-                self.check.dispatch(&mut pass, &self.check_group, s.cells_n);
+                self.check.dispatch(&mut pass, &self.check_group, cells);
             }
             enc.copy_buffer_to_buffer(&s.reduce, 0, &self.staging, 0, slot::COUNT * 4);
             crate::gpu::counters::submit(queue, enc.finish());

@@ -41,8 +41,13 @@ pub fn level_dims(fine: [u32; 3]) -> Vec<[u32; 3]> {
 /// Bind groups of one level (built once).
 struct Level {
     cells: u32,
-    /// Threads of one red-black sweep: a cell pair per thread along x.
-    sweep_threads: u32,
+    dims: [u32; 3],
+    /// This level's parameters (its dims, face layout and active slab).
+    params: Params,
+    params_buffer: wgpu::Buffer,
+    /// Cells of the active slab (`super::slab`), and the threads of one
+    /// red-black sweep over it (a cell pair per thread along x).
+    active: std::cell::Cell<[u32; 2]>,
     /// Sweeps: red from zero, red, black.
     zero_red: wgpu::BindGroup,
     red: wgpu::BindGroup,
@@ -52,7 +57,6 @@ struct Level {
 }
 
 struct Down {
-    coarse_cells: u32,
     coarsen: wgpu::BindGroup,
     weights: wgpu::BindGroup,
     residual: wgpu::BindGroup,
@@ -62,6 +66,7 @@ struct Down {
 
 /// Buffers a level owns (the finest level borrows the state's and the CG's).
 struct LevelBuffers {
+    host: Params,
     params: wgpu::Buffer,
     cell_type: wgpu::Buffer,
     b: wgpu::Buffer,
@@ -99,8 +104,12 @@ fn uniform(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents: bytes,
-        usage: wgpu::BufferUsages::UNIFORM,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
     })
+}
+
+fn sweep_threads(dims: [u32; 3], cells: u32) -> u32 {
+    dims[0].div_ceil(2) * (cells / dims[0].max(1))
 }
 
 impl Multigrid {
@@ -143,9 +152,11 @@ impl Multigrid {
             // The level's own face layout: its face_open is indexed with it.
             let [nu, nv, nw] = crate::sim::params::face_counts(*d);
             p.face_off = [nu, nu + nv, nu + nv + nw, cells];
+            p.solver_cells = [0, cells, 0, 0];
             let params = uniform(device, "mg level params", bytemuck::bytes_of(&p));
             if l == 0 {
                 owned.push(LevelBuffers {
+                    host: p,
                     params,
                     cell_type: s.cell_type.clone(),
                     b: b.clone(),
@@ -157,6 +168,7 @@ impl Multigrid {
                 let finer = dims[l - 1].map(|n| n as usize);
                 open = crate::collision::cut::coarsen_open(finer, &open, d.map(|n| n as usize));
                 owned.push(LevelBuffers {
+                    host: p,
                     params,
                     cell_type: cell_buffer(device, "mg cell_type", cells),
                     b: cell_buffer(device, "mg b", cells),
@@ -184,9 +196,7 @@ impl Multigrid {
             let down = owned.get(l + 1).map(|co| {
                 let res = cell_buffer(device, "mg residual", cells);
                 let inv_w = cell_buffer(device, "mg prolongation weights", cells);
-                let cd = dims[l + 1];
                 Down {
-                    coarse_cells: cd[0] * cd[1] * cd[2],
                     coarsen: coarsen.bind(
                         device,
                         &co.params,
@@ -223,7 +233,10 @@ impl Multigrid {
             });
             levels.push(Level {
                 cells,
-                sweep_threads: d[0].div_ceil(2) * d[1] * d[2],
+                dims: *d,
+                params: me.host,
+                params_buffer: me.params.clone(),
+                active: std::cell::Cell::new([cells, sweep_threads(*d, cells)]),
                 zero_red: sweep_group(&zero_red_u),
                 red: sweep_group(&red_u),
                 black: sweep_group(&black_u),
@@ -245,12 +258,27 @@ impl Multigrid {
         self.levels.len()
     }
 
+    /// Restricts every level's kernels to the slab of the fine `layers`
+    /// (level L holds the coarse layers `layers >> L`; `super::slab`).
+    pub fn set_layers(&self, queue: &wgpu::Queue, layers: Option<(u32, u32)>) {
+        for (l, level) in self.levels.iter().enumerate() {
+            let coarse = layers.map(|(lo, hi)| (lo >> l, hi >> l));
+            let [first, count] = super::slab(level.dims, coarse);
+            let mut p = level.params;
+            p.solver_cells = [first, count, 0, 0];
+            queue.write_buffer(&level.params_buffer, 0, bytemuck::bytes_of(&p));
+            level.active.set([count, sweep_threads(level.dims, count)]);
+        }
+    }
+
     /// Coarse cell types and transfer weights for the current fine types
-    /// (once per solve: the liquid moves between steps).
+    /// (once per solve: the liquid moves between steps). Over whole levels:
+    /// the types outside the slab must be right for the slab's stencils.
     pub fn record_setup(&self, pass: &mut wgpu::ComputePass<'_>) {
-        for l in &self.levels {
-            if let Some(d) = &l.down {
-                self.coarsen.dispatch(pass, &d.coarsen, d.coarse_cells);
+        for (l, level) in self.levels.iter().enumerate() {
+            if let Some(d) = &level.down {
+                self.coarsen
+                    .dispatch(pass, &d.coarsen, self.levels[l + 1].cells);
             }
         }
         for l in &self.levels {
@@ -263,10 +291,10 @@ impl Multigrid {
     /// x = M b: one V-cycle from x = 0.
     pub fn record_vcycle(&self, pass: &mut wgpu::ComputePass<'_>) {
         let sweep = |pass: &mut wgpu::ComputePass<'_>, l: &Level, g: &wgpu::BindGroup| {
-            self.smooth.dispatch(pass, g, l.sweep_threads)
+            self.smooth.dispatch(pass, g, l.active.get()[1])
         };
         let last = self.levels.len() - 1;
-        for l in &self.levels[..last] {
+        for (i, l) in self.levels[..last].iter().enumerate() {
             sweep(pass, l, &l.zero_red);
             sweep(pass, l, &l.black);
             for _ in 1..SMOOTH_PAIRS {
@@ -274,8 +302,9 @@ impl Multigrid {
                 sweep(pass, l, &l.black);
             }
             if let Some(d) = &l.down {
-                self.residual.dispatch(pass, &d.residual, l.cells);
-                self.restrict.dispatch(pass, &d.restrict, d.coarse_cells);
+                self.residual.dispatch(pass, &d.residual, l.active.get()[0]);
+                let coarse = self.levels[i + 1].active.get()[0];
+                self.restrict.dispatch(pass, &d.restrict, coarse);
             }
         }
         let c = &self.levels[last];
@@ -291,7 +320,7 @@ impl Multigrid {
         }
         for l in self.levels[..last].iter().rev() {
             if let Some(d) = &l.down {
-                self.prolong.dispatch(pass, &d.prolong, l.cells);
+                self.prolong.dispatch(pass, &d.prolong, l.active.get()[0]);
             }
             for _ in 0..SMOOTH_PAIRS {
                 sweep(pass, l, &l.black);

@@ -89,8 +89,11 @@ impl Reduce {
         Dot { first, second }
     }
 
-    pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, d: &Dot) {
-        self.dot.dispatch(pass, &d.first, self.cells);
+    /// The dot over the first `cells` active cells (pressure_cg_dot.wgsl
+    /// offsets them by `Params::solver_cells`).
+    pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, d: &Dot, cells: u32) {
+        debug_assert!(cells <= self.cells);
+        self.dot.dispatch(pass, &d.first, cells);
         self.second.dispatch(pass, &d.second, WORKGROUP);
     }
 }
