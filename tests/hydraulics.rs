@@ -842,3 +842,64 @@ fn bad_roughness_rasters_are_refused_naming_the_file() {
     let e = attempt(r#"{ "dem": "ground.asc", "manning_n_raster": "missing.asc" }"#);
     assert!(e.contains("missing.asc"), "{e}");
 }
+
+/// The open floor and the open top (the faces the channel tests do not
+/// use): water falls out through an open `z_min`, a block thrown upwards
+/// leaves through an open `z_max`, and in both the books close to the
+/// particle (what left = what the domain lost).
+#[test]
+fn water_leaves_through_an_open_floor_and_an_open_top() {
+    let gpu = gpu();
+    for (face, block, expect_out) in [
+        // Falls 0.125 m, then through the floor: all of it is gone by 0.6 s.
+        (
+            "z_min",
+            r#"{ "box": { "min": [0,0,0.125], "max": [0.25,0.125,0.375] } }"#,
+            0.95,
+        ),
+        // Thrown up at 3.5 m/s from clear of the floor (against the floor it
+        // could not lift off: the wall holds it, as a real one would), it
+        // would rise 0.62 m, past the top of the 0.5 m tall domain.
+        (
+            "z_max",
+            r#"{ "box": { "min": [0,0,0.0625], "max": [0.25,0.125,0.1875] }, "velocity": [0,0,3.5] }"#,
+            0.8,
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let json = format!(
+            r#"{{ "domain": {{ "min": [0,0,0], "max": [0.25,0.125,0.5], "cell_size": 0.03125 }},
+                 "fluid": [ {block} ],
+                 "boundaries": {{ "{face}": "open" }},
+                 "output": {{ "fps": 20, "frames": 13 }} }}"#
+        );
+        let cache = bake_to(gpu, &json, dir.path());
+        let m = &cache.manifest;
+        let vp = scene(&json).particle_volume();
+        let v0 = vol(&m.frames[0], "volume_domain");
+        for e in &m.frames {
+            let (vd, vout) = (vol(e, "volume_domain"), vol(e, "volume_out"));
+            assert!(
+                (v0 - vd - vout).abs() <= vp * 0.5,
+                "{face}, frame {}: domain lost {} m^3, {vout} m^3 left",
+                e.frame,
+                v0 - vd
+            );
+            let f = cache.points(e.frame).unwrap();
+            assert!(
+                f.positions.iter().all(|p| (0.0..=0.5).contains(&p[2])),
+                "{face}, frame {}: a particle outside the domain",
+                e.frame
+            );
+        }
+        let out = vol(m.frames.last().unwrap(), "volume_out");
+        println!(
+            "open {face}: {:.1}% of the water left in 0.6 s",
+            100.0 * out / v0
+        );
+        assert!(
+            out >= expect_out * v0,
+            "open {face}: only {out} of {v0} m^3 left in 0.6 s"
+        );
+    }
+}
