@@ -43,6 +43,22 @@ const DENSITY_TOLERANCE: f64 = 1e-3;
 /// of the releasable), for 12% less CPU time (docs/performance.md).
 const DENSITY_ITERATIONS: u32 = 2;
 
+/// Density error (|rho/rho0 - 1|, largest over the liquid) above which the
+/// density projection takes up to `DENSITY_ITERATIONS_IMPACT` iterations:
+/// at an impact, 2 iterations left 8.6% of the particles in cells more than
+/// 5% compressed (obstacle sample, t = 1.1 s; 5.5% with this rule), and the
+/// volume measure read -1.06% (now -0.85%). Costs 8% of the res-64 bake.
+const DENSITY_ERROR_IMPACT: f64 = 0.05;
+const DENSITY_ITERATIONS_IMPACT: u32 = 8;
+
+fn density_iterations(worst_error: f64) -> u32 {
+    if worst_error > DENSITY_ERROR_IMPACT {
+        DENSITY_ITERATIONS_IMPACT
+    } else {
+        DENSITY_ITERATIONS
+    }
+}
+
 /// Density projections applied to the seeded particles before frame 1:
 /// they remove the smooth part of the jittered seeding's density error.
 const SEED_RELAXATION: u32 = 8;
@@ -524,7 +540,7 @@ impl<'a> FlipWorld<'a> {
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }
-        self.restrict_solvers_to_the_liquid()?;
+        let worst_density_error = self.restrict_solvers_to_the_liquid()?;
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
 
         // 3b: density projection solve.
@@ -536,7 +552,8 @@ impl<'a> FlipWorld<'a> {
                 queue,
                 s,
                 self.tolerance.max(DENSITY_TOLERANCE),
-                self.max_iterations.min(DENSITY_ITERATIONS),
+                self.max_iterations
+                    .min(density_iterations(worst_density_error)),
             )?;
             if let Some(p) = prof.as_mut() {
                 p.add_wall("density solve (wall)", t0.elapsed().as_secs_f64());
@@ -693,7 +710,7 @@ impl<'a> FlipWorld<'a> {
     /// cell (the layers cells_classify recorded; `pressure::slab`): one
     /// small readback, and every solver dispatch shrinks to the liquid's
     /// height (docs/performance.md).
-    fn restrict_solvers_to_the_liquid(&mut self) -> Result<(), GpuError> {
+    fn restrict_solvers_to_the_liquid(&mut self) -> Result<f64, GpuError> {
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         let raw = read_buffers(dev, queue, &[(&s.reduce, slot::COUNT * 4)])?;
         let word = |k: u64| {
@@ -710,7 +727,10 @@ impl<'a> FlipWorld<'a> {
         self.params.solver_cells = [first, count, 0, 0];
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
         self.pressure.set_layers(queue, layers);
-        Ok(())
+        // density_rhs.wgsl left max|b| = h^2 s max|e| in MAX_RHS.
+        let b = f32::from_bits(word(slot::MAX_RHS)) as f64;
+        let hs = (self.params.h * self.params.h * self.params.density_correction) as f64;
+        Ok(if hs > 0.0 { b / hs } else { 0.0 })
     }
 
     fn read_lanes(&self) -> Result<(Vec<Lane>, Vec<Lane>), GpuError> {
