@@ -1,7 +1,8 @@
 // Cell types: solid from the obstacles (static), fluid where at least one
 // particle lies (not the seed's "non-zero velocity", which misses liquid at
-// rest) and inside the liquid level set (rho >= rho0 / 2), spray where
-// particles lie outside it, air elsewhere. While the seeding is relaxed, cells the blocks'
+// rest) and inside the liquid level set by a margin (rho >= 0.556 rho0,
+// FLUID_MIN_DENSITY in common.wgsl), spray where other particles lie, air
+// elsewhere. Fluid cells also record the z-slab the solvers run over. While the seeding is relaxed, cells the blocks'
 // density reaches (rest_target > 0) are fluid too, so the density just
 // outside a block's surface is matched as well (density_rhs.wgsl).
 // First the density splat of cut cells is scaled to what a full cell

@@ -46,10 +46,12 @@ const WG: u32 = 64u;
 const AIR: u32 = 0u;
 const FLUID: u32 = 1u;
 const SOLID: u32 = 2u;
-// Holds particles but lies outside the liquid level set (rho < rho0 / 2:
-// spray, a particle that strayed above a resting surface). For the
-// pressure it is air (q = 0, the ghost-fluid surface passes between it and
-// the liquid); its faces keep their velocities, so droplets fly on.
+// Holds particles but is not fluid (rho < FLUID_MIN_DENSITY rho0: spray, a
+// particle that strayed above a resting surface, the top of the liquid
+// where the surface lies just below the cell's centre). For the pressure it
+// is air (q = 0, the ghost-fluid surface passes between it and the
+// liquid); away from the liquid its faces keep their velocities, so
+// droplets fly on; next to fluid they follow the liquid (pressure_apply).
 const SPRAY: u32 = 3u;
 
 // What type_at (surface.wgsl) reports beyond an open face of the domain:
@@ -255,8 +257,9 @@ const FLUID_MIN_DENSITY: f32 = 0.5556;
 // Ghost-fluid free surface: the liquid level set is phi = 1/2 - rho/rho0
 // (negative inside); between a fluid cell (ratio rf) and an air cell (ra)
 // the surface lies at the share theta of the way, where q = 0 is imposed.
-// Without a sign change (a sparse fluid cell or a dense air cell) the
-// surface falls back to the air cell's centre (theta = 1, the seed's rule).
+// A sparse fluid cell (no sign change) falls back to the air cell's centre
+// (theta = 1, the seed's rule); a dense spray neighbour puts the surface
+// past its centre, up to THETA_MAX.
 fn surface_theta(rf: f32, ra: f32) -> f32 {
     let pf = 0.5 - rf;
     let pa = 0.5 - ra;

@@ -223,9 +223,13 @@ impl<'a> FlipWorld<'a> {
         Ok(w)
     }
 
-    /// Density projections alone (no time passes, velocities untouched):
-    /// brings jittered seeding to rest density before the first frame, so
-    /// the liquid does not spend its first substeps rearranging.
+    /// Density projections, then gradient steps on the density error (no
+    /// time passes, velocities untouched): brings jittered seeding to the
+    /// lattice's density before the first frame, so the liquid does not
+    /// spend its first substeps rearranging, nor a resting tank slosh.
+    /// Its solves run over the whole grid (`Params::solver_cells` as
+    /// `Params::new` sets it): the classify of the relaxation makes the
+    /// cells just outside the blocks fluid too.
     fn relax(&mut self, iterations: u32, gradient_steps: u32) -> Result<(), GpuError> {
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         let cell_bytes = s.cells_n as u64 * 4;
@@ -704,8 +708,6 @@ impl<'a> FlipWorld<'a> {
         Ok((frame, tally))
     }
 
-    /// Particle positions and velocities as the GPU holds them (vec4 lanes),
-    /// in one round trip.
     /// Narrows both solves of this step to the z-slab that holds every fluid
     /// cell (the layers cells_classify recorded; `pressure::slab`): one
     /// small readback, and every solver dispatch shrinks to the liquid's
@@ -733,6 +735,8 @@ impl<'a> FlipWorld<'a> {
         Ok(if hs > 0.0 { b / hs } else { 0.0 })
     }
 
+    /// Particle positions and velocities as the GPU holds them (vec4 lanes),
+    /// in one round trip.
     fn read_lanes(&self) -> Result<(Vec<Lane>, Vec<Lane>), GpuError> {
         let s = &self.state;
         let bytes = s.particles as u64 * 16;
