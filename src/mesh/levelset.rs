@@ -467,14 +467,9 @@ mod tests {
             dims: [2, 1, 1],
         };
         let s = SolidField {
-            grid: g,
             solid: vec![1, 0],
             sdf: vec![-0.5, 0.5],
-            faces: crate::collision::cut::FaceSamples::walls(&g),
-            density_scale: vec![1.0; 2],
-            owner: vec![0; 2],
-            warnings: Vec::new(),
-            crs: None,
+            ..SolidField::empty(g)
         };
         assert!((s.sdf_at([1.0, 0.5, 0.5])).abs() < 1e-12);
         assert!((s.sdf_at([1.25, 0.5, 0.5]) - 0.25).abs() < 1e-12);
