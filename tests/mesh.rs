@@ -265,14 +265,9 @@ fn obstacles_are_cut_out_of_the_surface() {
     };
     let (solid, sdf) = boxes::voxelize_box(&grid, &post);
     let field = SolidField {
-        grid,
         solid,
         sdf,
-        faces: flip::collision::cut::FaceSamples::walls(&grid),
-        density_scale: vec![1.0; grid.cell_count()],
-        owner: vec![0; grid.cell_count()],
-        warnings: Vec::new(),
-        crs: None,
+        ..SolidField::empty(grid)
     };
     let inside = |p: [f64; 3]| boxes::box_sdf(p, post.min, post.max) < 0.0;
     let f = lattice([0.0; 3], [1.0, 0.5, 0.25], r, [0.0; 3], |p| !inside(p));
@@ -320,14 +315,9 @@ fn random_spray_still_gives_a_closed_manifold_mesh() {
     };
     let (solid, sdf) = boxes::voxelize_box(&grid, &post);
     let field = SolidField {
-        grid,
         solid,
         sdf,
-        faces: flip::collision::cut::FaceSamples::walls(&grid),
-        density_scale: vec![1.0; grid.cell_count()],
-        owner: vec![0; grid.cell_count()],
-        warnings: Vec::new(),
-        crs: None,
+        ..SolidField::empty(grid)
     };
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = || {
