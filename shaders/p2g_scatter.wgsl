@@ -28,10 +28,6 @@ fn check_sum(old: i32, x: i32) {
     }
 }
 
-fn blocked(c: vec3<i32>) -> bool {
-    return !cell_inside(c) || solid[cell_index(c)] != 0u;
-}
-
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
@@ -62,22 +58,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let fr = g - floor(g);
     let home = cell_of(x);
     for (var k = 0u; k < 8u; k = k + 1u) {
-        // Weight that falls behind a wall or into an obstacle is mirrored
-        // back across it (the image particle's share), one axis at a time:
-        // liquid packed against walls, obstacles and terrain reads its true
-        // density, the same rule everywhere.
-        let o = corner(k);
-        var c = base + o;
-        if (blocked(c)) {
-            var fixed_c = home;
-            for (var a = 0u; a < 3u; a = a + 1u) {
-                var m = c;
-                m[a] = base[a] + 1 - o[a];
-                if (!blocked(m)) { fixed_c = m; break; }
-            }
-            c = fixed_c;
-        }
-        atomicAdd(&density[cell_index(c)], fixed(corner_weight(k, fr)));
+        // Mirrored at walls and obstacles (splat.wgsl).
+        atomicAdd(&density[splat_cell(base, k, home)], fixed(corner_weight(k, fr)));
     }
     atomicAdd(&count[cell_index(home)], 1u);
 }

@@ -29,10 +29,6 @@ const STEP: f32 = 0.4;
 // Largest move per step, in cells: a bad cell cannot fling a particle.
 const MAX_MOVE: f32 = 0.1;
 
-fn blocked(c: vec3<i32>) -> bool {
-    return !cell_inside(c) || solid[cell_index(c)] != 0u;
-}
-
 // d w_k / d fr: the trilinear corner weight's gradient in lattice units.
 fn corner_gradient(k: u32, fr: vec3<f32>) -> vec3<f32> {
     let o = vec3<f32>(corner(k));
@@ -53,22 +49,11 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let home = cell_of(x);
     var grad = vec3<f32>(0.0);
     for (var k = 0u; k < 8u; k = k + 1u) {
-        let o = corner(k);
-        var c = base + o;
-        if (blocked(c)) {
-            var fixed_c = home;
-            for (var a = 0u; a < 3u; a = a + 1u) {
-                var m = c;
-                m[a] = base[a] + 1 - o[a];
-                if (!blocked(m)) { fixed_c = m; break; }
-            }
-            c = fixed_c;
-        }
         // Cut cells are left to the projections: few particles fit in
         // their open part, their scaled density is noise, and matching it
         // cell by cell stirred the water resting on a slope (0.06 m/s max
         // speed without these steps, 0.97 with them).
-        let i = cell_index(c);
+        let i = splat_cell(base, k, home);
         if (density_scale[i] != 1.0) { continue; }
         let e = density_ratio(density[i]) - rest_target[i];
         grad = grad + e * corner_gradient(k, fr);

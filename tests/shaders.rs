@@ -22,7 +22,7 @@ fn every_wgsl_file_is_listed() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         let stem = name.trim_end_matches(".wgsl");
         // Preludes shared by kernels, not kernels.
-        if stem == "common" || stem == "surface" || stem == "distance" {
+        if stem == "common" || stem == "surface" || stem == "distance" || stem == "splat" {
             continue;
         }
         assert!(

@@ -7,8 +7,10 @@ pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 pub const SURFACE: &str = include_str!("../../shaders/surface.wgsl");
 /// Distance-field helpers (they read a kernel's `sdf` binding).
 pub const DISTANCE: &str = include_str!("../../shaders/distance.wgsl");
+/// The density splat's cell rule (reads a kernel's `solid` binding).
+pub const SPLAT: &str = include_str!("../../shaders/splat.wgsl");
 /// Helper files appended to the kernels that call one of their functions.
-const HELPERS: &[&str] = &[SURFACE, DISTANCE];
+const HELPERS: &[&str] = &[SURFACE, DISTANCE, SPLAT];
 
 /// (name, source) of every kernel file, for pipelines and for validation.
 pub const KERNELS: &[(&str, &str)] = &[
