@@ -13,7 +13,7 @@ use crate::gpu::GpuContext;
 use crate::mesh::{self, MeshContext};
 use crate::metrics;
 use crate::scene::Scene;
-use crate::sim::{timestep, FlipWorld, StepStats};
+use crate::sim::{timestep, Engine, StepStats};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -124,7 +124,7 @@ fn check_finite(points: &PointFrame) -> Option<String> {
 /// (substeps, pressure iterations, last step's figures). A CFL explosion, a
 /// NaN or a fixed-point overflow stops it with the frame named.
 fn advance_frame(
-    world: &mut FlipWorld<'_>,
+    world: &mut Engine<'_>,
     scene: &Scene,
     frame: u32,
     frame_dt: f64,
@@ -137,38 +137,38 @@ fn advance_frame(
     // The frame's substeps at today's speed; far too many is a blow-up
     // before any is taken (the substep is still re-chosen before each one).
     let planned =
-        ((end - world.time) / timestep::max_dt(world.max_speed, cell, g_norm, cfl)).ceil();
+        ((end - world.time()) / timestep::max_dt(world.max_speed(), cell, g_norm, cfl)).ceil();
     // (A NaN speed plans NaN substeps: a blow-up too.)
     if planned.is_nan() || planned > scene.physics.max_substeps as f64 {
         return Err(SimError::BlowUp {
             frame,
-            time: world.time,
+            time: world.time(),
             cause: format!(
                 "CFL explosion: max speed {:.3e} m/s would need {planned} substeps (physics.max_substeps = {})",
-                world.max_speed, scene.physics.max_substeps
+                world.max_speed(), scene.physics.max_substeps
             ),
         }
         .into());
     }
     let (mut n, mut iterations, mut last) = (0u64, 0u64, None);
-    while end - world.time > 1e-9 * frame_dt {
+    while end - world.time() > 1e-9 * frame_dt {
         if n >= scene.physics.max_substeps as u64 {
             return Err(SimError::BlowUp {
                 frame,
-                time: world.time,
+                time: world.time(),
                 cause: format!(
                     "CFL explosion: max speed {:.3e} m/s, {n} substeps and the frame not done (physics.max_substeps = {})",
-                    world.max_speed, scene.physics.max_substeps
+                    world.max_speed(), scene.physics.max_substeps
                 ),
             }
             .into());
         }
-        let dt = timestep::next_dt(end - world.time, world.max_speed, cell, g_norm, cfl);
+        let dt = timestep::next_dt(end - world.time(), world.max_speed(), cell, g_norm, cfl);
         if dt <= 0.0 {
             return Err(SimError::BlowUp {
                 frame,
-                time: world.time,
-                cause: format!("non-finite max speed {}", world.max_speed),
+                time: world.time(),
+                cause: format!("non-finite max speed {}", world.max_speed()),
             }
             .into());
         }
@@ -182,7 +182,7 @@ fn advance_frame(
             };
             return Err(SimError::BlowUp {
                 frame,
-                time: world.time,
+                time: world.time(),
                 cause: what.into(),
             }
             .into());
@@ -191,13 +191,13 @@ fn advance_frame(
         if !st.max_speed.is_finite() {
             return Err(SimError::BlowUp {
                 frame,
-                time: world.time,
+                time: world.time(),
                 cause: "NaN or infinite particle velocity".into(),
             }
             .into());
         }
         last = Some(st);
-        if let (Some(record), Some(c)) = (flood.as_mut(), world.columns.as_ref()) {
+        if let (Some(record), Some(c)) = (flood.as_mut(), world.columns()) {
             record.add(c.time, c.dt, &c.depth, &c.speed);
         }
     }
@@ -335,7 +335,7 @@ struct Bake<'a> {
     scene: Scene,
     solids: &'a SolidField,
     out: PathBuf,
-    world: FlipWorld<'a>,
+    world: Engine<'a>,
     writer: CacheWriter,
     flood: Option<FloodRecord>,
     mesh_ctx: MeshContext<'a>,
@@ -360,12 +360,12 @@ impl<'a> Bake<'a> {
         )?;
         let (mut world, mut writer, first) = match &opts.resume {
             Some(c) => (
-                FlipWorld::restore(gpu, &scene, solids, &c.snapshot)?,
+                Engine::restore(gpu, &scene, solids, &c.snapshot)?,
                 checkpoint::reopen(&opts.out, &scene, c)?,
                 c.frame + 1,
             ),
             None => (
-                FlipWorld::new(gpu, &scene, solids)?,
+                Engine::new(gpu, &scene, solids)?,
                 CacheWriter::create(&opts.out, &scene, opts.force)?,
                 1,
             ),
@@ -430,7 +430,7 @@ impl<'a> Bake<'a> {
             &mut self.flood,
         )?;
         // Hit the frame time exactly, whatever rounding the substeps left.
-        self.world.time = (frame - 1) as f64 * frame_dt;
+        self.world.set_time((frame - 1) as f64 * frame_dt);
         Ok(Advanced {
             substeps,
             iterations_total,
@@ -444,13 +444,13 @@ impl<'a> Bake<'a> {
         if let Some(cause) = check_finite(&points) {
             return Err(SimError::BlowUp {
                 frame,
-                time: self.world.time,
+                time: self.world.time(),
                 cause,
             }
             .into());
         }
         let (solids, physics) = (self.solids, &self.scene.physics);
-        let mut entry = frame_entry(frame, self.world.time, &points, solids, physics);
+        let mut entry = frame_entry(frame, self.world.time(), &points, solids, physics);
         add_volumes(&mut entry, &tally, &self.scene);
         entry.substeps = step.substeps;
         if let Some(st) = step.last {
@@ -479,7 +479,7 @@ impl<'a> Bake<'a> {
         if frame == self.scene.output.frames {
             if let Some(record) = self.flood.as_mut() {
                 let ppc = self.scene.physics.particles_per_cell;
-                record.close(self.world.time, points, ppc);
+                record.close(self.world.time(), points, ppc);
             }
         }
     }
@@ -504,9 +504,8 @@ impl<'a> Bake<'a> {
             // Written last: it rewrites cache.json with the flood entry.
             record.write(self.writer.dir())?;
         }
-        if let Some(p) = &self.world.profiler {
-            self.summary.passes = p
-                .totals
+        if let Some(totals) = self.world.pass_totals() {
+            self.summary.passes = totals
                 .iter()
                 .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
                 .collect();

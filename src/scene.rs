@@ -277,24 +277,24 @@ pub enum Solver {
     Jacobi,
 }
 
-/// Where the linear solves (pressure and density projection) run
-/// (`pressure.backend`, docs/pressure.md).
+/// Where the passes of a substep run (`pressure.backend`, docs/pressure.md;
+/// the name is from when only the linear solves moved).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum SolveBackend {
-    /// On the host's cores when the adapter is itself a CPU (lavapipe),
-    /// else on the adapter.
+    /// Native when the adapter is itself a CPU (lavapipe), else the adapter.
     #[default]
     Auto,
-    /// WGSL kernels on the adapter.
+    /// WGSL kernels on the adapter (`sim::FlipWorld`).
     Gpu,
-    /// Native MGPCG on the host's cores (`sim::pressure::NativeMgpcg`).
+    /// Every pass in native code on the host's cores, the solves by the
+    /// native MGPCG (`sim::NativeWorld`).
     Cpu,
 }
 
 impl SolveBackend {
-    /// Whether the solves run on the host, for an adapter of `kind`.
-    pub fn on_host(self, kind: wgpu::DeviceType, solver: Solver) -> bool {
+    /// Whether the substeps run natively, for an adapter of `kind`.
+    pub fn native(self, kind: wgpu::DeviceType, solver: Solver) -> bool {
         match self {
             SolveBackend::Cpu => true,
             SolveBackend::Gpu => false,

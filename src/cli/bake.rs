@@ -33,9 +33,9 @@ pub struct BakeArgs {
     /// (frames after it are discarded and baked again, identically).
     #[arg(long)]
     pub resume: bool,
-    /// Where the pressure and density solves run (overrides
-    /// `pressure.backend`): gpu (WGSL on the adapter), cpu (native MGPCG on
-    /// this machine's cores), auto (cpu when the adapter is a CPU).
+    /// Where the substeps run (overrides `pressure.backend`): gpu (WGSL on
+    /// the adapter), cpu (every pass in native code on this machine's
+    /// cores), auto (cpu when the adapter is a CPU).
     #[arg(long, value_enum)]
     pub backend: Option<Backend>,
 }
@@ -187,10 +187,10 @@ fn print_stats_header(gpu: &GpuContext, prep: &bake::Prepared, frames: u32) {
     println!("adapter: {}", gpu.describe());
     let p = &prep.scene.pressure;
     println!(
-        "linear solves: {}",
-        if p.backend.on_host(gpu.info.device_type, p.solver) {
+        "engine: {}",
+        if p.backend.native(gpu.info.device_type, p.solver) {
             format!(
-                "native MGPCG on this machine's {} cores",
+                "native passes and MGPCG on this machine's {} cores",
                 rayon::current_num_threads()
             )
         } else {

@@ -27,13 +27,13 @@ use crate::scene::Scene;
 /// Layers of velocity extrapolation, in pairs, for a CFL number: a particle
 /// moving `cfl` cells per substep plus its one-cell stencil must still read
 /// extrapolated velocities (cfl 1: 2 layers; cfl 2: 4, as before).
-fn extrapolation_pairs(cfl: f64) -> u32 {
+pub(crate) fn extrapolation_pairs(cfl: f64) -> u32 {
     (((cfl + 1.0) / 2.0).ceil() as u32).clamp(1, 4)
 }
 
 /// Relative residual the density projection stops at: it is a correction
 /// of a fraction of a cell, re-solved every substep.
-const DENSITY_TOLERANCE: f64 = 1e-3;
+pub(crate) const DENSITY_TOLERANCE: f64 = 1e-3;
 
 /// MGPCG iterations of the density projection per substep. It is a
 /// correction re-solved every substep from the current density, so a
@@ -51,25 +51,7 @@ const DENSITY_ITERATIONS: u32 = 2;
 const DENSITY_ERROR_IMPACT: f64 = 0.05;
 const DENSITY_ITERATIONS_IMPACT: u32 = 8;
 
-/// The solver of `pressure` (solver and backend, docs/pressure.md), for
-/// this adapter.
-fn solver_for(
-    gpu: &GpuContext,
-    params: &Params,
-    state: &SimState,
-    pressure: &crate::scene::Pressure,
-) -> PressureSolver {
-    if pressure
-        .backend
-        .on_host(gpu.info.device_type, pressure.solver)
-    {
-        PressureSolver::on_host(&gpu.device, params, state)
-    } else {
-        PressureSolver::new(&gpu.device, params, state, pressure.solver)
-    }
-}
-
-fn density_iterations(worst_error: f64) -> u32 {
+pub(crate) fn density_iterations(worst_error: f64) -> u32 {
     if worst_error > DENSITY_ERROR_IMPACT {
         DENSITY_ITERATIONS_IMPACT
     } else {
@@ -79,7 +61,7 @@ fn density_iterations(worst_error: f64) -> u32 {
 
 /// Density projections applied to the seeded particles before frame 1:
 /// they remove the smooth part of the jittered seeding's density error.
-const SEED_RELAXATION: u32 = 8;
+pub(crate) const SEED_RELAXATION: u32 = 8;
 
 /// Gradient steps on the seeding's density error after the projections
 /// (particles_relax.wgsl): they remove its cell-scale part. Measured on the
@@ -87,7 +69,7 @@ const SEED_RELAXATION: u32 = 8;
 /// 0.018 m/s, 32 steps 0.0007, 64 steps 0.0003 m/s (the projections alone
 /// reach 0.0003 only after 128 of them, 9x the start-up time). On the
 /// 65k-particle dam break the 64 steps take 3 s.
-const SEED_GRADIENT_STEPS: u32 = 64;
+pub(crate) const SEED_GRADIENT_STEPS: u32 = 64;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StepStats {
@@ -113,13 +95,60 @@ pub struct Tally {
 
 /// What the GPU holds of a solid field (collision::SolidField): closed
 /// cells, distance field, open face shares, cut cells' density factors.
-struct Removal {
-    time: f64,
-    solid: Vec<u32>,
-    sdf: Vec<f32>,
-    face_open: Vec<f32>,
-    density_scale: Vec<f32>,
-    obstacle_faces: bool,
+pub(crate) struct Removal {
+    pub time: f64,
+    pub solid: Vec<u32>,
+    pub sdf: Vec<f32>,
+    pub face_open: Vec<f32>,
+    pub density_scale: Vec<f32>,
+    pub obstacle_faces: bool,
+}
+
+impl Removal {
+    pub fn new(time: f64, field: &SolidField) -> Removal {
+        Removal {
+            time,
+            solid: field.closed().iter().map(|&s| s as u32).collect(),
+            sdf: field.sdf.clone(),
+            face_open: field.face_open(),
+            density_scale: field.density_scale.clone(),
+            obstacle_faces: field.faces.any_closed_inside(&field.grid),
+        }
+    }
+}
+
+/// The relative density the seeding is relaxed towards: the lattice
+/// seeding's splat (`FlipWorld::relax`).
+pub(crate) fn rest_target(scene: &Scene, solids: &SolidField, ppc: f64) -> Vec<f32> {
+    let lattice: Vec<[f32; 3]> = seed_particles(scene, solids, false)
+        .positions
+        .iter()
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut rho = crate::metrics::density(&lattice, &solids.grid, Some(&solids.closed()));
+    crate::metrics::scale_density(&mut rho, &solids.density_scale);
+    rho.iter().map(|&r| (r / ppc) as f32).collect()
+}
+
+/// Relaxed particles stay inside the block they were seeded in (`seeded`:
+/// their positions before the relaxation): one pushed past a block's free
+/// surface would start as spray.
+pub(crate) fn clamp_to_blocks(
+    scene: &Scene,
+    solids: &SolidField,
+    pos: &mut [Lane],
+    seeded: &[Lane],
+) {
+    for (p, p0) in pos.iter_mut().zip(seeded) {
+        let x0 = [p0[0] as f64, p0[1] as f64, p0[2] as f64];
+        if let Some(b) = scene.fluid.iter().find(|b| b.aabb.contains(x0)) {
+            let pad = 1e-4 * solids.grid.cell_size;
+            for (a, x) in p.iter_mut().take(3).enumerate() {
+                let (lo, hi) = (b.aabb.min[a] + pad, b.aabb.max[a] - pad);
+                *x = (*x as f64).clamp(lo, hi.max(lo)) as f32;
+            }
+        }
+    }
 }
 
 /// One particle attribute as the GPU stores it (xyz + a padding lane).
@@ -210,31 +239,12 @@ impl<'a> FlipWorld<'a> {
         let mut w =
             Self::with_particles(gpu, scene, solids, &seeded.positions, &seeded.velocities)?;
         if w.density_correction > 0.0 && !seeded.positions.is_empty() {
-            let lattice: Vec<[f32; 3]> = seed_particles(scene, solids, false)
-                .positions
-                .iter()
-                .map(|p| [p[0], p[1], p[2]])
-                .collect();
-            let ppc = w.params.rest_density as f64;
-            let mut rho = crate::metrics::density(&lattice, &solids.grid, Some(&solids.closed()));
-            crate::metrics::scale_density(&mut rho, &solids.density_scale);
-            let target: Vec<f32> = rho.iter().map(|&r| (r / ppc) as f32).collect();
+            let target = rest_target(scene, solids, w.params.rest_density as f64);
             gpu.queue
                 .write_buffer(&w.state.psi_target, 0, bytemuck::cast_slice(&target));
             w.relax(SEED_RELAXATION, SEED_GRADIENT_STEPS)?;
-            // Relaxed particles stay inside the block they were seeded in:
-            // one pushed past a block's free surface would start as spray.
             let (mut pos, _) = w.read_lanes()?;
-            for (p, p0) in pos.iter_mut().zip(&seeded.positions) {
-                let x0 = [p0[0] as f64, p0[1] as f64, p0[2] as f64];
-                if let Some(b) = scene.fluid.iter().find(|b| b.aabb.contains(x0)) {
-                    let pad = 1e-4 * solids.grid.cell_size;
-                    for (a, x) in p.iter_mut().take(3).enumerate() {
-                        let (lo, hi) = (b.aabb.min[a] + pad, b.aabb.max[a] - pad);
-                        *x = (*x as f64).clamp(lo, hi.max(lo)) as f32;
-                    }
-                }
-            }
+            clamp_to_blocks(scene, solids, &mut pos, &seeded.positions);
             gpu.queue
                 .write_buffer(&w.state.pos, 0, bytemuck::cast_slice(&pos));
         }
@@ -385,7 +395,7 @@ impl<'a> FlipWorld<'a> {
             forces: single::forces_apply(d, &state),
             boundary: single::boundary_enforce(d, &state),
             rhs: single::pressure_rhs(d, &state),
-            pressure: solver_for(gpu, &params, &state, &scene.pressure),
+            pressure: PressureSolver::new(d, &params, &state, scene.pressure.solver),
             apply: single::pressure_apply(d, &state),
             g2p: single::g2p_gather(d, &state),
             advect: single::particles_advect(d, &state),
@@ -435,14 +445,7 @@ impl<'a> FlipWorld<'a> {
     /// uploads, before its first substep, every field whose time has
     /// passed, so it continues as the uninterrupted one.
     pub fn schedule_solids(&mut self, t: f64, field: &SolidField) {
-        self.removals.push(Removal {
-            time: t,
-            solid: field.closed().iter().map(|&s| s as u32).collect(),
-            sdf: field.sdf.clone(),
-            face_open: field.face_open(),
-            density_scale: field.density_scale.clone(),
-            obstacle_faces: field.faces.any_closed_inside(&field.grid),
-        });
+        self.removals.push(Removal::new(t, field));
         self.removals.sort_by(|a, b| a.time.total_cmp(&b.time));
     }
 
@@ -460,7 +463,12 @@ impl<'a> FlipWorld<'a> {
             queue.write_buffer(&s.density_scale, 0, bytemuck::cast_slice(&r.density_scale));
             s.face_open_host = r.face_open.clone();
             self.has_obstacle_faces = r.obstacle_faces;
-            self.pressure = solver_for(self.gpu, &self.params, &self.state, &self.scene.pressure);
+            self.pressure = PressureSolver::new(
+                &self.gpu.device,
+                &self.params,
+                &self.state,
+                self.scene.pressure.solver,
+            );
             self.removals.drain(..=k);
         }
     }

@@ -5,7 +5,6 @@
 //! of iterations that does not grow with the resolution (docs/pressure.md).
 
 mod cg;
-mod host;
 mod jacobi;
 mod mgpcg;
 mod multigrid;
@@ -13,7 +12,6 @@ mod native;
 mod reduce;
 
 pub use cg::CgSolver;
-pub use host::HostSolver;
 pub use jacobi::JacobiSolver;
 pub use multigrid::level_dims;
 pub use native::NativeMgpcg;
@@ -56,8 +54,6 @@ pub enum PressureSolver {
     Jacobi(JacobiSolver),
     Cg(CgSolver),
     Mgpcg(CgSolver),
-    /// MGPCG on the host's cores (`pressure.backend`, host.rs).
-    Host(HostSolver),
 }
 
 impl PressureSolver {
@@ -74,22 +70,12 @@ impl PressureSolver {
         }
     }
 
-    /// The MGPCG on the host's cores (see host.rs).
-    pub fn on_host(device: &wgpu::Device, params: &Params, s: &SimState) -> PressureSolver {
-        PressureSolver::Host(HostSolver::new(device, params, s))
-    }
-
-    /// Whether the solves run on the host.
-    pub fn is_host(&self) -> bool {
-        matches!(self, PressureSolver::Host(_))
-    }
-
     /// Restricts the solver kernels to the slab of `layers` (see [`slab`]);
     /// the caller writes the same slab into the state's `Params::solver_cells`.
     /// Until called, solves run over the whole grid.
     pub fn set_layers(&self, queue: &wgpu::Queue, layers: Option<(u32, u32)>) {
         match self {
-            PressureSolver::Jacobi(_) | PressureSolver::Host(_) => {}
+            PressureSolver::Jacobi(_) => {}
             PressureSolver::Cg(c) | PressureSolver::Mgpcg(c) => c.set_layers(queue, layers),
         }
     }
@@ -106,7 +92,6 @@ impl PressureSolver {
     ) -> Result<SolveReport, GpuError> {
         match self {
             PressureSolver::Jacobi(j) => j.solve(device, queue, s, tolerance, max_iterations),
-            PressureSolver::Host(h) => h.solve(device, queue, s, tolerance, max_iterations),
             PressureSolver::Cg(c) | PressureSolver::Mgpcg(c) => {
                 c.solve(device, queue, s, tolerance, max_iterations)
             }

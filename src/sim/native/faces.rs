@@ -1,0 +1,332 @@
+//! The per-face passes in native code, each named and written like its
+//! shader: boundary_enforce, faces_extrapolate, faces_constrain,
+//! forces_apply, pressure_apply, faces_psi_gradient, bed_friction.
+
+use super::cells::MIN_LEN;
+use super::lattice::{add, dot, length, sub, unit, Cells, Lattice, FLUID, SOLID, SPRAY};
+use rayon::prelude::*;
+
+/// boundary_enforce.wgsl: closed faces on the domain's walls hold 0 (valid),
+/// closed faces inside are invalid (extrapolated over).
+pub fn boundary_enforce(lat: &Lattice, faces: &mut [f32], valid: &mut [u32], face_open: &[f32]) {
+    faces
+        .par_iter_mut()
+        .zip(valid.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, (u, ok))| {
+            if face_open[f] != 0.0 {
+                return;
+            }
+            let axis = lat.face_axis(f);
+            if lat.face_on_boundary(axis, lat.face_decode(axis, f)) {
+                *u = 0.0;
+                *ok = 1;
+            } else {
+                *ok = 0;
+            }
+        });
+}
+
+/// One layer of faces_extrapolate.wgsl: each invalid face takes the mean
+/// of its valid neighbours along the three axes (same face grid).
+fn extrapolate_layer(
+    lat: &Lattice,
+    src: &[f32],
+    src_valid: &[u32],
+    dst: &mut [f32],
+    dst_valid: &mut [u32],
+) {
+    dst.par_iter_mut()
+        .zip(dst_valid.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, (d, dv))| {
+            if src_valid[f] != 0 {
+                *d = src[f];
+                *dv = 1;
+                return;
+            }
+            let axis = lat.face_axis(f);
+            let c = lat.face_decode(axis, f);
+            let (mut sum, mut n) = (0.0f32, 0u32);
+            for a in 0..3 {
+                for s in [-1, 1] {
+                    let q = add(c, super::lattice::scaled(unit(a), s));
+                    if !lat.face_inside(axis, q) {
+                        continue;
+                    }
+                    let g = lat.face_index(axis, q);
+                    if src_valid[g] != 0 {
+                        sum += src[g];
+                        n += 1;
+                    }
+                }
+            }
+            if n > 0 {
+                *d = sum / n as f32;
+                *dv = 1;
+            } else {
+                *d = 0.0;
+                *dv = 0;
+            }
+        });
+}
+
+/// `2 * pairs` layers of extrapolation, ending back in `faces`/`valid`.
+pub fn faces_extrapolate(
+    lat: &Lattice,
+    faces: &mut [f32],
+    valid: &mut [u32],
+    tmp: &mut [f32],
+    tmp_valid: &mut [u32],
+    pairs: u32,
+) {
+    for _ in 0..pairs {
+        extrapolate_layer(lat, faces, valid, tmp, tmp_valid);
+        extrapolate_layer(lat, tmp, tmp_valid, faces, valid);
+    }
+}
+
+/// faces_constrain.wgsl: on closed faces of obstacles the velocity into
+/// the obstacle (along the distance field's normal) removed, into `out`.
+pub fn faces_constrain(
+    lat: &Lattice,
+    faces: &[f32],
+    face_open: &[f32],
+    sdf: &[f32],
+    out: &mut [f32],
+) {
+    let p = &lat.p;
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, o)| {
+            let own = faces[f];
+            *o = own;
+            let axis = lat.face_axis(f);
+            let c = lat.face_decode(axis, f);
+            if face_open[f] != 0.0 || lat.face_on_boundary(axis, c) {
+                return;
+            }
+            let mut x = [
+                p.origin[0] + (c[0] as f32 + 0.5) * p.h,
+                p.origin[1] + (c[1] as f32 + 0.5) * p.h,
+                p.origin[2] + (c[2] as f32 + 0.5) * p.h,
+            ];
+            x[axis] -= 0.5 * p.h;
+            let g = lat.sdf_gradient(sdf, x);
+            let len = length(g);
+            if len <= 1.0e-12 {
+                return;
+            }
+            let n = [g[0] / len, g[1] / len, g[2] / len];
+            let mut v = [
+                lat.sample_faces(faces, 0, x),
+                lat.sample_faces(faces, 1, x),
+                lat.sample_faces(faces, 2, x),
+            ];
+            v[axis] = own;
+            let vn = dot(v, n);
+            if vn < 0.0 {
+                *o = own - vn * n[axis];
+            }
+        });
+}
+
+/// forces_apply.wgsl: gravity on every face.
+pub fn forces_apply(lat: &Lattice, faces: &mut [f32]) {
+    let p = &lat.p;
+    faces
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, u)| *u += p.gravity[lat.face_axis(f)] * p.dt);
+}
+
+/// pressure_apply.wgsl: u -= dt grad q on faces next to fluid; validity
+/// for the extrapolation that follows.
+pub fn pressure_apply(
+    lat: &Lattice,
+    cells: Cells<'_>,
+    q: &[f32],
+    face_open: &[f32],
+    faces: &mut [f32],
+    valid: &mut [u32],
+) {
+    let p = &lat.p;
+    let q_at = |c, t| {
+        if t != FLUID {
+            0.0
+        } else {
+            q[lat.cell_index(c)]
+        }
+    };
+    let on_skin = |c, t| {
+        t == SPRAY
+            && (0..6u32).any(|k| {
+                lat.neighbour_cell(c, k)
+                    .is_some_and(|j| cells.cell_type[j] == FLUID)
+            })
+    };
+    faces
+        .par_iter_mut()
+        .zip(valid.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, (u, ok))| {
+            let axis = lat.face_axis(f);
+            let c1 = lat.face_decode(axis, f);
+            let c0 = sub(c1, unit(axis));
+            let t0 = cells.type_at(c0);
+            let t1 = cells.type_at(c1);
+            if t0 == SOLID && t1 == SOLID {
+                *ok = 0;
+            } else if face_open[f] == 0.0 {
+                if lat.face_on_boundary(axis, c1) {
+                    *u = 0.0;
+                    *ok = 1;
+                } else {
+                    *ok = 0;
+                }
+            } else if t0 == FLUID || t1 == FLUID {
+                let grad = cells.face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
+                *u -= p.dt * grad;
+                *ok = 1;
+            } else if t0 == SPRAY || t1 == SPRAY {
+                *ok = u32::from(!(on_skin(c0, t0) || on_skin(c1, t1)));
+            } else {
+                *ok = 0;
+            }
+        });
+}
+
+/// faces_psi_gradient.wgsl: the density projection's displacement grad psi.
+pub fn faces_psi_gradient(
+    lat: &Lattice,
+    cells: Cells<'_>,
+    psi: &[f32],
+    face_open: &[f32],
+    shift: &mut [f32],
+) {
+    let psi_at = |c, t| {
+        if t != FLUID {
+            0.0
+        } else {
+            psi[lat.cell_index(c)]
+        }
+    };
+    shift
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, s)| {
+            let axis = lat.face_axis(f);
+            let c1 = lat.face_decode(axis, f);
+            let c0 = sub(c1, unit(axis));
+            let t0 = cells.type_at(c0);
+            let t1 = cells.type_at(c1);
+            if face_open[f] == 0.0 {
+                *s = 0.0;
+                return;
+            }
+            *s = cells.face_gradient(axis, c0, c1, t0, t1, psi_at(c0, t0), psi_at(c1, t1));
+        });
+}
+
+/// bed_friction.wgsl: Manning's law on horizontal faces of the liquid,
+/// implicit in time (u / (1 + k)), depth from the columns' density.
+pub fn bed_friction(
+    lat: &Lattice,
+    cell_type: &[u32],
+    density: &[i32],
+    bed_n: &[f32],
+    faces_old: &[f32],
+    faces: &mut [f32],
+) {
+    let p = &lat.p;
+    let nz = p.dims[2] as i32;
+    let column = |c: [i32; 3]| {
+        let mut kb = c[2] - 1;
+        let mut n = p.manning_n;
+        while kb >= 0 {
+            let j = lat.cell_index([c[0], c[1], kb]);
+            if cell_type[j] == SOLID {
+                n = bed_n[j];
+                break;
+            }
+            kb -= 1;
+        }
+        let mut s = 0.0f32;
+        for k in kb + 1..nz {
+            let j = lat.cell_index([c[0], c[1], k]);
+            if cell_type[j] == SOLID {
+                break;
+            }
+            s += lat.density_ratio(density[j]).max(0.0);
+        }
+        (s * p.h, n)
+    };
+    let cross_velocity = |axis: usize, c1: [i32; 3]| {
+        let o = 1 - axis;
+        let (mut s, mut w) = (0.0f32, 0.0f32);
+        for a in -1..=0 {
+            for b in 0..=1 {
+                let q = add(
+                    add(c1, super::lattice::scaled(unit(axis), a)),
+                    super::lattice::scaled(unit(o), b),
+                );
+                if !lat.face_inside(o, q) {
+                    continue;
+                }
+                s += faces_old[lat.face_index(o, q)];
+                w += 1.0;
+            }
+        }
+        if w > 0.0 {
+            s / w
+        } else {
+            0.0
+        }
+    };
+    let g = length([p.gravity[0], p.gravity[1], p.gravity[2]]);
+    let w_start = lat.face_offset(2);
+    faces[..w_start]
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(f, u)| {
+            let axis = lat.face_axis(f);
+            let c1 = lat.face_decode(axis, f);
+            let c0 = sub(c1, unit(axis));
+            let (mut depth, mut n, mut sides, mut fluid) = (0.0f32, 0.0f32, 0.0f32, false);
+            for c in [c0, c1] {
+                if !lat.cell_inside(c) {
+                    continue;
+                }
+                let t = cell_type[lat.cell_index(c)];
+                if t == SOLID {
+                    return;
+                }
+                if t != FLUID {
+                    continue;
+                }
+                fluid = true;
+                let (d, cn) = column(c);
+                depth += d;
+                n += cn;
+                sides += 1.0;
+            }
+            if !fluid {
+                return;
+            }
+            depth /= sides;
+            n /= sides;
+            if n <= 0.0 || depth <= 0.0 {
+                return;
+            }
+            let speed = (faces_old[f] * faces_old[f] + cross_velocity(axis, c1).powi(2)).sqrt();
+            let k = p.dt * g * n * n * speed / depth.powf(4.0 / 3.0);
+            *u /= 1.0 + k;
+        });
+}

@@ -1,0 +1,426 @@
+//! shaders/common.wgsl, splat.wgsl, distance.wgsl and surface.wgsl in
+//! native code: the grid's indexing, the trilinear stencils, the distance
+//! field's sampling and the ghost-fluid surface placement, written as the
+//! WGSL writes them (same operations in the same order), so that a native
+//! pass computes what its shader computes up to the compiler's rounding.
+
+use crate::sim::params::Params;
+
+pub const AIR: u32 = 0;
+pub const FLUID: u32 = 1;
+pub const SOLID: u32 = 2;
+pub const SPRAY: u32 = 3;
+/// What `type_at` reports beyond an open face of the domain (never stored).
+pub const OPEN: u32 = 4;
+
+pub const THETA_MIN: f32 = 0.1;
+pub const THETA_MAX: f32 = 1.5;
+pub const FLUID_MIN_DENSITY: f32 = 0.5556;
+
+pub type I3 = [i32; 3];
+pub type V3 = [f32; 3];
+
+pub fn is_air(t: u32) -> bool {
+    t == AIR || t == SPRAY
+}
+
+pub fn unit(axis: usize) -> I3 {
+    let mut e = [0; 3];
+    e[axis] = 1;
+    e
+}
+
+pub fn add(a: I3, b: I3) -> I3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+pub fn sub(a: I3, b: I3) -> I3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub fn scaled(a: I3, s: i32) -> I3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+pub fn length(v: V3) -> f32 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+pub fn dot(a: V3, b: V3) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Corner `k` (0..7) of a trilinear stencil.
+pub fn corner(k: u32) -> I3 {
+    [(k & 1) as i32, ((k >> 1) & 1) as i32, ((k >> 2) & 1) as i32]
+}
+
+pub fn corner_weight(k: u32, fr: V3) -> f32 {
+    let o = corner(k);
+    let w = |a: usize| if o[a] == 0 { 1.0 - fr[a] } else { fr[a] };
+    w(0) * w(1) * w(2)
+}
+
+/// WGSL's `round` (ties to even).
+pub fn round(x: f32) -> f32 {
+    x.round_ties_even()
+}
+
+/// WGSL's `clamp(x, lo, hi)`.
+pub fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
+    x.max(lo).min(hi)
+}
+
+/// The uniform's grid, with the indexing helpers every kernel uses.
+#[derive(Debug, Clone, Copy)]
+pub struct Lattice {
+    pub p: Params,
+    d: I3,
+}
+
+impl Lattice {
+    pub fn new(p: Params) -> Lattice {
+        Lattice {
+            p,
+            d: [p.dims[0] as i32, p.dims[1] as i32, p.dims[2] as i32],
+        }
+    }
+
+    pub fn dims(&self) -> I3 {
+        self.d
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.p.face_off[3] as usize
+    }
+
+    pub fn face_count(&self) -> usize {
+        self.p.face_off[2] as usize
+    }
+
+    pub fn cell_index(&self, c: I3) -> usize {
+        (c[0] + self.d[0] * (c[1] + self.d[1] * c[2])) as usize
+    }
+
+    pub fn cell_inside(&self, c: I3) -> bool {
+        (0..3).all(|a| c[a] >= 0 && c[a] < self.d[a])
+    }
+
+    pub fn cell_decode(&self, i: usize) -> I3 {
+        let (nx, ny) = (self.d[0] as usize, self.d[1] as usize);
+        [
+            (i % nx) as i32,
+            ((i / nx) % ny) as i32,
+            (i / (nx * ny)) as i32,
+        ]
+    }
+
+    pub fn face_dims(&self, axis: usize) -> I3 {
+        let mut d = self.d;
+        d[axis] += 1;
+        d
+    }
+
+    pub fn face_offset(&self, axis: usize) -> usize {
+        match axis {
+            0 => 0,
+            1 => self.p.face_off[0] as usize,
+            _ => self.p.face_off[1] as usize,
+        }
+    }
+
+    pub fn face_index(&self, axis: usize, c: I3) -> usize {
+        let d = self.face_dims(axis);
+        self.face_offset(axis) + (c[0] + d[0] * (c[1] + d[1] * c[2])) as usize
+    }
+
+    pub fn face_inside(&self, axis: usize, c: I3) -> bool {
+        let d = self.face_dims(axis);
+        (0..3).all(|a| c[a] >= 0 && c[a] < d[a])
+    }
+
+    pub fn face_axis(&self, f: usize) -> usize {
+        if f < self.p.face_off[0] as usize {
+            0
+        } else if f < self.p.face_off[1] as usize {
+            1
+        } else {
+            2
+        }
+    }
+
+    pub fn face_decode(&self, axis: usize, f: usize) -> I3 {
+        let l = f - self.face_offset(axis);
+        let d = self.face_dims(axis);
+        let (dx, dy) = (d[0] as usize, d[1] as usize);
+        [
+            (l % dx) as i32,
+            ((l / dx) % dy) as i32,
+            (l / (dx * dy)) as i32,
+        ]
+    }
+
+    /// The k-th (0..5) face neighbour of c: -x, +x, -y, +y, -z, +z.
+    pub fn neighbour(c: I3, k: u32) -> I3 {
+        add(c, scaled(unit((k / 2) as usize), 2 * (k & 1) as i32 - 1))
+    }
+
+    pub fn neighbour_cell(&self, c: I3, k: u32) -> Option<usize> {
+        let n = Self::neighbour(c, k);
+        self.cell_inside(n).then(|| self.cell_index(n))
+    }
+
+    pub fn face_on_boundary(&self, axis: usize, c: I3) -> bool {
+        c[axis] == 0 || c[axis] == self.d[axis]
+    }
+
+    pub fn neighbour_face(&self, c: I3, k: u32) -> usize {
+        let axis = (k / 2) as usize;
+        self.face_index(axis, add(c, scaled(unit(axis), (k & 1) as i32)))
+    }
+
+    pub fn domain_face_open(&self, axis: usize, side: u32) -> bool {
+        self.p.open_faces & (1 << (2 * axis as u32 + side)) != 0
+    }
+
+    /// Whether c, outside the grid, lies just across an open face.
+    pub fn beyond_open(&self, c: I3) -> bool {
+        let mut axis = 3;
+        let mut side = 0;
+        for a in 0..3 {
+            if c[a] < 0 || c[a] >= self.d[a] {
+                if axis != 3 {
+                    return false;
+                }
+                axis = a;
+                side = u32::from(c[a] >= self.d[a]);
+            }
+        }
+        axis != 3 && self.domain_face_open(axis, side)
+    }
+
+    pub fn cell_lattice(&self, x: V3) -> V3 {
+        let o = self.p.origin;
+        let ih = self.p.inv_h;
+        [
+            (x[0] - o[0]) * ih - 0.5,
+            (x[1] - o[1]) * ih - 0.5,
+            (x[2] - o[2]) * ih - 0.5,
+        ]
+    }
+
+    pub fn face_lattice(&self, axis: usize, x: V3) -> V3 {
+        let mut g = self.cell_lattice(x);
+        g[axis] += 0.5;
+        g
+    }
+
+    pub fn cell_of(&self, x: V3) -> I3 {
+        let o = self.p.origin;
+        let ih = self.p.inv_h;
+        let c = |a: usize| (((x[a] - o[a]) * ih).floor() as i32).clamp(0, self.d[a] - 1);
+        [c(0), c(1), c(2)]
+    }
+
+    /// Lower corner and fractions of face grid `axis`'s stencil at x,
+    /// clamped into the grid.
+    pub fn face_stencil(&self, axis: usize, x: V3) -> (I3, V3) {
+        let d = self.face_dims(axis);
+        let g = self.face_lattice(axis, x);
+        let mut base = [0; 3];
+        let mut fr = [0.0; 3];
+        for a in 0..3 {
+            let da = d[a] as f32;
+            let ga = clampf(g[a], 0.0, da - 1.0);
+            let b = ga.floor().min(da - 2.0);
+            base[a] = b as i32;
+            fr[a] = ga - b;
+        }
+        (base, fr)
+    }
+
+    /// Trilinear sample of face grid `axis` of `faces` at x.
+    pub fn sample_faces(&self, faces: &[f32], axis: usize, x: V3) -> f32 {
+        let (base, fr) = self.face_stencil(axis, x);
+        let mut s = 0.0;
+        for k in 0..8 {
+            s += corner_weight(k, fr) * faces[self.face_index(axis, add(base, corner(k)))];
+        }
+        s
+    }
+
+    pub fn density_ratio(&self, raw: i32) -> f32 {
+        raw as f32 / (self.p.fixed_scale * self.p.rest_density)
+    }
+
+    pub fn surface_theta(&self, rf: f32, ra: f32) -> f32 {
+        let pf = 0.5 - rf;
+        let pa = 0.5 - ra;
+        if self.p.ghost_fluid == 0.0 || pf >= 0.0 {
+            return 1.0;
+        }
+        if pa <= 0.0 {
+            if pa <= pf {
+                return 1.0;
+            }
+            return (pf / (pf - pa)).min(THETA_MAX);
+        }
+        clampf(pf / (pf - pa), THETA_MIN, 1.0)
+    }
+
+    /// splat.wgsl: the cell corner k of a density splat lands in (mirrored
+    /// at walls and closed cells, else the particle's own cell).
+    pub fn splat_cell(&self, solid: &[u32], base: I3, k: u32, home: I3) -> usize {
+        let blocked = |c: I3| !self.cell_inside(c) || solid[self.cell_index(c)] != 0;
+        let o = corner(k);
+        let c = add(base, o);
+        if !blocked(c) {
+            return self.cell_index(c);
+        }
+        for a in 0..3 {
+            let mut m = c;
+            m[a] = base[a] + 1 - o[a];
+            if !blocked(m) {
+                return self.cell_index(m);
+            }
+        }
+        self.cell_index(home)
+    }
+
+    /// distance.wgsl: the signed distance field at x.
+    pub fn sample_sdf(&self, sdf: &[f32], x: V3) -> f32 {
+        let g = self.cell_lattice(x);
+        let mut base = [0; 3];
+        let mut fr = [0.0; 3];
+        for a in 0..3 {
+            let da = self.d[a] as f32;
+            let ga = clampf(g[a], 0.0, da - 1.0);
+            let b = ga.floor().min((da - 2.0).max(0.0));
+            base[a] = b as i32;
+            fr[a] = ga - b;
+        }
+        let mut s = 0.0;
+        for k in 0..8 {
+            let o = corner(k);
+            let c = [
+                (base[0] + o[0]).min(self.d[0] - 1),
+                (base[1] + o[1]).min(self.d[1] - 1),
+                (base[2] + o[2]).min(self.d[2] - 1),
+            ];
+            s += corner_weight(k, fr) * sdf[self.cell_index(c)];
+        }
+        s
+    }
+
+    pub fn sdf_gradient(&self, sdf: &[f32], x: V3) -> V3 {
+        let e = 0.25 * self.p.h;
+        let at = |a: usize, s: f32| {
+            let mut q = x;
+            q[a] += s;
+            self.sample_sdf(sdf, q)
+        };
+        [
+            at(0, e) - at(0, -e),
+            at(1, e) - at(1, -e),
+            at(2, e) - at(2, -e),
+        ]
+    }
+}
+
+/// The cell fields surface.wgsl reads.
+#[derive(Clone, Copy)]
+pub struct Cells<'a> {
+    pub lat: &'a Lattice,
+    pub cell_type: &'a [u32],
+    pub density: &'a [i32],
+    pub density_scale: &'a [f32],
+}
+
+impl Cells<'_> {
+    pub fn type_at(&self, c: I3) -> u32 {
+        if !self.lat.cell_inside(c) {
+            return if self.lat.beyond_open(c) { OPEN } else { SOLID };
+        }
+        self.cell_type[self.lat.cell_index(c)]
+    }
+
+    /// Density over the 3x3 cells across `axis` around c (weights 4-2-1),
+    /// cut cells only when no other holds liquid.
+    pub fn tangential_density(&self, c: I3, axis: usize) -> f32 {
+        let lat = self.lat;
+        let t1 = unit((axis + 1) % 3);
+        let t2 = unit((axis + 2) % 3);
+        let (mut s, mut wsum, mut s_cut, mut w_cut) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        for a in -1..=1 {
+            for b in -1..=1 {
+                let q = add(add(c, scaled(t1, a)), scaled(t2, b));
+                if !lat.cell_inside(q) {
+                    continue;
+                }
+                let j = lat.cell_index(q);
+                if self.cell_type[j] == SOLID {
+                    continue;
+                }
+                let w = ((2 - i32::abs(a)) * (2 - i32::abs(b))) as f32;
+                let r = lat.density_ratio(self.density[j]);
+                if self.density_scale[j] > 1.0 {
+                    s_cut += w * r;
+                    w_cut += w;
+                } else {
+                    s += w * r;
+                    wsum += w;
+                }
+            }
+        }
+        if wsum > 0.0 {
+            return s / wsum;
+        }
+        if w_cut > 0.0 {
+            s_cut / w_cut
+        } else {
+            0.0
+        }
+    }
+
+    pub fn surface_theta_at(&self, cf: I3, ca: I3, axis: usize) -> f32 {
+        self.lat.surface_theta(
+            self.tangential_density(cf, axis),
+            self.tangential_density(ca, axis),
+        )
+    }
+
+    /// The gradient of x (q or psi) across the face between c0 and c1,
+    /// ghost-fluid at the surface, zero at solids.
+    #[allow(clippy::too_many_arguments)]
+    pub fn face_gradient(
+        &self,
+        axis: usize,
+        c0: I3,
+        c1: I3,
+        t0: u32,
+        t1: u32,
+        x0: f32,
+        x1: f32,
+    ) -> f32 {
+        let ih = self.lat.p.inv_h;
+        if t0 == SOLID || t1 == SOLID {
+            return 0.0;
+        }
+        if t1 == OPEN {
+            return if t0 == FLUID { -x0 * ih } else { 0.0 };
+        }
+        if t0 == OPEN {
+            return if t1 == FLUID { x1 * ih } else { 0.0 };
+        }
+        if t0 == FLUID && t1 == FLUID {
+            return (x1 - x0) * ih;
+        }
+        if t0 == FLUID {
+            return -x0 * ih / self.surface_theta_at(c0, c1, axis);
+        }
+        if t1 == FLUID {
+            return x1 * ih / self.surface_theta_at(c1, c0, axis);
+        }
+        0.0
+    }
+}

@@ -1,0 +1,277 @@
+//! The particle passes in native code, each named and written like its
+//! shader: particles_advect (RK2, the density displacement, wall marching,
+//! collisions, open faces) and particles_relax (the seeding's gradient step).
+
+use super::lattice::{add, corner, corner_weight, dot, length, unit, Lattice, V3};
+use rayon::prelude::*;
+
+const PARTICLES_PER_TASK: usize = 512;
+
+/// The grid fields the advection reads.
+pub struct AdvectIn<'a> {
+    pub faces: &'a [f32],
+    pub faces_old: &'a [f32],
+    pub sdf: &'a [f32],
+    pub solid: &'a [u32],
+    /// grad psi on the faces (faces_psi_gradient).
+    pub shift: &'a [f32],
+}
+
+fn displacement(lat: &Lattice, shift: &[f32], x: V3) -> V3 {
+    let mut d = [0.0f32; 3];
+    for (a, da) in d.iter_mut().enumerate() {
+        let (base, fr) = lat.face_stencil(a, x);
+        for k in 0..8 {
+            *da += corner_weight(k, fr) * shift[lat.face_index(a, add(base, corner(k)))];
+        }
+    }
+    let len = length(d);
+    let cap = 0.5 * lat.p.h;
+    if len > cap {
+        let s = cap / len;
+        d = [d[0] * s, d[1] * s, d[2] * s];
+    }
+    d
+}
+
+fn grid_velocity(lat: &Lattice, i: &AdvectIn<'_>, x: V3, w_new: f32) -> V3 {
+    let mut v = [0.0f32; 3];
+    for (a, va) in v.iter_mut().enumerate() {
+        let (base, fr) = lat.face_stencil(a, x);
+        let mut s = 0.0f32;
+        for k in 0..8 {
+            let f = lat.face_index(a, add(base, corner(k)));
+            s += corner_weight(k, fr) * (i.faces_old[f] * (1.0 - w_new) + i.faces[f] * w_new);
+        }
+        *va = s;
+    }
+    v
+}
+
+fn axpy(x: V3, s: f32, d: V3) -> V3 {
+    [x[0] + s * d[0], x[1] + s * d[1], x[2] + s * d[2]]
+}
+
+fn normal(g: V3) -> Option<V3> {
+    let len = length(g);
+    (len > 1.0e-12).then(|| [g[0] / len, g[1] / len, g[2] / len])
+}
+
+/// Removes the part of v along n that points into the solid (n points out).
+fn stop_into(v: &mut V3, n: V3) {
+    let vn = dot(*v, n);
+    if vn < 0.0 {
+        *v = axpy(*v, -vn, n);
+    }
+}
+
+/// One particle (the body of particles_advect.wgsl); returns its speed.
+fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f32; 4]) -> f32 {
+    let p = &lat.p;
+    let x = [pos[0], pos[1], pos[2]];
+    let mut v = [vel[0], vel[1], vel[2]];
+    let k1 = grid_velocity(lat, i, x, 0.0);
+    let xm = axpy(x, 0.5 * p.dt, k1);
+    let k2 = grid_velocity(lat, i, xm, 0.5);
+    let d = displacement(lat, i.shift, x);
+    let mut xn = axpy(x, p.dt, k2);
+    xn = [xn[0] + d[0], xn[1] + d[1], xn[2] + d[2]];
+    let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
+
+    let m = p.collision_margin;
+    let phi0 = lat.sample_sdf(i.sdf, x);
+    let travel = length([xn[0] - x[0], xn[1] - x[1], xn[2] - x[2]]);
+    if phi0 >= 0.0 && phi0 < 1.7321 * travel + m {
+        let steps = ((travel * p.inv_h * 4.0).ceil() as u32).clamp(1, 256);
+        let inv = steps as f32;
+        let mut dd = [
+            (xn[0] - x[0]) / inv,
+            (xn[1] - x[1]) / inv,
+            (xn[2] - x[2]) / inv,
+        ];
+        let mut q = x;
+        for _ in 1..=steps {
+            let mut nq = [q[0] + dd[0], q[1] + dd[1], q[2] + dd[2]];
+            let phi = lat.sample_sdf(i.sdf, nq);
+            if phi < m {
+                if let Some(n) = normal(lat.sdf_gradient(i.sdf, nq)) {
+                    nq = axpy(nq, m - phi, n);
+                    stop_into(&mut dd, n);
+                    stop_into(&mut v, n);
+                }
+                if lat.sample_sdf(i.sdf, nq) < 0.0 || solid_cell(nq) {
+                    break;
+                }
+            }
+            q = nq;
+        }
+        xn = q;
+    }
+
+    for _ in 0..3 {
+        let phi = lat.sample_sdf(i.sdf, xn);
+        if phi >= m {
+            break;
+        }
+        let Some(n) = normal(lat.sdf_gradient(i.sdf, xn)) else {
+            break;
+        };
+        xn = axpy(xn, m - phi, n);
+        stop_into(&mut v, n);
+    }
+
+    let c = lat.cell_of(xn);
+    if i.solid[lat.cell_index(c)] != 0 {
+        let mut best = 1.0e30f32;
+        let (mut best_x, mut best_axis, mut best_sign) = (xn, 0usize, 0.0f32);
+        for a in 0..3 {
+            for s in [-1, 1] {
+                let q = add(c, super::lattice::scaled(unit(a), s));
+                if !lat.cell_inside(q) || i.solid[lat.cell_index(q)] != 0 {
+                    continue;
+                }
+                let face = if s > 0 {
+                    p.origin[a] + (c[a] + 1) as f32 * p.h + m
+                } else {
+                    p.origin[a] + c[a] as f32 * p.h - m
+                };
+                let d = (face - xn[a]).abs();
+                if d < best {
+                    best = d;
+                    best_x = xn;
+                    best_x[a] = face;
+                    best_axis = a;
+                    best_sign = s as f32;
+                }
+            }
+        }
+        if best < 1.0e30 {
+            xn = best_x;
+            if v[best_axis] * best_sign < 0.0 {
+                v[best_axis] = 0.0;
+            }
+        }
+    }
+
+    let mut dead = 0.0;
+    for a in 0..3 {
+        let lo = p.origin[a] + m;
+        let hi = p.origin[a] + p.dims[a] as f32 * p.h - m;
+        if lat.domain_face_open(a, 0) && xn[a] < lo {
+            if xn[a] < lo - m {
+                dead = 1.0;
+            }
+            continue;
+        }
+        if lat.domain_face_open(a, 1) && xn[a] > hi {
+            if xn[a] > hi + m {
+                dead = 1.0;
+            }
+            continue;
+        }
+        if xn[a] < lo {
+            xn[a] = lo;
+            v[a] = v[a].max(0.0);
+        }
+        if xn[a] > hi {
+            xn[a] = hi;
+            v[a] = v[a].min(0.0);
+        }
+    }
+    *pos = [xn[0], xn[1], xn[2], dead];
+    vel[..3].copy_from_slice(&v);
+    let speed = length(v);
+    if speed.is_nan() {
+        f32::INFINITY
+    } else {
+        speed
+    }
+}
+
+/// particles_advect.wgsl over the live particles; returns the largest speed
+/// (infinite when one is NaN).
+pub fn particles_advect(
+    lat: &Lattice,
+    i: &AdvectIn<'_>,
+    pos: &mut [[f32; 4]],
+    vel: &mut [[f32; 4]],
+) -> f32 {
+    let n = lat.p.dims[3] as usize;
+    pos[..n]
+        .par_iter_mut()
+        .zip(vel[..n].par_iter_mut())
+        .with_min_len(PARTICLES_PER_TASK)
+        .map(|(x, v)| {
+            if x[3] != 0.0 {
+                0.0
+            } else {
+                advect_one(lat, i, x, v)
+            }
+        })
+        .reduce(|| 0.0, f32::max)
+}
+
+/// The fields a relaxation step reads.
+pub struct RelaxIn<'a> {
+    pub density: &'a [i32],
+    pub rest_target: &'a [f32],
+    pub solid: &'a [u32],
+    pub density_scale: &'a [f32],
+    pub sdf: &'a [f32],
+}
+
+const STEP: f32 = 0.4;
+const MAX_MOVE: f32 = 0.1;
+
+fn corner_gradient(k: u32, fr: V3) -> V3 {
+    let o = corner(k);
+    let w = |a: usize| if o[a] == 0 { 1.0 - fr[a] } else { fr[a] };
+    let d = |a: usize| 2.0 * o[a] as f32 - 1.0;
+    [d(0) * w(1) * w(2), w(0) * d(1) * w(2), w(0) * w(1) * d(2)]
+}
+
+/// particles_relax.wgsl: one gradient step of the seeding's density error.
+pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
+    let p = &lat.p;
+    let n = p.dims[3] as usize;
+    pos[..n]
+        .par_iter_mut()
+        .with_min_len(PARTICLES_PER_TASK)
+        .for_each(|q| {
+            if q[3] != 0.0 {
+                return;
+            }
+            let x = [q[0], q[1], q[2]];
+            let g = lat.cell_lattice(x);
+            let fl = [g[0].floor(), g[1].floor(), g[2].floor()];
+            let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
+            let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
+            let home = lat.cell_of(x);
+            let mut grad = [0.0f32; 3];
+            for k in 0..8 {
+                let c = lat.splat_cell(i.solid, base, k, home);
+                if i.density_scale[c] != 1.0 {
+                    continue;
+                }
+                let e = lat.density_ratio(i.density[c]) - i.rest_target[c];
+                let cg = corner_gradient(k, fr);
+                grad = axpy(grad, e, cg);
+            }
+            let mut step = [-STEP * grad[0], -STEP * grad[1], -STEP * grad[2]];
+            let len = length(step);
+            if len > MAX_MOVE {
+                let s = MAX_MOVE / len;
+                step = [step[0] * s, step[1] * s, step[2] * s];
+            }
+            let xn = axpy(x, p.h, step);
+            let clear = lat.sample_sdf(i.sdf, xn);
+            if i.solid[lat.cell_index(lat.cell_of(xn))] != 0
+                || (clear < p.collision_margin && clear < lat.sample_sdf(i.sdf, x))
+            {
+                return;
+            }
+            q[0] = xn[0];
+            q[1] = xn[1];
+            q[2] = xn[2];
+        });
+}
