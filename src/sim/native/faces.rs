@@ -29,7 +29,9 @@ pub fn boundary_enforce(lat: &Lattice, faces: &mut [f32], valid: &mut [u32], fac
 }
 
 /// One layer of faces_extrapolate.wgsl: each invalid face takes the mean
-/// of its valid neighbours along the three axes (same face grid).
+/// of its valid neighbours along the three axes (same face grid), summed in
+/// the shader's order (-x, +x, -y, +y, -z, +z). Walks each face grid by
+/// rows, so that neighbours are index offsets (no decoding per face).
 fn extrapolate_layer(
     lat: &Lattice,
     src: &[f32],
@@ -37,40 +39,66 @@ fn extrapolate_layer(
     dst: &mut [f32],
     dst_valid: &mut [u32],
 ) {
-    dst.par_iter_mut()
-        .zip(dst_valid.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .for_each(|(f, (d, dv))| {
-            if src_valid[f] != 0 {
-                *d = src[f];
-                *dv = 1;
-                return;
-            }
-            let axis = lat.face_axis(f);
-            let c = lat.face_decode(axis, f);
-            let (mut sum, mut n) = (0.0f32, 0u32);
-            for a in 0..3 {
-                for s in [-1, 1] {
-                    let q = add(c, super::lattice::scaled(unit(a), s));
-                    if !lat.face_inside(axis, q) {
+    let mut rest = (dst, dst_valid);
+    for axis in 0..3 {
+        let d = lat.face_dims(axis);
+        let (dx, dy, dz) = (d[0] as usize, d[1] as usize, d[2] as usize);
+        let n = dx * dy * dz;
+        let off = lat.face_offset(axis);
+        let (grid, tail) = rest.0.split_at_mut(n);
+        let (grid_valid, tail_valid) = rest.1.split_at_mut(n);
+        rest = (tail, tail_valid);
+        let (sv, sx) = (&src_valid[off..off + n], &src[off..off + n]);
+        grid.par_chunks_mut(dx)
+            .zip(grid_valid.par_chunks_mut(dx))
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(r, (row, row_valid))| {
+                let (y, z) = (r % dy, r / dy);
+                let i0 = r * dx;
+                let plane = dx * dy;
+                for x in 0..dx {
+                    let i = i0 + x;
+                    if sv[i] != 0 {
+                        row[x] = sx[i];
+                        row_valid[x] = 1;
                         continue;
                     }
-                    let g = lat.face_index(axis, q);
-                    if src_valid[g] != 0 {
-                        sum += src[g];
-                        n += 1;
+                    let (mut sum, mut cnt) = (0.0f32, 0u32);
+                    let mut take = |j: usize| {
+                        if sv[j] != 0 {
+                            sum += sx[j];
+                            cnt += 1;
+                        }
+                    };
+                    if x > 0 {
+                        take(i - 1);
+                    }
+                    if x + 1 < dx {
+                        take(i + 1);
+                    }
+                    if y > 0 {
+                        take(i - dx);
+                    }
+                    if y + 1 < dy {
+                        take(i + dx);
+                    }
+                    if z > 0 {
+                        take(i - plane);
+                    }
+                    if z + 1 < dz {
+                        take(i + plane);
+                    }
+                    if cnt > 0 {
+                        row[x] = sum / cnt as f32;
+                        row_valid[x] = 1;
+                    } else {
+                        row[x] = 0.0;
+                        row_valid[x] = 0;
                     }
                 }
-            }
-            if n > 0 {
-                *d = sum / n as f32;
-                *dv = 1;
-            } else {
-                *d = 0.0;
-                *dv = 0;
-            }
-        });
+            });
+    }
 }
 
 /// `2 * pairs` layers of extrapolation, ending back in `faces`/`valid`.

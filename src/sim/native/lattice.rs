@@ -61,14 +61,84 @@ pub fn corner_weight(k: u32, fr: V3) -> f32 {
     w(0) * w(1) * w(2)
 }
 
-/// WGSL's `round` (ties to even).
+/// 2^23: every f32 at or beyond it is an integer.
+const INTEGRAL: f32 = 8_388_608.0;
+
+/// WGSL's `round` (ties to even). Why not `f32::round_ties_even`: on the
+/// x86-64 baseline (no SSE4.1, so that caches and binaries move between
+/// machines) it and `floor` are library calls, and they were most of the
+/// P2G's time; adding and removing 2^23 rounds to even in the FPU's mode.
 pub fn round(x: f32) -> f32 {
-    x.round_ties_even()
+    if x.abs() >= INTEGRAL || x.is_nan() {
+        x
+    } else if x >= 0.0 {
+        (x + INTEGRAL) - INTEGRAL
+    } else {
+        (x - INTEGRAL) + INTEGRAL
+    }
+}
+
+/// WGSL's `floor` (see `round`): truncation, one down below zero.
+pub fn floor(x: f32) -> f32 {
+    if x.abs() >= INTEGRAL || x.is_nan() {
+        return x;
+    }
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
 }
 
 /// WGSL's `clamp(x, lo, hi)`.
 pub fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
     x.max(lo).min(hi)
+}
+
+/// A trilinear stencil resolved to array indices: the lower corner, the
+/// strides along x, y, z and the weights per axis. `weight(k)` multiplies
+/// as `corner_weight` does, and `sample` sums the corners in its order.
+#[derive(Debug, Clone, Copy)]
+pub struct Tri {
+    pub i0: usize,
+    pub s: [usize; 3],
+    pub w: [[f32; 2]; 3],
+}
+
+impl Tri {
+    pub fn new(i0: usize, s: [usize; 3], fr: V3) -> Tri {
+        Tri {
+            i0,
+            s,
+            w: [
+                [1.0 - fr[0], fr[0]],
+                [1.0 - fr[1], fr[1]],
+                [1.0 - fr[2], fr[2]],
+            ],
+        }
+    }
+
+    #[inline]
+    pub fn index(&self, k: u32) -> usize {
+        let o = corner(k);
+        self.i0 + o[0] as usize * self.s[0] + o[1] as usize * self.s[1] + o[2] as usize * self.s[2]
+    }
+
+    #[inline]
+    pub fn weight(&self, k: u32) -> f32 {
+        let o = corner(k);
+        self.w[0][o[0] as usize] * self.w[1][o[1] as usize] * self.w[2][o[2] as usize]
+    }
+
+    #[inline]
+    pub fn sample(&self, v: &[f32]) -> f32 {
+        let mut s = 0.0;
+        for k in 0..8 {
+            s += self.weight(k) * v[self.index(k)];
+        }
+        s
+    }
 }
 
 /// The uniform's grid, with the indexing helpers every kernel uses.
@@ -218,7 +288,7 @@ impl Lattice {
     pub fn cell_of(&self, x: V3) -> I3 {
         let o = self.p.origin;
         let ih = self.p.inv_h;
-        let c = |a: usize| (((x[a] - o[a]) * ih).floor() as i32).clamp(0, self.d[a] - 1);
+        let c = |a: usize| (floor((x[a] - o[a]) * ih) as i32).clamp(0, self.d[a] - 1);
         [c(0), c(1), c(2)]
     }
 
@@ -232,21 +302,24 @@ impl Lattice {
         for a in 0..3 {
             let da = d[a] as f32;
             let ga = clampf(g[a], 0.0, da - 1.0);
-            let b = ga.floor().min(da - 2.0);
+            let b = floor(ga).min(da - 2.0);
             base[a] = b as i32;
             fr[a] = ga - b;
         }
         (base, fr)
     }
 
+    /// `face_stencil` resolved to indices into the face array.
+    pub fn face_tri(&self, axis: usize, x: V3) -> Tri {
+        let (base, fr) = self.face_stencil(axis, x);
+        let d = self.face_dims(axis);
+        let (dx, dy) = (d[0] as usize, d[1] as usize);
+        Tri::new(self.face_index(axis, base), [1, dx, dx * dy], fr)
+    }
+
     /// Trilinear sample of face grid `axis` of `faces` at x.
     pub fn sample_faces(&self, faces: &[f32], axis: usize, x: V3) -> f32 {
-        let (base, fr) = self.face_stencil(axis, x);
-        let mut s = 0.0;
-        for k in 0..8 {
-            s += corner_weight(k, fr) * faces[self.face_index(axis, add(base, corner(k)))];
-        }
-        s
+        self.face_tri(axis, x).sample(faces)
     }
 
     pub fn density_ratio(&self, raw: i32) -> f32 {
@@ -287,29 +360,24 @@ impl Lattice {
         self.cell_index(home)
     }
 
-    /// distance.wgsl: the signed distance field at x.
+    /// distance.wgsl: the signed distance field at x (a corner past the
+    /// last cell, on a grid one cell thick, reads the last cell: stride 0).
     pub fn sample_sdf(&self, sdf: &[f32], x: V3) -> f32 {
         let g = self.cell_lattice(x);
         let mut base = [0; 3];
         let mut fr = [0.0; 3];
+        let mut stride = [1usize, self.d[0] as usize, (self.d[0] * self.d[1]) as usize];
         for a in 0..3 {
             let da = self.d[a] as f32;
             let ga = clampf(g[a], 0.0, da - 1.0);
-            let b = ga.floor().min((da - 2.0).max(0.0));
+            let b = floor(ga).min((da - 2.0).max(0.0));
             base[a] = b as i32;
             fr[a] = ga - b;
+            if base[a] + 1 > self.d[a] - 1 {
+                stride[a] = 0;
+            }
         }
-        let mut s = 0.0;
-        for k in 0..8 {
-            let o = corner(k);
-            let c = [
-                (base[0] + o[0]).min(self.d[0] - 1),
-                (base[1] + o[1]).min(self.d[1] - 1),
-                (base[2] + o[2]).min(self.d[2] - 1),
-            ];
-            s += corner_weight(k, fr) * sdf[self.cell_index(c)];
-        }
-        s
+        Tri::new(self.cell_index(base), stride, fr).sample(sdf)
     }
 
     pub fn sdf_gradient(&self, sdf: &[f32], x: V3) -> V3 {

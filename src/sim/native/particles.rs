@@ -2,7 +2,7 @@
 //! shader: particles_advect (RK2, the density displacement, wall marching,
 //! collisions, open faces) and particles_relax (the seeding's gradient step).
 
-use super::lattice::{add, corner, corner_weight, dot, length, unit, Lattice, V3};
+use super::lattice::{add, corner, dot, floor, length, unit, Lattice, Tri, V3};
 use rayon::prelude::*;
 
 const PARTICLES_PER_TASK: usize = 512;
@@ -17,14 +17,14 @@ pub struct AdvectIn<'a> {
     pub shift: &'a [f32],
 }
 
-fn displacement(lat: &Lattice, shift: &[f32], x: V3) -> V3 {
-    let mut d = [0.0f32; 3];
-    for (a, da) in d.iter_mut().enumerate() {
-        let (base, fr) = lat.face_stencil(a, x);
-        for k in 0..8 {
-            *da += corner_weight(k, fr) * shift[lat.face_index(a, add(base, corner(k)))];
-        }
-    }
+/// The three face stencils at x (the advection samples both its fields and
+/// the displacement at the particle's position through one set).
+fn tris(lat: &Lattice, x: V3) -> [Tri; 3] {
+    [lat.face_tri(0, x), lat.face_tri(1, x), lat.face_tri(2, x)]
+}
+
+fn displacement(lat: &Lattice, shift: &[f32], t: &[Tri; 3]) -> V3 {
+    let mut d = [t[0].sample(shift), t[1].sample(shift), t[2].sample(shift)];
     let len = length(d);
     let cap = 0.5 * lat.p.h;
     if len > cap {
@@ -34,14 +34,13 @@ fn displacement(lat: &Lattice, shift: &[f32], x: V3) -> V3 {
     d
 }
 
-fn grid_velocity(lat: &Lattice, i: &AdvectIn<'_>, x: V3, w_new: f32) -> V3 {
+fn grid_velocity(i: &AdvectIn<'_>, t: &[Tri; 3], w_new: f32) -> V3 {
     let mut v = [0.0f32; 3];
     for (a, va) in v.iter_mut().enumerate() {
-        let (base, fr) = lat.face_stencil(a, x);
         let mut s = 0.0f32;
         for k in 0..8 {
-            let f = lat.face_index(a, add(base, corner(k)));
-            s += corner_weight(k, fr) * (i.faces_old[f] * (1.0 - w_new) + i.faces[f] * w_new);
+            let f = t[a].index(k);
+            s += t[a].weight(k) * (i.faces_old[f] * (1.0 - w_new) + i.faces[f] * w_new);
         }
         *va = s;
     }
@@ -70,10 +69,11 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     let p = &lat.p;
     let x = [pos[0], pos[1], pos[2]];
     let mut v = [vel[0], vel[1], vel[2]];
-    let k1 = grid_velocity(lat, i, x, 0.0);
+    let at_x = tris(lat, x);
+    let k1 = grid_velocity(i, &at_x, 0.0);
     let xm = axpy(x, 0.5 * p.dt, k1);
-    let k2 = grid_velocity(lat, i, xm, 0.5);
-    let d = displacement(lat, i.shift, x);
+    let k2 = grid_velocity(i, &tris(lat, xm), 0.5);
+    let d = displacement(lat, i.shift, &at_x);
     let mut xn = axpy(x, p.dt, k2);
     xn = [xn[0] + d[0], xn[1] + d[1], xn[2] + d[2]];
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
@@ -243,7 +243,7 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
             }
             let x = [q[0], q[1], q[2]];
             let g = lat.cell_lattice(x);
-            let fl = [g[0].floor(), g[1].floor(), g[2].floor()];
+            let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
             let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
             let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
             let home = lat.cell_of(x);

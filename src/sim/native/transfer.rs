@@ -7,7 +7,7 @@
 //! the GPU's atomics' sums exactly, with no atomics and no sort.
 
 use super::cells::MIN_LEN;
-use super::lattice::{add, corner, corner_weight, round, Lattice};
+use super::lattice::{add, corner, corner_weight, floor, round, Lattice, Tri};
 use rayon::prelude::*;
 
 /// Largest velocity component the fixed point takes (p2g_scatter.wgsl).
@@ -17,11 +17,11 @@ const VSCALE: f32 = 1024.0;
 /// Particles per rayon task in the gathers.
 const PARTICLES_PER_TASK: usize = 1024;
 
-/// The P2G sums: momentum and weight per face, density and count per cell.
+/// The P2G sums: weight and momentum per face (side by side: one cache line
+/// per update), density and count per cell.
 #[derive(Debug, Clone, Default)]
 pub struct Sums {
-    pub mom: Vec<i32>,
-    pub wsum: Vec<i32>,
+    pub face: Vec<[i32; 2]>,
     pub density: Vec<i32>,
     pub count: Vec<u32>,
 }
@@ -29,16 +29,14 @@ pub struct Sums {
 impl Sums {
     pub fn new(faces: usize, cells: usize) -> Sums {
         Sums {
-            mom: vec![0; faces],
-            wsum: vec![0; faces],
+            face: vec![[0; 2]; faces],
             density: vec![0; cells],
             count: vec![0; cells],
         }
     }
 
     fn clear(&mut self) {
-        self.mom.fill(0);
-        self.wsum.fill(0);
+        self.face.fill([0; 2]);
         self.density.fill(0);
         self.count.fill(0);
     }
@@ -63,11 +61,26 @@ fn scatter_one(lat: &Lattice, solid: &[u32], x: [f32; 3], v: [f32; 3], s: &mut S
     if v.iter().any(|c| c.abs() > VMAX) {
         flag = 2;
     }
+    let mut over = false;
     for axis in 0..3 {
         let g = lat.face_lattice(axis, x);
-        let fl = [g[0].floor(), g[1].floor(), g[2].floor()];
+        let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
         let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
         let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
+        let d = lat.face_dims(axis);
+        let va = v[axis];
+        if (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]) {
+            // Every corner inside: indices from the lower one.
+            let (dx, dy) = (d[0] as usize, d[1] as usize);
+            let t = Tri::new(lat.face_index(axis, base), [1, dx, dx * dy], fr);
+            for k in 0..8 {
+                let (f, w) = (t.index(k), t.weight(k));
+                let e = &mut s.face[f];
+                over |= add_checked(&mut e[0], fixed(lat, w));
+                over |= add_checked(&mut e[1], fixed(lat, w * va));
+            }
+            continue;
+        }
         for k in 0..8 {
             let c = add(base, corner(k));
             if !lat.face_inside(axis, c) {
@@ -75,22 +88,32 @@ fn scatter_one(lat: &Lattice, solid: &[u32], x: [f32; 3], v: [f32; 3], s: &mut S
             }
             let w = corner_weight(k, fr);
             let f = lat.face_index(axis, c);
-            if add_checked(&mut s.wsum[f], fixed(lat, w)) {
-                flag = flag.max(1);
-            }
-            if add_checked(&mut s.mom[f], fixed(lat, w * v[axis])) {
-                flag = flag.max(1);
-            }
+            let e = &mut s.face[f];
+            over |= add_checked(&mut e[0], fixed(lat, w));
+            over |= add_checked(&mut e[1], fixed(lat, w * va));
         }
     }
+    if over {
+        flag = flag.max(1);
+    }
     let g = lat.cell_lattice(x);
-    let fl = [g[0].floor(), g[1].floor(), g[2].floor()];
+    let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
     let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
     let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
     let home = lat.cell_of(x);
+    let d = lat.dims();
+    let inside = (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]);
+    let (nx, ny) = (d[0] as usize, d[1] as usize);
+    let t = Tri::new(
+        if inside { lat.cell_index(base) } else { 0 },
+        [1, nx, nx * ny],
+        fr,
+    );
     for k in 0..8 {
-        let i = lat.splat_cell(solid, base, k, home);
-        s.density[i] = s.density[i].wrapping_add(fixed(lat, corner_weight(k, fr)));
+        // The corner itself unless it is outside or closed (splat.wgsl).
+        let direct = inside.then(|| t.index(k)).filter(|&i| solid[i] == 0);
+        let i = direct.unwrap_or_else(|| lat.splat_cell(solid, base, k, home));
+        s.density[i] = s.density[i].wrapping_add(fixed(lat, t.weight(k)));
     }
     let h = lat.cell_index(home);
     s.count[h] += 1;
@@ -111,7 +134,7 @@ pub fn p2g_scatter(
     let n = lat.p.dims[3] as usize;
     let threads = rayon::current_num_threads().clamp(1, n.div_ceil(PARTICLES_PER_TASK).max(1));
     let chunk = n.div_ceil(threads).max(1);
-    let (faces, cells) = (out.mom.len(), out.density.len());
+    let (faces, cells) = (out.face.len(), out.density.len());
     spare.resize_with(threads - 1, || Sums::new(faces, cells));
     let mut grids: Vec<&mut Sums> = std::iter::once(out).chain(spare.iter_mut()).collect();
     let flags: u32 = grids
@@ -138,21 +161,20 @@ pub fn p2g_scatter(
         .reduce(|| 0, u32::max);
     let (first, rest) = grids.split_first_mut().expect("one grid at least");
     let rest: &[&mut Sums] = rest;
-    let merge_faces = |dst: &mut [i32], pick: fn(&Sums) -> &[i32]| -> u32 {
-        dst.par_iter_mut()
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .map(|(i, d)| {
-                let mut over = false;
-                for s in rest {
-                    over |= add_checked(d, pick(s)[i]);
-                }
-                u32::from(over)
-            })
-            .reduce(|| 0, u32::max)
-    };
-    let o1 = merge_faces(&mut first.wsum, |s| &s.wsum);
-    let o2 = merge_faces(&mut first.mom, |s| &s.mom);
+    let over = first
+        .face
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .map(|(i, d)| {
+            let mut over = false;
+            for s in rest {
+                over |= add_checked(&mut d[0], s.face[i][0]);
+                over |= add_checked(&mut d[1], s.face[i][1]);
+            }
+            u32::from(over)
+        })
+        .reduce(|| 0, u32::max);
     first
         .density
         .par_iter_mut()
@@ -165,7 +187,7 @@ pub fn p2g_scatter(
                 *c += s.count[i];
             }
         });
-    flags.max(o1).max(o2)
+    flags.max(over)
 }
 
 /// p2g_normalize.wgsl: face velocity = momentum / weight; untouched faces invalid.
@@ -177,9 +199,9 @@ pub fn p2g_normalize(lat: &Lattice, sums: &Sums, faces: &mut [f32], valid: &mut 
         .enumerate()
         .with_min_len(MIN_LEN)
         .for_each(|(f, (u, ok))| {
-            let w = sums.wsum[f];
+            let [w, m] = sums.face[f];
             if w as f32 > min_w {
-                *u = sums.mom[f] as f32 / w as f32;
+                *u = m as f32 / w as f32;
                 *ok = 1;
             } else {
                 *u = 0.0;
@@ -209,11 +231,10 @@ pub fn g2p_gather(
             let x = [x[0], x[1], x[2]];
             let mut out = [0.0f32; 3];
             for (a, o) in out.iter_mut().enumerate() {
-                let (base, fr) = lat.face_stencil(a, x);
+                let t = lat.face_tri(a, x);
                 let (mut pic, mut old) = (0.0f32, 0.0f32);
                 for k in 0..8 {
-                    let f = lat.face_index(a, add(base, corner(k)));
-                    let w = corner_weight(k, fr);
+                    let (f, w) = (t.index(k), t.weight(k));
                     pic += w * faces[f];
                     old += w * faces_old[f];
                 }
