@@ -31,6 +31,8 @@ const STALL: u32 = 6;
 const RESTART: u32 = 3;
 /// Cells per chunk of a reduction.
 const CHUNK: usize = 4096;
+/// Least cells per parallel task.
+const PER_TASK: usize = 16384;
 
 /// Cell types as the GPU stores them (`shaders/common.wgsl`): 0 air, 1
 /// fluid, 2 solid, 3 spray (air for the pressure).
@@ -63,6 +65,12 @@ impl Dims {
     }
     fn plane(&self) -> usize {
         self.n[0] * self.n[1]
+    }
+    /// Planes per parallel task: on the small coarse levels a loop runs as
+    /// one task, where splitting cost more than the work (rayon's per-task
+    /// overhead was most of a V-cycle's time).
+    fn min_planes(&self) -> usize {
+        (PER_TASK / self.plane().max(1)).max(1)
     }
     fn index(&self, x: usize, y: usize, z: usize) -> usize {
         x + self.n[0] * (y + self.n[1] * z)
@@ -103,6 +111,10 @@ struct Level {
     b: Vec<f32>,
     x: Vec<f32>,
     r: Vec<f32>,
+    /// The z-planes [lo, hi) that hold a fluid cell: every loop of a solve
+    /// runs over them only, and the planes outside stay 0 (zeroed when the
+    /// solve starts), which is what the loops would write there.
+    zr: [usize; 2],
 }
 
 /// A raw view of a slice that parallel loops write at disjoint indices (the
@@ -134,7 +146,26 @@ impl Level {
             b: vec![0.0; c],
             x: vec![0.0; c],
             r: vec![0.0; c],
+            zr: [0, n[2]],
         }
+    }
+
+    /// The fluid planes of `kind`, and the work vectors cleared.
+    fn set_range(&mut self) {
+        let pl = self.d.plane();
+        let fluid = |z: usize| self.kind[z * pl..(z + 1) * pl].contains(&FLUID);
+        let nz = self.d.n[2];
+        let lo = (0..nz).find(|&z| fluid(z)).unwrap_or(nz);
+        let hi = (lo..nz).rev().find(|&z| fluid(z)).map_or(lo, |z| z + 1);
+        self.zr = [lo, hi];
+        self.b.fill(0.0);
+        self.x.fill(0.0);
+        self.r.fill(0.0);
+    }
+
+    /// The cells of the fluid planes, as an index range.
+    fn span(&self) -> std::ops::Range<usize> {
+        self.zr[0] * self.d.plane()..self.zr[1] * self.d.plane()
     }
 
     /// Neighbour weights and diagonals for the current `kind` (`ghost`:
@@ -148,6 +179,7 @@ impl Level {
             .par_chunks_mut(d.plane())
             .zip(self.diag.par_chunks_mut(d.plane()))
             .enumerate()
+            .with_min_len(d.min_planes())
             .for_each(|(z, (w, diag))| {
                 for y in 0..d.n[1] {
                     for x in 0..d.n[0] {
@@ -199,48 +231,62 @@ impl Level {
         let d = self.d;
         let xs = Shared(self.x.as_mut_ptr());
         let (w, diag, b, kind) = (&self.w, &self.diag, &self.b, &self.kind);
-        (0..d.n[2]).into_par_iter().for_each(|z| {
-            for y in 0..d.n[1] {
-                for x in 0..d.n[0] {
-                    let i = d.index(x, y, z);
-                    let mine = (x + y + z) % 2 == color;
-                    // SAFETY: this z-plane's cells of one colour are written
-                    // by this task only; reads are of the other colour, which
-                    // no task writes in this sweep (or, from zero, are not
-                    // read at all).
-                    unsafe {
-                        if !mine {
-                            if from_zero {
-                                *xs.at(i) = 0.0;
+        let planes = self.zr[0]..self.zr[1];
+        planes
+            .into_par_iter()
+            .with_min_len(d.min_planes())
+            .for_each(|z| {
+                for y in 0..d.n[1] {
+                    // From zero the other colour is cleared too; else only this
+                    // colour's cells are visited.
+                    let (first, step) = if from_zero {
+                        (0, 1)
+                    } else {
+                        ((color + y + z) % 2, 2)
+                    };
+                    for x in (first..d.n[0]).step_by(step) {
+                        let i = d.index(x, y, z);
+                        let mine = (x + y + z) % 2 == color;
+                        // SAFETY: this z-plane's cells of one colour are written
+                        // by this task only; reads are of the other colour, which
+                        // no task writes in this sweep (or, from zero, are not
+                        // read at all).
+                        unsafe {
+                            if !mine {
+                                if from_zero {
+                                    *xs.at(i) = 0.0;
+                                }
+                                continue;
                             }
-                            continue;
-                        }
-                        if kind[i] != FLUID || diag[i] <= 0.0 {
-                            *xs.at(i) = 0.0;
-                            continue;
-                        }
-                        let mut sum = b[i];
-                        if !from_zero {
-                            let nb = d.neighbours(i);
-                            for k in 0..6 {
-                                if w[i][k] != 0.0 {
-                                    sum += w[i][k] * *xs.at(nb[k]);
+                            if kind[i] != FLUID || diag[i] <= 0.0 {
+                                *xs.at(i) = 0.0;
+                                continue;
+                            }
+                            let mut sum = b[i];
+                            if !from_zero {
+                                let nb = d.neighbours(i);
+                                for k in 0..6 {
+                                    if w[i][k] != 0.0 {
+                                        sum += w[i][k] * *xs.at(nb[k]);
+                                    }
                                 }
                             }
+                            *xs.at(i) = sum / diag[i];
                         }
-                        *xs.at(i) = sum / diag[i];
                     }
                 }
-            }
-        });
+            });
     }
 
     /// out = A v over fluid cells (0 elsewhere), as neighbour differences.
     fn apply(&self, v: &[f32], out: &mut [f32]) {
-        out.par_chunks_mut(self.d.plane())
+        let z0 = self.zr[0];
+        out[self.span()]
+            .par_chunks_mut(self.d.plane())
             .enumerate()
+            .with_min_len(self.d.min_planes())
             .for_each(|(z, o)| {
-                let base = z * self.d.plane();
+                let base = (z0 + z) * self.d.plane();
                 for (l, o) in o.iter_mut().enumerate() {
                     let i = base + l;
                     if self.kind[i] != FLUID {
@@ -271,6 +317,7 @@ fn coarsen_kind(fine: &Level, coarse: &mut Level) {
         .kind
         .par_chunks_mut(cd.plane())
         .enumerate()
+        .with_min_len(cd.min_planes())
         .for_each(|(z, k)| {
             for y in 0..cd.n[1] {
                 for x in 0..cd.n[0] {
@@ -321,6 +368,7 @@ fn transfer_weights(fine: &mut Level, coarse: &Level) {
     fine.inv_w
         .par_chunks_mut(fd.plane())
         .enumerate()
+        .with_min_len(fd.min_planes())
         .for_each(|(z, out)| {
             for y in 0..fd.n[1] {
                 for x in 0..fd.n[0] {
@@ -347,11 +395,13 @@ fn restrict(fine: &Level, coarse: &mut Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let wt = [0.25f32, 0.75, 0.75, 0.25];
     let kind = &coarse.kind;
-    coarse
-        .b
+    let (z0, span) = (coarse.zr[0], coarse.span());
+    coarse.b[span]
         .par_chunks_mut(cd.plane())
         .enumerate()
+        .with_min_len(cd.min_planes())
         .for_each(|(z, out)| {
+            let z = z0 + z;
             for y in 0..cd.n[1] {
                 for x in 0..cd.n[0] {
                     let l = x + cd.n[0] * y;
@@ -392,10 +442,13 @@ fn restrict(fine: &Level, coarse: &mut Level) {
 fn prolong(coarse: &Level, fine: &mut Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let (kind, inv_w) = (&fine.kind, &fine.inv_w);
-    fine.x
+    let (z0, span) = (fine.zr[0], fine.span());
+    fine.x[span]
         .par_chunks_mut(fd.plane())
         .enumerate()
+        .with_min_len(fd.min_planes())
         .for_each(|(z, out)| {
+            let z = z0 + z;
             for y in 0..fd.n[1] {
                 for x in 0..fd.n[0] {
                     let i = fd.index(x, y, z);
@@ -483,6 +536,18 @@ impl NativeMgpcg {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
             transfer_weights(&mut fine[l], &coarse[0]);
         }
+        for l in self.levels.iter_mut() {
+            l.set_range();
+        }
+        for v in [
+            &mut self.p,
+            &mut self.ap,
+            &mut self.r,
+            &mut self.z,
+            &mut self.tr,
+        ] {
+            v.fill(0.0);
+        }
     }
 
     /// z = M r: one V-cycle from zero.
@@ -500,8 +565,11 @@ impl NativeMgpcg {
             let mut res = std::mem::take(&mut lv.r);
             res.resize(lv.d.cells(), 0.0);
             lv.apply(&lv.x, &mut res);
-            res.par_iter_mut()
-                .zip(&lv.b)
+            let span = lv.span();
+            res[span.clone()]
+                .par_iter_mut()
+                .with_min_len(PER_TASK)
+                .zip(&lv.b[span])
                 .for_each(|(r, &b)| *r = b - *r);
             lv.r = res;
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
@@ -536,11 +604,14 @@ impl NativeMgpcg {
         tr.resize(b.len(), 0.0);
         self.levels[0].apply(q, &mut tr);
         let kind = &self.levels[0].kind;
-        tr.par_iter_mut()
-            .zip(b)
-            .zip(kind)
+        let span = self.levels[0].span();
+        tr[span.clone()]
+            .par_iter_mut()
+            .with_min_len(PER_TASK)
+            .zip(&b[span.clone()])
+            .zip(&kind[span.clone()])
             .for_each(|((r, &b), &k)| *r = if k == FLUID { b - *r } else { 0.0 });
-        let rmax = max_abs(&tr);
+        let rmax = max_abs(&tr[span]);
         self.tr = tr;
         if bmax > 0.0 {
             rmax / bmax
@@ -579,31 +650,36 @@ impl NativeMgpcg {
         let mut restart = true;
         while rel > tolerance && iterations < max_iterations && rel.is_finite() {
             self.vcycle();
-            let rz = dot(&self.r, &self.z);
+            let span = self.levels[0].span();
+            let rz = dot(&self.r[span.clone()], &self.z[span.clone()]);
             let beta = if restart || rz_old == 0.0 {
                 0.0
             } else {
                 rz / rz_old
             };
             restart = false;
-            self.p
+            self.p[span.clone()]
                 .par_iter_mut()
-                .zip(&self.z)
+                .with_min_len(PER_TASK)
+                .zip(&self.z[span.clone()])
                 .for_each(|(p, &z)| *p = z + beta as f32 * *p);
             let mut ap = std::mem::take(&mut self.ap);
             self.levels[0].apply(&self.p, &mut ap);
             self.ap = ap;
-            let pap = dot(&self.p, &self.ap);
+            let pap = dot(&self.p[span.clone()], &self.ap[span.clone()]);
             if pap <= 0.0 {
                 break;
             }
             let alpha = (rz / pap) as f32;
-            q.par_iter_mut()
-                .zip(&self.p)
-                .for_each(|(q, &p)| *q += alpha * p);
-            self.r
+            q[span.clone()]
                 .par_iter_mut()
-                .zip(&self.ap)
+                .with_min_len(PER_TASK)
+                .zip(&self.p[span.clone()])
+                .for_each(|(q, &p)| *q += alpha * p);
+            self.r[span.clone()]
+                .par_iter_mut()
+                .with_min_len(PER_TASK)
+                .zip(&self.ap[span])
                 .for_each(|(r, &ap)| *r -= alpha * ap);
             rz_old = rz;
             iterations += 1;
