@@ -11,6 +11,7 @@
 pub mod cells;
 pub mod faces;
 pub mod lattice;
+mod order;
 pub mod particles;
 pub mod transfer;
 mod world;

@@ -35,8 +35,10 @@ impl Sums {
         }
     }
 
-    fn clear(&mut self) {
-        self.face.fill([0; 2]);
+    fn clear(&mut self, faces: bool) {
+        if faces {
+            self.face.fill([0; 2]);
+        }
         self.density.fill(0);
         self.count.fill(0);
     }
@@ -56,13 +58,20 @@ fn fixed(lat: &Lattice, x: f32) -> i32 {
 
 /// One particle's splat (the body of p2g_scatter.wgsl); returns its
 /// overflow flag (1: a sum overflowed, 2: faster than VMAX).
-fn scatter_one(lat: &Lattice, solid: &[u32], x: [f32; 3], v: [f32; 3], s: &mut Sums) -> u32 {
+fn scatter_one(
+    lat: &Lattice,
+    solid: &[u32],
+    x: [f32; 3],
+    v: [f32; 3],
+    s: &mut Sums,
+    faces: bool,
+) -> u32 {
     let mut flag = 0;
     if v.iter().any(|c| c.abs() > VMAX) {
         flag = 2;
     }
     let mut over = false;
-    for axis in 0..3 {
+    for axis in (0..3).filter(|_| faces) {
         let g = lat.face_lattice(axis, x);
         let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
         let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
@@ -122,7 +131,8 @@ fn scatter_one(lat: &Lattice, solid: &[u32], x: [f32; 3], v: [f32; 3], s: &mut S
 
 /// p2g_scatter.wgsl over the first `lat.p.dims[3]` particles into `out`
 /// (cleared first); `spare` holds the other threads' grids between calls.
-/// Returns the overflow flag.
+/// `faces: false` sums the cells only, leaving the face sums as they were
+/// (the seeding's relaxation reads no face velocity). Returns the overflow flag.
 pub fn p2g_scatter(
     lat: &Lattice,
     pos: &[[f32; 4]],
@@ -130,18 +140,19 @@ pub fn p2g_scatter(
     solid: &[u32],
     out: &mut Sums,
     spare: &mut Vec<Sums>,
+    faces: bool,
 ) -> u32 {
     let n = lat.p.dims[3] as usize;
     let threads = rayon::current_num_threads().clamp(1, n.div_ceil(PARTICLES_PER_TASK).max(1));
     let chunk = n.div_ceil(threads).max(1);
-    let (faces, cells) = (out.face.len(), out.density.len());
-    spare.resize_with(threads - 1, || Sums::new(faces, cells));
+    let (nf, nc) = (out.face.len(), out.density.len());
+    spare.resize_with(threads - 1, || Sums::new(nf, nc));
     let mut grids: Vec<&mut Sums> = std::iter::once(out).chain(spare.iter_mut()).collect();
     let flags: u32 = grids
         .par_iter_mut()
         .enumerate()
         .map(|(t, s)| {
-            s.clear();
+            s.clear(faces);
             let mut flag = 0;
             for p in t * chunk..((t + 1) * chunk).min(n) {
                 let (x, v) = (pos[p], vel[p]);
@@ -154,6 +165,7 @@ pub fn p2g_scatter(
                     [x[0], x[1], x[2]],
                     [v[0], v[1], v[2]],
                     s,
+                    faces,
                 ));
             }
             flag
@@ -161,8 +173,8 @@ pub fn p2g_scatter(
         .reduce(|| 0, u32::max);
     let (first, rest) = grids.split_first_mut().expect("one grid at least");
     let rest: &[&mut Sums] = rest;
-    let over = first
-        .face
+    let merged: &mut [[i32; 2]] = if faces { &mut first.face } else { &mut [] };
+    let over = merged
         .par_iter_mut()
         .enumerate()
         .with_min_len(MIN_LEN)

@@ -9,6 +9,7 @@
 use super::cells::{self, ClassifyIn};
 use super::faces;
 use super::lattice::{Cells, Lattice};
+use super::order::Order;
 use super::particles::{self, AdvectIn, RelaxIn};
 use super::transfer::{self, Sums};
 use crate::collision::SolidField;
@@ -57,6 +58,8 @@ struct Fields {
 pub struct NativeWorld {
     pub params: Params,
     f: Fields,
+    /// Slot to id, the particles sorted by cell each substep.
+    order: Order,
     solver: NativeMgpcg,
     tolerance: f64,
     max_iterations: u32,
@@ -160,6 +163,7 @@ impl NativeWorld {
             .fold(0.0, f64::max);
         Ok(NativeWorld {
             params,
+            order: Order::new(capacity as usize),
             f,
             solver,
             tolerance: scene.pressure.tolerance,
@@ -243,10 +247,19 @@ impl NativeWorld {
         }
     }
 
-    /// P2G scatter into the sums; returns the overflow flag.
-    fn transfer(&mut self, lat: &Lattice) -> u32 {
+    /// P2G scatter into the sums (`faces: false`: the cells only); returns
+    /// the overflow flag.
+    fn transfer(&mut self, lat: &Lattice, faces: bool) -> u32 {
         let f = &mut self.f;
-        transfer::p2g_scatter(lat, &f.pos, &f.vel, &f.solid, &mut f.sums, &mut f.spare)
+        transfer::p2g_scatter(
+            lat,
+            &f.pos,
+            &f.vel,
+            &f.solid,
+            &mut f.sums,
+            &mut f.spare,
+            faces,
+        )
     }
 
     fn classify(&mut self, lat: &Lattice) -> (u32, u32) {
@@ -299,12 +312,10 @@ impl NativeWorld {
         params.relax_to_target = 1.0;
         let lat = Lattice::new(params);
         for _ in 0..iterations {
+            // (The shader's normalisation is skipped: the faces are cleared
+            // before the advection reads them.)
             self.f.pressure.fill(0.0);
-            self.transfer(&lat);
-            {
-                let f = &mut self.f;
-                transfer::p2g_normalize(&lat, &f.sums, &mut f.faces, &mut f.valid);
-            }
+            self.transfer(&lat, false);
             self.classify(&lat);
             self.ghost(&lat);
             let f = &mut self.f;
@@ -329,7 +340,7 @@ impl NativeWorld {
             self.psi_gradient_and_advect(&lat);
         }
         for _ in 0..gradient_steps {
-            self.transfer(&lat);
+            self.transfer(&lat, false);
             self.classify(&lat);
             let f = &mut self.f;
             let input = RelaxIn {
@@ -376,7 +387,10 @@ impl NativeWorld {
         let project_density = self.params.density_correction > 0.0;
 
         let t0 = Instant::now();
-        let overflow = self.transfer(&lat);
+        self.order.sort(&lat, &mut self.f.pos, &mut self.f.vel);
+        self.time_pass("sort by cell", t0);
+        let t0 = Instant::now();
+        let overflow = self.transfer(&lat, true);
         self.time_pass("p2g_scatter", t0);
         if self.flood {
             let t0 = Instant::now();
@@ -514,23 +528,25 @@ impl NativeWorld {
         };
         let mut frame = PointFrame::default();
         let n = self.params.dims[3] as usize;
-        for (i, (p, v)) in self.f.pos[..n].iter().zip(&self.f.vel[..n]).enumerate() {
+        for (id, s) in self.order.slots_by_id(n).into_iter().enumerate() {
+            let (p, v) = (self.f.pos[s as usize], self.f.vel[s as usize]);
             if p[3] != 0.0 {
                 tally.removed += 1;
                 continue;
             }
             frame.positions.push([p[0], p[1], p[2]]);
             frame.velocities.push([v[0], v[1], v[2]]);
-            frame.ids.push(i as u32);
+            frame.ids.push(id as u32);
         }
         (frame, tally)
     }
 
     pub fn snapshot(&self) -> Snapshot {
         let n = self.params.dims[3] as usize;
+        let slots = self.order.slots_by_id(n);
         Snapshot {
-            positions: self.f.pos[..n].to_vec(),
-            velocities: self.f.vel[..n].to_vec(),
+            positions: slots.iter().map(|&s| self.f.pos[s as usize]).collect(),
+            velocities: slots.iter().map(|&s| self.f.vel[s as usize]).collect(),
             pressure: self.f.pressure.clone(),
             time: self.time,
             max_speed: self.max_speed,
