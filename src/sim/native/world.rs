@@ -286,6 +286,7 @@ impl NativeWorld {
     }
 
     fn psi_gradient_and_advect(&mut self, lat: &Lattice) -> f32 {
+        let t0 = Instant::now();
         let f = &mut self.f;
         let view = Cells {
             lat,
@@ -294,6 +295,8 @@ impl NativeWorld {
             density_scale: &f.density_scale,
         };
         faces::faces_psi_gradient(lat, view, &f.psi, &f.face_open, &mut f.faces_tmp);
+        self.time_pass("faces_psi_gradient", t0);
+        let f = &mut self.f;
         let input = AdvectIn {
             faces: &f.faces,
             faces_old: &f.faces_old,
