@@ -197,36 +197,29 @@ pub fn pressure_apply(
                     .is_some_and(|j| cells.cell_type[j] == FLUID)
             })
     };
-    faces
-        .par_iter_mut()
-        .zip(valid.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .for_each(|(f, (u, ok))| {
-            let axis = lat.face_axis(f);
-            let c1 = lat.face_decode(axis, f);
-            let c0 = sub(c1, unit(axis));
-            let t0 = cells.type_at(c0);
-            let t1 = cells.type_at(c1);
-            if t0 == SOLID && t1 == SOLID {
-                *ok = 0;
-            } else if face_open[f] == 0.0 {
-                if lat.face_on_boundary(axis, c1) {
-                    *u = 0.0;
-                    *ok = 1;
-                } else {
-                    *ok = 0;
-                }
-            } else if t0 == FLUID || t1 == FLUID {
-                let grad = cells.face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
-                *u -= p.dt * grad;
+    lat.for_faces(faces, valid, |axis, c1, f, u, ok| {
+        let c0 = sub(c1, unit(axis));
+        let t0 = cells.type_at(c0);
+        let t1 = cells.type_at(c1);
+        if t0 == SOLID && t1 == SOLID {
+            *ok = 0;
+        } else if face_open[f] == 0.0 {
+            if lat.face_on_boundary(axis, c1) {
+                *u = 0.0;
                 *ok = 1;
-            } else if t0 == SPRAY || t1 == SPRAY {
-                *ok = u32::from(!(on_skin(c0, t0) || on_skin(c1, t1)));
             } else {
                 *ok = 0;
             }
-        });
+        } else if t0 == FLUID || t1 == FLUID {
+            let grad = cells.face_gradient(axis, c0, c1, t0, t1, q_at(c0, t0), q_at(c1, t1));
+            *u -= p.dt * grad;
+            *ok = 1;
+        } else if t0 == SPRAY || t1 == SPRAY {
+            *ok = u32::from(!(on_skin(c0, t0) || on_skin(c1, t1)));
+        } else {
+            *ok = 0;
+        }
+    });
 }
 
 /// faces_psi_gradient.wgsl: the density projection's displacement grad psi.
@@ -244,22 +237,18 @@ pub fn faces_psi_gradient(
             psi[lat.cell_index(c)]
         }
     };
-    shift
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .for_each(|(f, s)| {
-            let axis = lat.face_axis(f);
-            let c1 = lat.face_decode(axis, f);
-            let c0 = sub(c1, unit(axis));
-            let t0 = cells.type_at(c0);
-            let t1 = cells.type_at(c1);
-            if face_open[f] == 0.0 {
-                *s = 0.0;
-                return;
-            }
-            *s = cells.face_gradient(axis, c0, c1, t0, t1, psi_at(c0, t0), psi_at(c1, t1));
-        });
+    // (The second slot is a placeholder: the pass writes one array.)
+    let mut none = vec![(); shift.len()];
+    lat.for_faces(shift, &mut none, |axis, c1, f, s, _| {
+        let c0 = sub(c1, unit(axis));
+        if face_open[f] == 0.0 {
+            *s = 0.0;
+            return;
+        }
+        let t0 = cells.type_at(c0);
+        let t1 = cells.type_at(c1);
+        *s = cells.face_gradient(axis, c0, c1, t0, t1, psi_at(c0, t0), psi_at(c1, t1));
+    });
 }
 
 /// bed_friction.wgsl: Manning's law on horizontal faces of the liquid,
