@@ -35,6 +35,14 @@ fn displacement(lat: &Lattice, shift: &[f32], t: &[Tri; 3]) -> V3 {
 }
 
 fn grid_velocity(i: &AdvectIn<'_>, t: &[Tri; 3], w_new: f32) -> V3 {
+    if w_new == 0.0 {
+        // old (1 - 0) + new 0 is old: the start-of-step field alone.
+        return [
+            t[0].sample(i.faces_old),
+            t[1].sample(i.faces_old),
+            t[2].sample(i.faces_old),
+        ];
+    }
     let mut v = [0.0f32; 3];
     for (a, va) in v.iter_mut().enumerate() {
         let mut s = 0.0f32;
