@@ -404,12 +404,17 @@ fn dam_break_through_an_open_end_follows_ritter() {
 }
 
 /// The same flow at twice the resolution over the depth (h0 = 16 cells, a
-/// channel twice as long: about 8 min on lavapipe): the front speed
-/// converges to Ritter's and the depth error falls.
+/// channel twice as long: about 40 s with the native engine, 8 min as WGSL
+/// on lavapipe): the front speed converges to Ritter's and the depth error
+/// falls. `FLIP_RITTER_CELLS=32` runs it finer (about 16x the time).
 #[test]
-#[ignore = "benchmark: about 8 min on lavapipe"]
+#[ignore = "benchmark: about 40 s (native engine)"]
 fn dam_break_through_an_open_end_converges_to_ritter() {
-    let fit = ritter_case(gpu(), 16);
+    let cells = std::env::var("FLIP_RITTER_CELLS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(16);
+    let fit = ritter_case(gpu(), cells);
     // Measured (lavapipe): mean 5.1% / 3.6%, max 14.9% / 14.1%; front
     // speed 100.0% of 2 sqrt(g h0) after the collapse, 0.79 m (1.6 h0)
     // behind Ritter's front: the time the column takes to fall, which the

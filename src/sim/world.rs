@@ -93,8 +93,9 @@ pub struct Tally {
     pub removed: u64,
 }
 
-/// What the GPU holds of a solid field (collision::SolidField): closed
-/// cells, distance field, open face shares, cut cells' density factors.
+/// What a world holds of a solid field (collision::SolidField): closed
+/// cells, distance field, open face shares, cut cells' density factors;
+/// swapped in at `time` (both engines).
 pub(crate) struct Removal {
     pub time: f64,
     pub solid: Vec<u32>,
