@@ -20,41 +20,50 @@ pub const FLUID_MIN_DENSITY: f32 = 0.5556;
 pub type I3 = [i32; 3];
 pub type V3 = [f32; 3];
 
+#[inline]
 pub fn is_air(t: u32) -> bool {
     t == AIR || t == SPRAY
 }
 
+#[inline]
 pub fn unit(axis: usize) -> I3 {
     let mut e = [0; 3];
     e[axis] = 1;
     e
 }
 
+#[inline]
 pub fn add(a: I3, b: I3) -> I3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
+#[inline]
 pub fn sub(a: I3, b: I3) -> I3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+#[inline]
 pub fn scaled(a: I3, s: i32) -> I3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
+#[inline]
 pub fn length(v: V3) -> f32 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+#[inline]
 pub fn dot(a: V3, b: V3) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Corner `k` (0..7) of a trilinear stencil.
+#[inline]
 pub fn corner(k: u32) -> I3 {
     [(k & 1) as i32, ((k >> 1) & 1) as i32, ((k >> 2) & 1) as i32]
 }
 
+#[inline]
 pub fn corner_weight(k: u32, fr: V3) -> f32 {
     let o = corner(k);
     let w = |a: usize| if o[a] == 0 { 1.0 - fr[a] } else { fr[a] };
@@ -68,6 +77,7 @@ const INTEGRAL: f32 = 8_388_608.0;
 /// x86-64 baseline (no SSE4.1, so that caches and binaries move between
 /// machines) it and `floor` are library calls, and they were most of the
 /// P2G's time; adding and removing 2^23 rounds to even in the FPU's mode.
+#[inline]
 pub fn round(x: f32) -> f32 {
     if x.abs() >= INTEGRAL || x.is_nan() {
         x
@@ -78,20 +88,28 @@ pub fn round(x: f32) -> f32 {
     }
 }
 
-/// WGSL's `floor` (see `round`): truncation, one down below zero.
-pub fn floor(x: f32) -> f32 {
-    if x.abs() >= INTEGRAL || x.is_nan() {
-        return x;
-    }
-    let t = x as i32 as f32;
-    if t > x {
-        t - 1.0
-    } else {
-        t
-    }
+/// WGSL's `i32(floor(x))` for |x| < 2^31, branch-free: truncation
+/// (`cvttss2si`), one down where that rounded up. The stencils call it a
+/// dozen times per particle and the library `floor` (no SSE4.1 in the
+/// baseline) or a saturating `as` were a tenth of the bake. NaN and
+/// |x| >= 2^31 give i32::MIN, which every caller clamps or rejects as
+/// outside the grid.
+#[inline(always)]
+pub fn floor_i32(x: f32) -> i32 {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86-64 baseline; no memory is touched.
+    #[allow(unused_unsafe)]
+    let t = unsafe {
+        use std::arch::x86_64::{_mm_cvttss_si32, _mm_set_ss};
+        _mm_cvttss_si32(_mm_set_ss(x))
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let t = if x.is_nan() { i32::MIN } else { x as i32 };
+    t - i32::from(t as f32 > x)
 }
 
 /// WGSL's `clamp(x, lo, hi)`.
+#[inline]
 pub fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
     x.max(lo).min(hi)
 }
@@ -107,6 +125,7 @@ pub struct Tri {
 }
 
 impl Tri {
+    #[inline]
     pub fn new(i0: usize, s: [usize; 3], fr: V3) -> Tri {
         Tri {
             i0,
@@ -131,12 +150,61 @@ impl Tri {
         self.w[0][o[0] as usize] * self.w[1][o[1] as usize] * self.w[2][o[2] as usize]
     }
 
-    #[inline]
+    /// Sums the corners in `index`/`weight`'s order (x fastest), each
+    /// weight multiplied as `weight` does, with one bounds check.
+    #[inline(always)]
     pub fn sample(&self, v: &[f32]) -> f32 {
         let mut s = 0.0;
-        for k in 0..8 {
-            s += self.weight(k) * v[self.index(k)];
+        self.corners(v.len(), |w, i| {
+            // SAFETY: `corners` checked i < v.len().
+            s += w * unsafe { *v.get_unchecked(i) };
+        });
+        s
+    }
+}
+
+impl Tri {
+    /// Calls `f(weight, index)` for the 8 corners in `sample`'s order, the
+    /// indices checked against `len` once.
+    #[inline(always)]
+    fn corners(&self, len: usize, mut f: impl FnMut(f32, usize)) {
+        let [sx, sy, sz] = self.s;
+        assert!(self.i0 + sx + sy + sz < len, "stencil past the field");
+        for (oz, &wz) in self.w[2].iter().enumerate() {
+            for (oy, &wy) in self.w[1].iter().enumerate() {
+                let row = self.i0 + oy * sy + oz * sz;
+                for (ox, &wx) in self.w[0].iter().enumerate() {
+                    f(wx * wy * wz, row + ox * sx);
+                }
+            }
         }
+    }
+
+    /// (sample of a, sample of b) over one stencil.
+    #[inline(always)]
+    pub fn sample_pair(&self, a: &[f32], b: &[f32]) -> (f32, f32) {
+        assert_eq!(a.len(), b.len());
+        let (mut sa, mut sb) = (0.0f32, 0.0f32);
+        self.corners(a.len(), |w, i| {
+            // SAFETY: `corners` checked i < a.len() == b.len().
+            let (va, vb) = unsafe { (*a.get_unchecked(i), *b.get_unchecked(i)) };
+            sa += w * va;
+            sb += w * vb;
+        });
+        (sa, sb)
+    }
+
+    /// Sample of the blend a (1 - t) + b t, blended per corner as the
+    /// shaders do.
+    #[inline(always)]
+    pub fn sample_blend(&self, a: &[f32], b: &[f32], t: f32) -> f32 {
+        assert_eq!(a.len(), b.len());
+        let mut s = 0.0f32;
+        self.corners(a.len(), |w, i| {
+            // SAFETY: `corners` checked i < a.len() == b.len().
+            let (va, vb) = unsafe { (*a.get_unchecked(i), *b.get_unchecked(i)) };
+            s += w * (va * (1.0 - t) + vb * t);
+        });
         s
     }
 }
@@ -149,6 +217,7 @@ pub struct Lattice {
 }
 
 impl Lattice {
+    #[inline]
     pub fn new(p: Params) -> Lattice {
         Lattice {
             p,
@@ -156,26 +225,32 @@ impl Lattice {
         }
     }
 
+    #[inline]
     pub fn dims(&self) -> I3 {
         self.d
     }
 
+    #[inline]
     pub fn cell_count(&self) -> usize {
         self.p.face_off[3] as usize
     }
 
+    #[inline]
     pub fn face_count(&self) -> usize {
         self.p.face_off[2] as usize
     }
 
+    #[inline]
     pub fn cell_index(&self, c: I3) -> usize {
         (c[0] + self.d[0] * (c[1] + self.d[1] * c[2])) as usize
     }
 
+    #[inline]
     pub fn cell_inside(&self, c: I3) -> bool {
         (0..3).all(|a| c[a] >= 0 && c[a] < self.d[a])
     }
 
+    #[inline]
     pub fn cell_decode(&self, i: usize) -> I3 {
         let (nx, ny) = (self.d[0] as usize, self.d[1] as usize);
         [
@@ -185,12 +260,14 @@ impl Lattice {
         ]
     }
 
+    #[inline]
     pub fn face_dims(&self, axis: usize) -> I3 {
         let mut d = self.d;
         d[axis] += 1;
         d
     }
 
+    #[inline]
     pub fn face_offset(&self, axis: usize) -> usize {
         match axis {
             0 => 0,
@@ -199,16 +276,19 @@ impl Lattice {
         }
     }
 
+    #[inline]
     pub fn face_index(&self, axis: usize, c: I3) -> usize {
         let d = self.face_dims(axis);
         self.face_offset(axis) + (c[0] + d[0] * (c[1] + d[1] * c[2])) as usize
     }
 
+    #[inline]
     pub fn face_inside(&self, axis: usize, c: I3) -> bool {
         let d = self.face_dims(axis);
         (0..3).all(|a| c[a] >= 0 && c[a] < d[a])
     }
 
+    #[inline]
     pub fn face_axis(&self, f: usize) -> usize {
         if f < self.p.face_off[0] as usize {
             0
@@ -219,6 +299,7 @@ impl Lattice {
         }
     }
 
+    #[inline]
     pub fn face_decode(&self, axis: usize, f: usize) -> I3 {
         let l = f - self.face_offset(axis);
         let d = self.face_dims(axis);
@@ -231,29 +312,35 @@ impl Lattice {
     }
 
     /// The k-th (0..5) face neighbour of c: -x, +x, -y, +y, -z, +z.
+    #[inline]
     pub fn neighbour(c: I3, k: u32) -> I3 {
         add(c, scaled(unit((k / 2) as usize), 2 * (k & 1) as i32 - 1))
     }
 
+    #[inline]
     pub fn neighbour_cell(&self, c: I3, k: u32) -> Option<usize> {
         let n = Self::neighbour(c, k);
         self.cell_inside(n).then(|| self.cell_index(n))
     }
 
+    #[inline]
     pub fn face_on_boundary(&self, axis: usize, c: I3) -> bool {
         c[axis] == 0 || c[axis] == self.d[axis]
     }
 
+    #[inline]
     pub fn neighbour_face(&self, c: I3, k: u32) -> usize {
         let axis = (k / 2) as usize;
         self.face_index(axis, add(c, scaled(unit(axis), (k & 1) as i32)))
     }
 
+    #[inline]
     pub fn domain_face_open(&self, axis: usize, side: u32) -> bool {
         self.p.open_faces & (1 << (2 * axis as u32 + side)) != 0
     }
 
     /// Whether c, outside the grid, lies just across an open face.
+    #[inline]
     pub fn beyond_open(&self, c: I3) -> bool {
         let mut axis = 3;
         let mut side = 0;
@@ -273,6 +360,7 @@ impl Lattice {
     /// in parallel over the rows of each face grid: the coordinates come
     /// from the row, not from decoding each index (integer division was
     /// most of a per-face pass's time).
+    #[inline]
     pub fn for_faces<A: Send, B: Send>(
         &self,
         a: &mut [A],
@@ -303,6 +391,7 @@ impl Lattice {
         }
     }
 
+    #[inline]
     pub fn cell_lattice(&self, x: V3) -> V3 {
         let o = self.p.origin;
         let ih = self.p.inv_h;
@@ -313,21 +402,24 @@ impl Lattice {
         ]
     }
 
+    #[inline]
     pub fn face_lattice(&self, axis: usize, x: V3) -> V3 {
         let mut g = self.cell_lattice(x);
         g[axis] += 0.5;
         g
     }
 
+    #[inline]
     pub fn cell_of(&self, x: V3) -> I3 {
         let o = self.p.origin;
         let ih = self.p.inv_h;
-        let c = |a: usize| (floor((x[a] - o[a]) * ih) as i32).clamp(0, self.d[a] - 1);
+        let c = |a: usize| floor_i32((x[a] - o[a]) * ih).clamp(0, self.d[a] - 1);
         [c(0), c(1), c(2)]
     }
 
     /// Lower corner and fractions of face grid `axis`'s stencil at x,
     /// clamped into the grid.
+    #[inline]
     pub fn face_stencil(&self, axis: usize, x: V3) -> (I3, V3) {
         let d = self.face_dims(axis);
         let g = self.face_lattice(axis, x);
@@ -336,14 +428,15 @@ impl Lattice {
         for a in 0..3 {
             let da = d[a] as f32;
             let ga = clampf(g[a], 0.0, da - 1.0);
-            let b = floor(ga).min(da - 2.0);
-            base[a] = b as i32;
-            fr[a] = ga - b;
+            let b = floor_i32(ga).min(d[a] - 2);
+            base[a] = b;
+            fr[a] = ga - b as f32;
         }
         (base, fr)
     }
 
     /// `face_stencil` resolved to indices into the face array.
+    #[inline]
     pub fn face_tri(&self, axis: usize, x: V3) -> Tri {
         let (base, fr) = self.face_stencil(axis, x);
         let d = self.face_dims(axis);
@@ -352,14 +445,17 @@ impl Lattice {
     }
 
     /// Trilinear sample of face grid `axis` of `faces` at x.
+    #[inline]
     pub fn sample_faces(&self, faces: &[f32], axis: usize, x: V3) -> f32 {
         self.face_tri(axis, x).sample(faces)
     }
 
+    #[inline]
     pub fn density_ratio(&self, raw: i32) -> f32 {
         raw as f32 / (self.p.fixed_scale * self.p.rest_density)
     }
 
+    #[inline]
     pub fn surface_theta(&self, rf: f32, ra: f32) -> f32 {
         let pf = 0.5 - rf;
         let pa = 0.5 - ra;
@@ -377,6 +473,7 @@ impl Lattice {
 
     /// splat.wgsl: the cell corner k of a density splat lands in (mirrored
     /// at walls and closed cells, else the particle's own cell).
+    #[inline]
     pub fn splat_cell(&self, solid: &[u32], base: I3, k: u32, home: I3) -> usize {
         let blocked = |c: I3| !self.cell_inside(c) || solid[self.cell_index(c)] != 0;
         let o = corner(k);
@@ -396,6 +493,7 @@ impl Lattice {
 
     /// distance.wgsl: the signed distance field at x (a corner past the
     /// last cell, on a grid one cell thick, reads the last cell: stride 0).
+    #[inline]
     pub fn sample_sdf(&self, sdf: &[f32], x: V3) -> f32 {
         let g = self.cell_lattice(x);
         let mut base = [0; 3];
@@ -404,9 +502,9 @@ impl Lattice {
         for a in 0..3 {
             let da = self.d[a] as f32;
             let ga = clampf(g[a], 0.0, da - 1.0);
-            let b = floor(ga).min((da - 2.0).max(0.0));
-            base[a] = b as i32;
-            fr[a] = ga - b;
+            let b = floor_i32(ga).min((self.d[a] - 2).max(0));
+            base[a] = b;
+            fr[a] = ga - b as f32;
             if base[a] + 1 > self.d[a] - 1 {
                 stride[a] = 0;
             }
@@ -414,6 +512,7 @@ impl Lattice {
         Tri::new(self.cell_index(base), stride, fr).sample(sdf)
     }
 
+    #[inline]
     pub fn sdf_gradient(&self, sdf: &[f32], x: V3) -> V3 {
         let e = 0.25 * self.p.h;
         let at = |a: usize, s: f32| {
@@ -439,6 +538,7 @@ pub struct Cells<'a> {
 }
 
 impl Cells<'_> {
+    #[inline]
     pub fn type_at(&self, c: I3) -> u32 {
         if !self.lat.cell_inside(c) {
             return if self.lat.beyond_open(c) { OPEN } else { SOLID };
@@ -448,6 +548,7 @@ impl Cells<'_> {
 
     /// Density over the 3x3 cells across `axis` around c (weights 4-2-1),
     /// cut cells only when no other holds liquid.
+    #[inline]
     pub fn tangential_density(&self, c: I3, axis: usize) -> f32 {
         let lat = self.lat;
         let t1 = unit((axis + 1) % 3);
@@ -484,6 +585,7 @@ impl Cells<'_> {
         }
     }
 
+    #[inline]
     pub fn surface_theta_at(&self, cf: I3, ca: I3, axis: usize) -> f32 {
         self.lat.surface_theta(
             self.tangential_density(cf, axis),
@@ -494,6 +596,7 @@ impl Cells<'_> {
     /// The gradient of x (q or psi) across the face between c0 and c1,
     /// ghost-fluid at the surface, zero at solids.
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     pub fn face_gradient(
         &self,
         axis: usize,

@@ -2,7 +2,7 @@
 //! shader: particles_advect (RK2, the density displacement, wall marching,
 //! collisions, open faces) and particles_relax (the seeding's gradient step).
 
-use super::lattice::{add, corner, dot, floor, length, unit, Lattice, Tri, V3};
+use super::lattice::{add, corner, dot, floor_i32, length, unit, Lattice, Tri, V3};
 use rayon::prelude::*;
 
 const PARTICLES_PER_TASK: usize = 512;
@@ -43,16 +43,7 @@ fn grid_velocity(i: &AdvectIn<'_>, t: &[Tri; 3], w_new: f32) -> V3 {
             t[2].sample(i.faces_old),
         ];
     }
-    let mut v = [0.0f32; 3];
-    for (a, va) in v.iter_mut().enumerate() {
-        let mut s = 0.0f32;
-        for k in 0..8 {
-            let f = t[a].index(k);
-            s += t[a].weight(k) * (i.faces_old[f] * (1.0 - w_new) + i.faces[f] * w_new);
-        }
-        *va = s;
-    }
-    v
+    [0, 1, 2].map(|a| t[a].sample_blend(i.faces_old, i.faces, w_new))
 }
 
 fn axpy(x: V3, s: f32, d: V3) -> V3 {
@@ -251,9 +242,12 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
             }
             let x = [q[0], q[1], q[2]];
             let g = lat.cell_lattice(x);
-            let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
-            let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
-            let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
+            let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
+            let fr = [
+                g[0] - base[0] as f32,
+                g[1] - base[1] as f32,
+                g[2] - base[2] as f32,
+            ];
             let home = lat.cell_of(x);
             let mut grad = [0.0f32; 3];
             for k in 0..8 {

@@ -7,7 +7,7 @@
 //! the GPU's atomics' sums exactly, with no atomics and no sort.
 
 use super::cells::MIN_LEN;
-use super::lattice::{add, corner, corner_weight, floor, round, Lattice, Tri};
+use super::lattice::{add, corner, corner_weight, floor_i32, round, Lattice, Tri};
 use rayon::prelude::*;
 
 /// Largest velocity component the fixed point takes (p2g_scatter.wgsl).
@@ -44,21 +44,85 @@ impl Sums {
     }
 }
 
-/// Adds `x` to `*acc` as the shader's atomicAdd does (wrapping), telling
-/// whether the sum left the i32 range.
-fn add_checked(acc: &mut i32, x: i32) -> bool {
-    let (sum, over) = acc.overflowing_add(x);
-    *acc = sum;
+/// Adds `x` to `*acc` as the shader's atomicAdd does (wrapping); with
+/// `CHECKED`, tells whether the sum left the i32 range.
+#[inline(always)]
+fn add_fixed<const CHECKED: bool>(acc: &mut i32, x: i32) -> bool {
+    if CHECKED {
+        let (sum, over) = acc.overflowing_add(x);
+        *acc = sum;
+        over
+    } else {
+        *acc = acc.wrapping_add(x);
+        false
+    }
+}
+
+/// `i32(round(x))` as WGSL computes it for the values the P2G converts
+/// (|x| < 2^31): one `cvtss2si` on x86-64, which rounds in the FPU's mode,
+/// to nearest even unless a program changes it (Rust never does).
+#[inline(always)]
+fn round_i32(x: f32) -> i32 {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86-64 baseline; no memory is touched.
+    #[allow(unused_unsafe)]
+    unsafe {
+        use std::arch::x86_64::{_mm_cvtss_si32, _mm_set_ss};
+        _mm_cvtss_si32(_mm_set_ss(x))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        round(x) as i32
+    }
+}
+
+#[inline(always)]
+fn fixed(lat: &Lattice, x: f32) -> i32 {
+    round_i32(x.max(-VMAX).min(VMAX) * lat.p.fixed_scale)
+}
+
+/// Splats weight and momentum `va` into the 8 faces of a stencil whose
+/// corners are all inside (lower corner `i0`, strides 1, `sy`, `sz`). The
+/// weights multiply as `corner_weight` does ((wx wy) wz), so the sums are
+/// the shader's to the bit.
+#[inline(always)]
+fn splat_faces<const CHECKED: bool>(
+    lat: &Lattice,
+    face: &mut [[i32; 2]],
+    i0: usize,
+    [sy, sz]: [usize; 2],
+    fr: [f32; 3],
+    va: f32,
+) -> bool {
+    let w = [
+        [1.0 - fr[0], fr[0]],
+        [1.0 - fr[1], fr[1]],
+        [1.0 - fr[2], fr[2]],
+    ];
+    let last = i0 + sy + sz + 1;
+    assert!(last < face.len(), "face stencil past the face grid");
+    let mut over = false;
+    for (oz, &wz) in w[2].iter().enumerate() {
+        for (oy, &wy) in w[1].iter().enumerate() {
+            let row = i0 + oy * sy + oz * sz;
+            for (ox, &wx) in w[0].iter().enumerate() {
+                let wk = wx * wy * wz;
+                // SAFETY: row + ox <= last < face.len() (checked above).
+                let e = unsafe { face.get_unchecked_mut(row + ox) };
+                over |= add_fixed::<CHECKED>(&mut e[0], fixed(lat, wk));
+                over |= add_fixed::<CHECKED>(&mut e[1], fixed(lat, wk * va));
+            }
+        }
+    }
     over
 }
 
-fn fixed(lat: &Lattice, x: f32) -> i32 {
-    round(x.clamp(-VMAX, VMAX) * lat.p.fixed_scale) as i32
-}
-
 /// One particle's splat (the body of p2g_scatter.wgsl); returns its
-/// overflow flag (1: a sum overflowed, 2: faster than VMAX).
-fn scatter_one(
+/// overflow flag (1: a sum overflowed, 2: faster than VMAX). Unchecked, the
+/// sums only wrap and flag 1 is never raised: `p2g_scatter` runs it so only
+/// where no sum can leave the i32 range (`cannot_overflow`).
+#[inline(always)]
+fn scatter_one<const CHECKED: bool>(
     lat: &Lattice,
     solid: &[u32],
     x: [f32; 3],
@@ -73,21 +137,19 @@ fn scatter_one(
     let mut over = false;
     for axis in (0..3).filter(|_| faces) {
         let g = lat.face_lattice(axis, x);
-        let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
-        let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
-        let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
+        let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
+        let fr = [
+            g[0] - base[0] as f32,
+            g[1] - base[1] as f32,
+            g[2] - base[2] as f32,
+        ];
         let d = lat.face_dims(axis);
         let va = v[axis];
         if (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]) {
             // Every corner inside: indices from the lower one.
             let (dx, dy) = (d[0] as usize, d[1] as usize);
-            let t = Tri::new(lat.face_index(axis, base), [1, dx, dx * dy], fr);
-            for k in 0..8 {
-                let (f, w) = (t.index(k), t.weight(k));
-                let e = &mut s.face[f];
-                over |= add_checked(&mut e[0], fixed(lat, w));
-                over |= add_checked(&mut e[1], fixed(lat, w * va));
-            }
+            let i0 = lat.face_index(axis, base);
+            over |= splat_faces::<CHECKED>(lat, &mut s.face, i0, [dx, dx * dy], fr, va);
             continue;
         }
         for k in 0..8 {
@@ -98,17 +160,20 @@ fn scatter_one(
             let w = corner_weight(k, fr);
             let f = lat.face_index(axis, c);
             let e = &mut s.face[f];
-            over |= add_checked(&mut e[0], fixed(lat, w));
-            over |= add_checked(&mut e[1], fixed(lat, w * va));
+            over |= add_fixed::<CHECKED>(&mut e[0], fixed(lat, w));
+            over |= add_fixed::<CHECKED>(&mut e[1], fixed(lat, w * va));
         }
     }
     if over {
         flag = flag.max(1);
     }
     let g = lat.cell_lattice(x);
-    let fl = [floor(g[0]), floor(g[1]), floor(g[2])];
-    let base = [fl[0] as i32, fl[1] as i32, fl[2] as i32];
-    let fr = [g[0] - fl[0], g[1] - fl[1], g[2] - fl[2]];
+    let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
+    let fr = [
+        g[0] - base[0] as f32,
+        g[1] - base[1] as f32,
+        g[2] - base[2] as f32,
+    ];
     let home = lat.cell_of(x);
     let d = lat.dims();
     let inside = (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]);
@@ -129,10 +194,26 @@ fn scatter_one(
     flag
 }
 
+/// Whether no P2G sum can have left the i32 range, from the most particles
+/// in one cell and the fastest velocity component. A face sum takes at most
+/// one term per particle in the 3 x 3 x 3 cells around it, each at most
+/// round(scale) (a weight) or round(min(|v|, VMAX) scale) (a momentum); a
+/// cell's density takes at most scale + 8 per particle there (its corners
+/// can all mirror into one cell). Every partial sum is bounded by the same.
+fn cannot_overflow(lat: &Lattice, max_count: u32, max_v: f32) -> bool {
+    let per_particle = (lat.p.fixed_scale as f64 + 8.0) * (max_v.min(VMAX) as f64).max(1.0);
+    27.0 * max_count as f64 * per_particle < i32::MAX as f64
+}
+
 /// p2g_scatter.wgsl over the first `lat.p.dims[3]` particles into `out`
 /// (cleared first); `spare` holds the other threads' grids between calls.
 /// `faces: false` sums the cells only, leaving the face sums as they were
 /// (the seeding's relaxation reads no face velocity). Returns the overflow flag.
+///
+/// The sums are taken unchecked (wrapping adds, as the shader's atomics)
+/// and the overflow test made once after, from `cannot_overflow`; where
+/// that bound does not hold (a jet near VMAX, a crowded cell) the scatter is
+/// run again with every add checked, so the flag is the shader's.
 pub fn p2g_scatter(
     lat: &Lattice,
     pos: &[[f32; 4]],
@@ -142,24 +223,52 @@ pub fn p2g_scatter(
     spare: &mut Vec<Sums>,
     faces: bool,
 ) -> u32 {
+    let (flag, max_v) = scatter_pass::<false>(lat, pos, vel, solid, out, spare, faces);
+    let max_count = out
+        .count
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .copied()
+        .max()
+        .unwrap_or(0);
+    if cannot_overflow(lat, max_count, max_v) {
+        return flag;
+    }
+    scatter_pass::<true>(lat, pos, vel, solid, out, spare, faces).0
+}
+
+/// One scatter into per-thread grids and their merge; returns the flag and
+/// the largest |velocity component| of the live particles (faces only).
+fn scatter_pass<const CHECKED: bool>(
+    lat: &Lattice,
+    pos: &[[f32; 4]],
+    vel: &[[f32; 4]],
+    solid: &[u32],
+    out: &mut Sums,
+    spare: &mut Vec<Sums>,
+    faces: bool,
+) -> (u32, f32) {
     let n = lat.p.dims[3] as usize;
     let threads = rayon::current_num_threads().clamp(1, n.div_ceil(PARTICLES_PER_TASK).max(1));
     let chunk = n.div_ceil(threads).max(1);
     let (nf, nc) = (out.face.len(), out.density.len());
     spare.resize_with(threads - 1, || Sums::new(nf, nc));
     let mut grids: Vec<&mut Sums> = std::iter::once(out).chain(spare.iter_mut()).collect();
-    let flags: u32 = grids
+    let (flags, max_v) = grids
         .par_iter_mut()
         .enumerate()
         .map(|(t, s)| {
             s.clear(faces);
-            let mut flag = 0;
+            let (mut flag, mut max_v) = (0, 0.0f32);
             for p in t * chunk..((t + 1) * chunk).min(n) {
                 let (x, v) = (pos[p], vel[p]);
                 if x[3] != 0.0 {
                     continue;
                 }
-                flag = flag.max(scatter_one(
+                if faces {
+                    max_v = max_v.max(v[0].abs()).max(v[1].abs()).max(v[2].abs());
+                }
+                flag = flag.max(scatter_one::<CHECKED>(
                     lat,
                     solid,
                     [x[0], x[1], x[2]],
@@ -168,9 +277,9 @@ pub fn p2g_scatter(
                     faces,
                 ));
             }
-            flag
+            (flag, max_v)
         })
-        .reduce(|| 0, u32::max);
+        .reduce(|| (0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
     let (first, rest) = grids.split_first_mut().expect("one grid at least");
     let rest: &[&mut Sums] = rest;
     let merged: &mut [[i32; 2]] = if faces { &mut first.face } else { &mut [] };
@@ -181,8 +290,8 @@ pub fn p2g_scatter(
         .map(|(i, d)| {
             let mut over = false;
             for s in rest {
-                over |= add_checked(&mut d[0], s.face[i][0]);
-                over |= add_checked(&mut d[1], s.face[i][1]);
+                over |= add_fixed::<CHECKED>(&mut d[0], s.face[i][0]);
+                over |= add_fixed::<CHECKED>(&mut d[1], s.face[i][1]);
             }
             u32::from(over)
         })
@@ -199,7 +308,7 @@ pub fn p2g_scatter(
                 *c += s.count[i];
             }
         });
-    flags.max(over)
+    (flags.max(over), max_v)
 }
 
 /// p2g_normalize.wgsl: face velocity = momentum / weight; untouched faces invalid.
@@ -244,12 +353,7 @@ pub fn g2p_gather(
             let mut out = [0.0f32; 3];
             for (a, o) in out.iter_mut().enumerate() {
                 let t = lat.face_tri(a, x);
-                let (mut pic, mut old) = (0.0f32, 0.0f32);
-                for k in 0..8 {
-                    let (f, w) = (t.index(k), t.weight(k));
-                    pic += w * faces[f];
-                    old += w * faces_old[f];
-                }
+                let (pic, old) = t.sample_pair(faces, faces_old);
                 let flip = v[a] + (pic - old);
                 *o = pic * (1.0 - r) + flip * r;
             }

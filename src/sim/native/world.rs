@@ -30,6 +30,18 @@ use std::time::Instant;
 
 type Lane = [f32; 4];
 
+/// Runs `f` on one of rayon's worker threads. A parallel loop started from
+/// a thread outside the pool is queued to the pool and the caller sleeps
+/// until it is done (a futex wake and wait per loop); a substep starts about
+/// six hundred loops (most in the MGPCG's V-cycles, many on coarse levels
+/// that run as one task), so the whole substep runs inside the pool, where
+/// a loop that does not split runs in place.
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    let mut out = None;
+    rayon::scope(|_| out = Some(f()));
+    out.expect("the scope ran its body")
+}
+
 /// The simulation's fields as host arrays (the buffers of `sim::state`).
 struct Fields {
     pos: Vec<Lane>,
@@ -96,7 +108,7 @@ impl NativeWorld {
         let mut w = Self::with_particles(scene, solids, &seeded.positions, &seeded.velocities)?;
         if w.params.density_correction > 0.0 && !seeded.positions.is_empty() {
             w.f.psi_target = rest_target(scene, solids, w.params.rest_density as f64);
-            w.relax(SEED_RELAXATION, SEED_GRADIENT_STEPS);
+            on_pool(|| w.relax(SEED_RELAXATION, SEED_GRADIENT_STEPS));
             let n = w.f.pos.len().min(seeded.positions.len());
             clamp_to_blocks(scene, solids, &mut w.f.pos[..n], &seeded.positions);
         }
@@ -383,6 +395,10 @@ impl NativeWorld {
 
     /// One FLIP substep of length `dt` (the passes of `FlipWorld::step`).
     pub fn step(&mut self, dt: f64) -> Result<StepStats, GpuError> {
+        on_pool(|| self.step_on_pool(dt))
+    }
+
+    fn step_on_pool(&mut self, dt: f64) -> Result<StepStats, GpuError> {
         self.apply_removals();
         self.emit(dt);
         self.params.dt = dt as f32;

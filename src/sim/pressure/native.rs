@@ -278,35 +278,78 @@ impl Level {
             });
     }
 
-    /// out = A v over fluid cells (0 elsewhere), as neighbour differences.
-    fn apply(&self, v: &[f32], out: &mut [f32]) {
+    /// (A v)_i at fluid cell i, as neighbour differences.
+    #[inline(always)]
+    fn apply_at(&self, v: &[f32], i: usize) -> f32 {
+        let nb = self.d.neighbours(i);
+        let mut wsum = 0.0;
+        let mut acc = 0.0;
+        for k in 0..6 {
+            let wk = self.w[i][k];
+            if wk != 0.0 {
+                wsum += wk;
+                acc += wk * (v[i] - v[nb[k]]);
+            }
+        }
+        // The rest of the diagonal (air faces, ghost) acts on v_i.
+        acc + (self.diag[i] - wsum) * v[i]
+    }
+
+    /// Calls `f(i, &mut out[i])` for the cells of the fluid planes, one
+    /// task per run of planes, and folds what it returns per plane with
+    /// `fold` (from 0), giving each plane's result in plane order: a sum
+    /// over them does not depend on the thread count.
+    fn planes_fold(
+        &self,
+        out: &mut [f32],
+        fold: impl Fn(f64, f64) -> f64 + Sync,
+        f: impl Fn(usize, &mut f32) -> f64 + Sync,
+    ) -> Vec<f64> {
         let z0 = self.zr[0];
+        let pl = self.d.plane();
         out[self.span()]
-            .par_chunks_mut(self.d.plane())
+            .par_chunks_mut(pl)
             .enumerate()
             .with_min_len(self.d.min_planes())
-            .for_each(|(z, o)| {
-                let base = (z0 + z) * self.d.plane();
-                for (l, o) in o.iter_mut().enumerate() {
-                    let i = base + l;
-                    if self.kind[i] != FLUID {
-                        *o = 0.0;
-                        continue;
-                    }
-                    let nb = self.d.neighbours(i);
-                    let mut wsum = 0.0;
-                    let mut acc = 0.0;
-                    for k in 0..6 {
-                        let wk = self.w[i][k];
-                        if wk != 0.0 {
-                            wsum += wk;
-                            acc += wk * (v[i] - v[nb[k]]);
-                        }
-                    }
-                    // The rest of the diagonal (air faces, ghost) acts on v_i.
-                    *o = acc + (self.diag[i] - wsum) * v[i];
+            .map(|(z, o)| {
+                let base = (z0 + z) * pl;
+                o.iter_mut()
+                    .enumerate()
+                    .fold(0.0, |acc, (l, o)| fold(acc, f(base + l, o)))
+            })
+            .collect()
+    }
+
+    /// out = A v over fluid cells (0 elsewhere); returns v . A v.
+    fn apply_dot(&self, v: &[f32], out: &mut [f32]) -> f64 {
+        self.planes_fold(
+            out,
+            |a, b| a + b,
+            |i, o| {
+                if self.kind[i] != FLUID {
+                    *o = 0.0;
+                    return 0.0;
                 }
-            });
+                *o = self.apply_at(v, i);
+                *o as f64 * v[i] as f64
+            },
+        )
+        .iter()
+        .sum()
+    }
+
+    /// out = b - A v over fluid cells (0 elsewhere); returns max |out|.
+    fn residual(&self, b: &[f32], v: &[f32], out: &mut [f32]) -> f64 {
+        self.planes_fold(out, f64::max, |i, o| {
+            *o = if self.kind[i] == FLUID {
+                b[i] - self.apply_at(v, i)
+            } else {
+                0.0
+            };
+            o.abs() as f64
+        })
+        .into_iter()
+        .fold(0.0, f64::max)
     }
 }
 
@@ -474,12 +517,6 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
     parts.iter().sum()
 }
 
-fn max_abs(v: &[f32]) -> f64 {
-    v.par_chunks(CHUNK)
-        .map(|c| c.iter().fold(0f32, |m, &x| m.max(x.abs())))
-        .reduce(|| 0.0, f32::max) as f64
-}
-
 /// A native MGPCG solver for one grid (its face shares fixed; cell types,
 /// ghost diagonal and right-hand side given per solve).
 pub struct NativeMgpcg {
@@ -490,6 +527,9 @@ pub struct NativeMgpcg {
     z: Vec<f32>,
     /// The true residual b - A q of the last check.
     tr: Vec<f32>,
+    /// The cell types and ghost diagonal the levels were built for: a
+    /// substep's two solves share them, and the second reuses the build.
+    built: Option<(Vec<u32>, Vec<f32>)>,
 }
 
 impl NativeMgpcg {
@@ -513,6 +553,7 @@ impl NativeMgpcg {
             r: vec![0.0; cells],
             z: vec![0.0; cells],
             tr: vec![0.0; cells],
+            built: None,
         }
     }
 
@@ -521,6 +562,31 @@ impl NativeMgpcg {
     }
 
     fn setup(&mut self, types: &[u32], ghost: &[f32]) {
+        let same = |(t, g): &(Vec<u32>, Vec<f32>)| {
+            t[..] == *types && g.iter().zip(ghost).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if !self.built.as_ref().is_some_and(same) {
+            self.build_levels(types, ghost);
+            let (mut t, mut g) = self.built.take().unwrap_or_default();
+            t.clear();
+            t.extend_from_slice(types);
+            g.clear();
+            g.extend_from_slice(ghost);
+            self.built = Some((t, g));
+        }
+        for v in [
+            &mut self.p,
+            &mut self.ap,
+            &mut self.r,
+            &mut self.z,
+            &mut self.tr,
+        ] {
+            v.fill(0.0);
+        }
+    }
+
+    /// The levels' operators, transfers and fluid planes for these types.
+    fn build_levels(&mut self, types: &[u32], ghost: &[f32]) {
         for (k, &t) in self.levels[0].kind.iter_mut().zip(types) {
             *k = cell_kind(t);
         }
@@ -539,15 +605,6 @@ impl NativeMgpcg {
         for l in self.levels.iter_mut() {
             l.set_range();
         }
-        for v in [
-            &mut self.p,
-            &mut self.ap,
-            &mut self.r,
-            &mut self.z,
-            &mut self.tr,
-        ] {
-            v.fill(0.0);
-        }
     }
 
     /// z = M r: one V-cycle from zero.
@@ -564,13 +621,7 @@ impl NativeMgpcg {
             }
             let mut res = std::mem::take(&mut lv.r);
             res.resize(lv.d.cells(), 0.0);
-            lv.apply(&lv.x, &mut res);
-            let span = lv.span();
-            res[span.clone()]
-                .par_iter_mut()
-                .with_min_len(PER_TASK)
-                .zip(&lv.b[span])
-                .for_each(|(r, &b)| *r = b - *r);
+            lv.residual(&lv.b, &lv.x, &mut res);
             lv.r = res;
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
             restrict(&fine[l], &mut coarse[0]);
@@ -602,16 +653,7 @@ impl NativeMgpcg {
     fn true_residual(&mut self, b: &[f32], q: &[f32], bmax: f64) -> f64 {
         let mut tr = std::mem::take(&mut self.tr);
         tr.resize(b.len(), 0.0);
-        self.levels[0].apply(q, &mut tr);
-        let kind = &self.levels[0].kind;
-        let span = self.levels[0].span();
-        tr[span.clone()]
-            .par_iter_mut()
-            .with_min_len(PER_TASK)
-            .zip(&b[span.clone()])
-            .zip(&kind[span.clone()])
-            .for_each(|((r, &b), &k)| *r = if k == FLUID { b - *r } else { 0.0 });
-        let rmax = max_abs(&tr[span]);
+        let rmax = self.levels[0].residual(b, q, &mut tr);
         self.tr = tr;
         if bmax > 0.0 {
             rmax / bmax
@@ -664,9 +706,8 @@ impl NativeMgpcg {
                 .zip(&self.z[span.clone()])
                 .for_each(|(p, &z)| *p = z + beta as f32 * *p);
             let mut ap = std::mem::take(&mut self.ap);
-            self.levels[0].apply(&self.p, &mut ap);
+            let pap = self.levels[0].apply_dot(&self.p, &mut ap);
             self.ap = ap;
-            let pap = dot(&self.p[span.clone()], &self.ap[span.clone()]);
             if pap <= 0.0 {
                 break;
             }
@@ -674,13 +715,13 @@ impl NativeMgpcg {
             q[span.clone()]
                 .par_iter_mut()
                 .with_min_len(PER_TASK)
+                .zip(self.r[span.clone()].par_iter_mut())
                 .zip(&self.p[span.clone()])
-                .for_each(|(q, &p)| *q += alpha * p);
-            self.r[span.clone()]
-                .par_iter_mut()
-                .with_min_len(PER_TASK)
                 .zip(&self.ap[span])
-                .for_each(|(r, &ap)| *r -= alpha * ap);
+                .for_each(|(((q, r), &p), &ap)| {
+                    *q += alpha * p;
+                    *r -= alpha * ap;
+                });
             rz_old = rz;
             iterations += 1;
             // The true residual (one operator pass, cheap on the host).
