@@ -308,7 +308,9 @@ impl SolveBackend {
 pub struct Pressure {
     pub solver: Solver,
     pub backend: SolveBackend,
-    /// Stop when max|residual| / max|rhs| falls below this.
+    /// Stop when max|residual| / max|rhs| falls below this. 1e-4: the
+    /// resting tank's spurious speed (tests/physics.rs) reads the same at
+    /// 1e-4 and 1e-5 and grows from 1e-3 on (docs/pressure.md).
     pub tolerance: f64,
     pub max_iterations: u32,
 }
@@ -318,7 +320,7 @@ impl Default for Pressure {
         Pressure {
             solver: Solver::Mgpcg,
             backend: SolveBackend::Auto,
-            tolerance: 1e-5,
+            tolerance: 1e-4,
             max_iterations: 2000,
         }
     }

@@ -333,21 +333,40 @@ fn a_tank_filled_to_a_row_of_cell_centres_stays_at_rest() {
     // density. Measured 0.0001 m/s; 0.46 m/s before spray on the liquid's
     // skin followed the liquid, 0.19 before fluid cells needed
     // FLUID_MIN_DENSITY (common.wgsl). The bar is the issue's.
+    //
+    // The same tank with a pressure solve stopped at 1e-2 must move: this
+    // figure is the one that sees the solver's tolerance (the dam break's
+    // energy and volume read the same from 1e-5 to 0.5), so it is what the
+    // default tolerance (1e-4) was chosen by: measured 0.00013 m/s at 1e-5
+    // and 1e-4, 0.00024 at 1e-3, 0.0027 at 1e-2, 0.021 at 1e-1.
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
-    let cache = bake_to(
-        gpu,
-        r#"{ "domain": { "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 },
-             "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,0.25,0.3] } } ],
-             "output": { "fps": 30, "frames": 31 } }"#,
-        &dir.path().join("cache"),
+    let worst = |pressure: &str, name: &str| {
+        let cache = bake_to(
+            gpu,
+            &format!(
+                r#"{{ "domain": {{ "min": [0,0,0], "max": [0.5,0.25,0.5], "cell_size": 0.03125 }},
+                     "fluid": [ {{ "box": {{ "min": [0,0,0], "max": [0.5,0.25,0.3] }} }} ],
+                     {pressure}
+                     "output": {{ "fps": 30, "frames": 31 }} }}"#
+            ),
+            &dir.path().join(name),
+        );
+        cache
+            .manifest
+            .frames
+            .iter()
+            .map(|f| f.max_speed)
+            .fold(0.0, f64::max)
+    };
+    let at_default = worst("", "default");
+    let loose = worst(r#""pressure": { "tolerance": 1e-2 },"#, "loose");
+    println!(
+        "tank filled to a row of cell centres, 1 s: max speed {at_default:.5} m/s (pressure tolerance 1e-2: {loose:.5})"
     );
-    let worst = cache
-        .manifest
-        .frames
-        .iter()
-        .map(|f| f.max_speed)
-        .fold(0.0, f64::max);
-    println!("tank filled to a row of cell centres, 1 s: max speed {worst:.4} m/s");
-    assert!(worst <= 1e-3, "max speed {worst} m/s > 1e-3");
+    assert!(at_default <= 1e-3, "max speed {at_default} m/s > 1e-3");
+    assert!(
+        loose > 5.0 * at_default,
+        "a solve stopped at 1e-2 should stir the tank ({loose} vs {at_default} m/s): the figure does not see the solver"
+    );
 }
