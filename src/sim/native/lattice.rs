@@ -194,6 +194,27 @@ impl Tri {
         (sa, sb)
     }
 
+    /// (sample of a, of b, of c) over one stencil, each summed as `sample`.
+    #[inline(always)]
+    pub fn sample_three(&self, a: &[f32], b: &[f32], c: &[f32]) -> [f32; 3] {
+        assert!(a.len() == b.len() && b.len() == c.len());
+        let mut s = [0.0f32; 3];
+        self.corners(a.len(), |w, i| {
+            // SAFETY: `corners` checked i < a.len() == b.len() == c.len().
+            let v = unsafe {
+                [
+                    *a.get_unchecked(i),
+                    *b.get_unchecked(i),
+                    *c.get_unchecked(i),
+                ]
+            };
+            s[0] += w * v[0];
+            s[1] += w * v[1];
+            s[2] += w * v[2];
+        });
+        s
+    }
+
     /// Sample of the blend a (1 - t) + b t, blended per corner as the
     /// shaders do.
     #[inline(always)]

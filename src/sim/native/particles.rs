@@ -1,6 +1,7 @@
 //! The particle passes in native code, each named and written like its
 //! shader: particles_advect (RK2, the density displacement, wall marching,
-//! collisions, open faces) and particles_relax (the seeding's gradient step).
+//! collisions, open faces), with g2p_gather fused in front of it, and
+//! particles_relax (the seeding's gradient step).
 
 use super::lattice::{add, corner, dot, floor_i32, length, unit, Lattice, Tri, V3};
 use rayon::prelude::*;
@@ -15,6 +16,13 @@ pub struct AdvectIn<'a> {
     pub solid: &'a [u32],
     /// grad psi on the faces (faces_psi_gradient).
     pub shift: &'a [f32],
+    /// g2p_gather first, with this FLIP ratio: the particle's velocity
+    /// becomes the FLIP/PIC blend of the grid's new velocity (`faces`) and
+    /// its change since the P2G (`faces_old`). The gather and the
+    /// advection's k1 and displacement read the same three stencils at the
+    /// particle, so fused they are computed once and the particles streamed
+    /// once (the shaders are two passes; the result is the same).
+    pub gather: Option<f32>,
 }
 
 /// The three face stencils at x (the advection samples both its fields and
@@ -24,7 +32,14 @@ fn tris(lat: &Lattice, x: V3) -> [Tri; 3] {
 }
 
 fn displacement(lat: &Lattice, shift: &[f32], t: &[Tri; 3]) -> V3 {
-    let mut d = [t[0].sample(shift), t[1].sample(shift), t[2].sample(shift)];
+    cap_displacement(
+        lat,
+        [t[0].sample(shift), t[1].sample(shift), t[2].sample(shift)],
+    )
+}
+
+/// The density displacement, at most half a cell long.
+fn cap_displacement(lat: &Lattice, mut d: V3) -> V3 {
     let len = length(d);
     let cap = 0.5 * lat.p.h;
     if len > cap {
@@ -69,10 +84,27 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     let x = [pos[0], pos[1], pos[2]];
     let mut v = [vel[0], vel[1], vel[2]];
     let at_x = tris(lat, x);
-    let k1 = grid_velocity(i, &at_x, 0.0);
+    let (k1, d) = match i.gather {
+        Some(r) => {
+            let mut k1 = [0.0f32; 3];
+            let mut d = [0.0f32; 3];
+            for a in 0..3 {
+                let [pic, old, shift] = at_x[a].sample_three(i.faces, i.faces_old, i.shift);
+                // g2p_gather.wgsl
+                let flip = v[a] + (pic - old);
+                v[a] = pic * (1.0 - r) + flip * r;
+                k1[a] = old;
+                d[a] = shift;
+            }
+            (k1, cap_displacement(lat, d))
+        }
+        None => (
+            grid_velocity(i, &at_x, 0.0),
+            displacement(lat, i.shift, &at_x),
+        ),
+    };
     let xm = axpy(x, 0.5 * p.dt, k1);
     let k2 = grid_velocity(i, &tris(lat, xm), 0.5);
-    let d = displacement(lat, i.shift, &at_x);
     let mut xn = axpy(x, p.dt, k2);
     xn = [xn[0] + d[0], xn[1] + d[1], xn[2] + d[2]];
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
@@ -187,8 +219,9 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     }
 }
 
-/// particles_advect.wgsl over the live particles; returns the largest speed
-/// (infinite when one is NaN).
+/// particles_advect.wgsl (after g2p_gather.wgsl when `i.gather` is set)
+/// over the live particles; returns the largest speed (infinite when one is
+/// NaN).
 pub fn particles_advect(
     lat: &Lattice,
     i: &AdvectIn<'_>,

@@ -1,5 +1,6 @@
 //! The transfers in native code, each named and written like its shader:
-//! p2g_scatter, p2g_normalize, g2p_gather, flood_scatter + flood_columns.
+//! p2g_scatter, p2g_normalize, flood_scatter + flood_columns (g2p_gather is
+//! fused into the advection: `particles.rs`).
 //!
 //! The scatter keeps the shader's fixed-point sums: integer addition does
 //! not depend on the order, so every thread accumulates its share of the
@@ -328,36 +329,6 @@ pub fn p2g_normalize(lat: &Lattice, sums: &Sums, faces: &mut [f32], valid: &mut 
                 *u = 0.0;
                 *ok = 0;
             }
-        });
-}
-
-/// g2p_gather.wgsl: the FLIP/PIC blend of the grid's new velocity and its change.
-pub fn g2p_gather(
-    lat: &Lattice,
-    pos: &[[f32; 4]],
-    vel: &mut [[f32; 4]],
-    faces: &[f32],
-    faces_old: &[f32],
-) {
-    let r = lat.p.flip_ratio;
-    let n = lat.p.dims[3] as usize;
-    vel[..n]
-        .par_iter_mut()
-        .zip(&pos[..n])
-        .with_min_len(PARTICLES_PER_TASK)
-        .for_each(|(v, x)| {
-            if x[3] != 0.0 {
-                return;
-            }
-            let x = [x[0], x[1], x[2]];
-            let mut out = [0.0f32; 3];
-            for (a, o) in out.iter_mut().enumerate() {
-                let t = lat.face_tri(a, x);
-                let (pic, old) = t.sample_pair(faces, faces_old);
-                let flip = v[a] + (pic - old);
-                *o = pic * (1.0 - r) + flip * r;
-            }
-            v[..3].copy_from_slice(&out);
         });
 }
 

@@ -297,7 +297,9 @@ impl NativeWorld {
         cells::cells_ghost(lat, view, &f.face_open, &mut f.ghost);
     }
 
-    fn psi_gradient_and_advect(&mut self, lat: &Lattice) -> f32 {
+    /// faces_psi_gradient, then the advection (`gather`: with g2p_gather in
+    /// front, at this FLIP ratio).
+    fn psi_gradient_and_advect(&mut self, lat: &Lattice, gather: Option<f32>) -> f32 {
         let t0 = Instant::now();
         let f = &mut self.f;
         let view = Cells {
@@ -315,6 +317,7 @@ impl NativeWorld {
             sdf: &f.sdf,
             solid: &f.solid,
             shift: &f.faces_tmp,
+            gather,
         };
         particles::particles_advect(lat, &input, &mut f.pos, &mut f.vel)
     }
@@ -352,7 +355,7 @@ impl NativeWorld {
             f.psi.copy_from_slice(&f.pressure);
             f.faces.fill(0.0);
             f.faces_old.fill(0.0);
-            self.psi_gradient_and_advect(&lat);
+            self.psi_gradient_and_advect(&lat, None);
         }
         for _ in 0..gradient_steps {
             self.transfer(&lat, false);
@@ -520,12 +523,8 @@ impl NativeWorld {
         self.time_pass("pressure_apply", t0);
         self.extrapolate_and_constrain(&lat);
         let t0 = Instant::now();
-        let f = &mut self.f;
-        transfer::g2p_gather(&lat, &f.pos, &mut f.vel, &f.faces, &f.faces_old);
-        self.time_pass("g2p_gather", t0);
-        let t0 = Instant::now();
-        let max_speed = self.psi_gradient_and_advect(&lat) as f64;
-        self.time_pass("particles_advect", t0);
+        let max_speed = self.psi_gradient_and_advect(&lat, Some(self.params.flip_ratio)) as f64;
+        self.time_pass("g2p_gather+particles_advect", t0);
 
         self.time += dt;
         self.max_speed = max_speed;

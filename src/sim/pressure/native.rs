@@ -103,8 +103,13 @@ struct Level {
     d: Dims,
     open: Vec<f32>,
     kind: Vec<u8>,
-    /// Weights to -x, +x, -y, +y, -z, +z of fluid neighbours (air: 0).
-    w: Vec<[f32; 6]>,
+    /// Per cell, the weights to its -x, -y, -z neighbours (the open share
+    /// of that face where both cells are fluid, else 0); the +x, +y, +z
+    /// weights are those of the cells above (the operator is symmetric).
+    /// Half of six per cell: a sweep streams this array, and it was most of
+    /// the bytes. Padded with a plane and a row of zeros past the last
+    /// cell, so `i + plane` and `i + 1` can be read from every cell.
+    w: Vec<[f32; 3]>,
     diag: Vec<f32>,
     /// Prolongation normalisation (mg_weights.wgsl); on all but the coarsest.
     inv_w: Vec<f32>,
@@ -140,7 +145,7 @@ impl Level {
             d,
             open,
             kind: vec![AIR; c],
-            w: vec![[0.0; 6]; c],
+            w: vec![[0.0; 3]; c + d.plane() + d.n[0] + 1],
             diag: vec![0.0; c],
             inv_w: Vec::new(),
             b: vec![0.0; c],
@@ -175,7 +180,7 @@ impl Level {
     fn build(&mut self, ghost: Option<&[f32]>) {
         let d = self.d;
         let (kind, open) = (&self.kind, &self.open);
-        self.w
+        self.w[..d.cells()]
             .par_chunks_mut(d.plane())
             .zip(self.diag.par_chunks_mut(d.plane()))
             .enumerate()
@@ -185,7 +190,7 @@ impl Level {
                     for x in 0..d.n[0] {
                         let l = x + d.n[0] * y;
                         let i = l + d.plane() * z;
-                        w[l] = [0.0; 6];
+                        w[l] = [0.0; 3];
                         diag[l] = 0.0;
                         if kind[i] != FLUID {
                             continue;
@@ -215,14 +220,19 @@ impl Level {
                                 continue;
                             }
                             dg += share;
-                            if kind[j] == FLUID {
-                                w[l][k] = share;
+                            if kind[j] == FLUID && !up {
+                                w[l][axis] = share;
                             }
                         }
                         diag[l] = dg;
                     }
                 }
             });
+    }
+
+    #[inline(always)]
+    fn weights(&self, i: usize) -> [f32; 6] {
+        weights(&self.w, &self.d, i)
     }
 
     /// One colour of red-black Gauss-Seidel on A x = b; `from_zero`: the
@@ -265,9 +275,10 @@ impl Level {
                             let mut sum = b[i];
                             if !from_zero {
                                 let nb = d.neighbours(i);
+                                let w = weights(w, &d, i);
                                 for k in 0..6 {
-                                    if w[i][k] != 0.0 {
-                                        sum += w[i][k] * *xs.at(nb[k]);
+                                    if w[k] != 0.0 {
+                                        sum += w[k] * *xs.at(nb[k]);
                                     }
                                 }
                             }
@@ -282,10 +293,10 @@ impl Level {
     #[inline(always)]
     fn apply_at(&self, v: &[f32], i: usize) -> f32 {
         let nb = self.d.neighbours(i);
+        let w = self.weights(i);
         let mut wsum = 0.0;
         let mut acc = 0.0;
-        for k in 0..6 {
-            let wk = self.w[i][k];
+        for (k, &wk) in w.iter().enumerate() {
             if wk != 0.0 {
                 wsum += wk;
                 acc += wk * (v[i] - v[nb[k]]);
@@ -351,6 +362,15 @@ impl Level {
         .into_iter()
         .fold(0.0, f64::max)
     }
+}
+
+/// The weights to the -x, +x, -y, +y, -z, +z neighbours of cell i (see
+/// `Level::w`).
+#[inline(always)]
+fn weights(w: &[[f32; 3]], d: &Dims, i: usize) -> [f32; 6] {
+    let (nx, pl) = (d.n[0], d.plane());
+    let lo = w[i];
+    [lo[0], w[i + 1][0], lo[1], w[i + nx][1], lo[2], w[i + pl][2]]
 }
 
 /// Coarse cell types: fluid if a child is, else air if a child is, else solid.
