@@ -79,7 +79,7 @@ fn round_i32(x: f32) -> i32 {
 
 #[inline(always)]
 fn fixed(lat: &Lattice, x: f32) -> i32 {
-    round_i32(x.max(-VMAX).min(VMAX) * lat.p.fixed_scale)
+    round_i32(x.clamp(-VMAX, VMAX) * lat.p.fixed_scale)
 }
 
 /// Splats weight and momentum `va` into the 8 faces of a stencil whose

@@ -406,22 +406,30 @@ fn coarsen_kind(fine: &Level, coarse: &mut Level) {
         });
 }
 
-/// The 8 coarse cells a fine cell interpolates from, with trilinear weights.
-fn parents(f: [usize; 3], cd: &Dims) -> impl Iterator<Item = (usize, f32)> + '_ {
-    let p = f.map(|v| (v / 2) as i64);
-    let dir = [0, 1, 2].map(|a| 2 * (f[a] as i64 - 2 * p[a]) - 1);
-    (0..8).filter_map(move |k| {
-        let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
-        let n = [0, 1, 2].map(|a| p[a] + o[a] as i64 * dir[a]);
-        if (0..3).any(|a| n[a] < 0 || n[a] >= cd.n[a] as i64) {
-            return None;
+/// Along one axis, the coarse cells a fine coordinate interpolates from:
+/// its parent (weight 0.75) and the parent's neighbour on its side (0.25),
+/// `None` past the grid.
+#[inline(always)]
+fn axis_parents(f: usize, n: usize) -> [Option<(usize, f32)>; 2] {
+    let p = f / 2;
+    let q = if f % 2 == 1 { p + 1 } else { p.wrapping_sub(1) };
+    [Some((p, 0.75)), (q < n).then_some((q, 0.25))]
+}
+
+/// Calls `visit(j, w)` for the (up to) 8 coarse cells a fine cell
+/// interpolates from, x fastest, with the trilinear weights multiplied x,
+/// then y, then z.
+#[inline(always)]
+fn for_parents(f: [usize; 3], cd: &Dims, mut visit: impl FnMut(usize, f32)) {
+    let [ax, ay, az] = [0, 1, 2].map(|a| axis_parents(f[a], cd.n[a]));
+    for &(pz, wz) in az.iter().flatten() {
+        for &(py, wy) in ay.iter().flatten() {
+            let row = cd.n[0] * (py + cd.n[1] * pz);
+            for &(px, wx) in ax.iter().flatten() {
+                visit(row + px, wx * wy * wz);
+            }
         }
-        let w: f32 = o
-            .iter()
-            .map(|&o| if o == 1 { 0.25 } else { 0.75 })
-            .product();
-        Some((cd.index(n[0] as usize, n[1] as usize, n[2] as usize), w))
-    })
+    }
 }
 
 fn transfer_weights(fine: &mut Level, coarse: &Level) {
@@ -441,10 +449,12 @@ fn transfer_weights(fine: &mut Level, coarse: &Level) {
                         out[l] = 0.0;
                         continue;
                     }
-                    let s: f32 = parents([x, y, z], &cd)
-                        .filter(|&(j, _)| coarse.kind[j] != SOLID)
-                        .map(|(_, w)| w)
-                        .sum();
+                    let mut s = 0.0f32;
+                    for_parents([x, y, z], &cd, |j, w| {
+                        if coarse.kind[j] != SOLID {
+                            s += w;
+                        }
+                    });
                     out[l] = if s > 0.0 { 1.0 / s } else { 0.0 };
                 }
             }
@@ -472,27 +482,22 @@ fn restrict(fine: &Level, coarse: &mut Level) {
                         out[l] = 0.0;
                         continue;
                     }
+                    // The fine cells 2c - 1 .. 2c + 2 along each axis that
+                    // lie in the grid.
+                    let span = |c: usize, n: usize| (2 * c).saturating_sub(1)..(2 * c + 3).min(n);
+                    let (sx, sy, sz) = (span(x, fd.n[0]), span(y, fd.n[1]), span(z, fd.n[2]));
                     let mut sum = 0.0f32;
-                    for dz in 0..4 {
-                        let fz = (2 * z + dz) as i64 - 1;
-                        if fz < 0 || fz >= fd.n[2] as i64 {
-                            continue;
-                        }
-                        for dy in 0..4 {
-                            let fy = (2 * y + dy) as i64 - 1;
-                            if fy < 0 || fy >= fd.n[1] as i64 {
-                                continue;
-                            }
+                    for fz in sz {
+                        let wz = wt[fz + 1 - 2 * z];
+                        for fy in sy.clone() {
+                            let wy = wt[fy + 1 - 2 * y];
+                            let first = fd.index(0, fy, fz);
                             let mut row = 0.0f32;
-                            for dx in 0..4 {
-                                let fx = (2 * x + dx) as i64 - 1;
-                                if fx < 0 || fx >= fd.n[0] as i64 {
-                                    continue;
-                                }
-                                let j = fd.index(fx as usize, fy as usize, fz as usize);
-                                row += wt[dx] * fine.r[j] * fine.inv_w[j];
+                            for fx in sx.clone() {
+                                let j = first + fx;
+                                row += wt[fx + 1 - 2 * x] * fine.r[j] * fine.inv_w[j];
                             }
-                            sum += wt[dz] * wt[dy] * row;
+                            sum += wz * wy * row;
                         }
                     }
                     out[l] = 0.5 * sum;
@@ -518,10 +523,12 @@ fn prolong(coarse: &Level, fine: &mut Level) {
                     if kind[i] != FLUID {
                         continue;
                     }
-                    let s: f32 = parents([x, y, z], &cd)
-                        .filter(|&(j, _)| coarse.kind[j] == FLUID)
-                        .map(|(j, w)| w * coarse.x[j])
-                        .sum();
+                    let mut s = 0.0f32;
+                    for_parents([x, y, z], &cd, |j, w| {
+                        if coarse.kind[j] == FLUID {
+                            s += w * coarse.x[j];
+                        }
+                    });
                     out[i - z * fd.plane()] += inv_w[i] * s;
                 }
             }
