@@ -11,6 +11,7 @@
 //! and emission order), so frames, snapshots and ids read as before.
 
 use super::lattice::Lattice;
+use rayon::prelude::*;
 
 /// Slot to particle id (a permutation of 0..capacity; the slots from the
 /// live count on keep their own id) and the sort's scratch.
@@ -37,14 +38,17 @@ impl Order {
     pub fn sort(&mut self, lat: &Lattice, pos: &mut [[f32; 4]], vel: &mut [[f32; 4]]) {
         let n = lat.p.dims[3] as usize;
         let cells = lat.cell_count();
+        // The keys in parallel (the cell lookups are most of the sort), the
+        // counting and moves in order.
         self.keys.clear();
-        self.keys.extend(pos[..n].iter().map(|p| {
-            if p[3] != 0.0 {
-                cells as u32
-            } else {
-                lat.cell_index(lat.cell_of([p[0], p[1], p[2]])) as u32
-            }
-        }));
+        self.keys
+            .par_extend(pos[..n].par_iter().with_min_len(4096).map(|p| {
+                if p[3] != 0.0 {
+                    cells as u32
+                } else {
+                    lat.cell_index(lat.cell_of([p[0], p[1], p[2]])) as u32
+                }
+            }));
         self.starts.clear();
         self.starts.resize(cells + 2, 0);
         for &k in &self.keys {

@@ -155,17 +155,28 @@ impl Level {
         }
     }
 
-    /// The fluid planes of `kind`, and the work vectors cleared.
+    /// The fluid planes of `kind`. Every array of a level is zero outside
+    /// its fluid planes (every loop runs over them only), so only the planes
+    /// that held fluid before and do not now are cleared, not the grid.
     fn set_range(&mut self) {
         let pl = self.d.plane();
         let fluid = |z: usize| self.kind[z * pl..(z + 1) * pl].contains(&FLUID);
         let nz = self.d.n[2];
         let lo = (0..nz).find(|&z| fluid(z)).unwrap_or(nz);
         let hi = (lo..nz).rev().find(|&z| fluid(z)).map_or(lo, |z| z + 1);
-        self.zr = [lo, hi];
-        self.b.fill(0.0);
-        self.x.fill(0.0);
-        self.r.fill(0.0);
+        let (old, new) = (self.zr, [lo, hi]);
+        self.inv_w.resize(self.d.cells(), 0.0);
+        for v in [
+            &mut self.b,
+            &mut self.x,
+            &mut self.r,
+            &mut self.diag,
+            &mut self.inv_w,
+        ] {
+            clear_stale(v, pl, old, new);
+        }
+        clear_stale(&mut self.w, pl, old, new);
+        self.zr = new;
     }
 
     /// The cells of the fluid planes, as an index range.
@@ -180,12 +191,15 @@ impl Level {
     fn build(&mut self, ghost: Option<&[f32]>) {
         let d = self.d;
         let (kind, open) = (&self.kind, &self.open);
-        self.w[..d.cells()]
+        let z0 = self.zr[0];
+        let planes = self.zr[0] * d.plane()..self.zr[1] * d.plane();
+        self.w[planes.clone()]
             .par_chunks_mut(d.plane())
-            .zip(self.diag.par_chunks_mut(d.plane()))
+            .zip(self.diag[planes].par_chunks_mut(d.plane()))
             .enumerate()
             .with_min_len(d.min_planes())
             .for_each(|(z, (w, diag))| {
+                let z = z0 + z;
                 for y in 0..d.n[1] {
                     for x in 0..d.n[0] {
                         let l = x + d.n[0] * y;
@@ -364,6 +378,24 @@ impl Level {
     }
 }
 
+/// Zeroes the planes [old) that are not in [new) (planes of `per_plane`
+/// entries).
+fn clear_stale<T: Copy + Default + Send>(
+    v: &mut [T],
+    per_plane: usize,
+    old: [usize; 2],
+    new: [usize; 2],
+) {
+    for (a, b) in [(old[0], old[1].min(new[0])), (old[0].max(new[1]), old[1])] {
+        if a < b {
+            v[a * per_plane..b * per_plane]
+                .par_iter_mut()
+                .with_min_len(PER_TASK)
+                .for_each(|e| *e = T::default());
+        }
+    }
+}
+
 /// The weights to the -x, +x, -y, +y, -z, +z neighbours of cell i (see
 /// `Level::w`).
 #[inline(always)]
@@ -435,12 +467,13 @@ fn for_parents(f: [usize; 3], cd: &Dims, mut visit: impl FnMut(usize, f32)) {
 fn transfer_weights(fine: &mut Level, coarse: &Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let kind = &fine.kind;
-    fine.inv_w.resize(fd.cells(), 0.0);
-    fine.inv_w
+    let (z0, span) = (fine.zr[0], fine.span());
+    fine.inv_w[span]
         .par_chunks_mut(fd.plane())
         .enumerate()
         .with_min_len(fd.min_planes())
         .for_each(|(z, out)| {
+            let z = z0 + z;
             for y in 0..fd.n[1] {
                 for x in 0..fd.n[0] {
                     let i = fd.index(x, y, z);
@@ -557,6 +590,8 @@ pub struct NativeMgpcg {
     /// The cell types and ghost diagonal the levels were built for: a
     /// substep's two solves share them, and the second reuses the build.
     built: Option<(Vec<u32>, Vec<f32>)>,
+    /// The finest level's fluid planes at the last setup.
+    cg_planes: [usize; 2],
 }
 
 impl NativeMgpcg {
@@ -581,6 +616,7 @@ impl NativeMgpcg {
             z: vec![0.0; cells],
             tr: vec![0.0; cells],
             built: None,
+            cg_planes: [0, 0],
         }
     }
 
@@ -601,6 +637,11 @@ impl NativeMgpcg {
             g.extend_from_slice(ghost);
             self.built = Some((t, g));
         }
+        // The CG vectors are zero outside the fluid planes of the solve that
+        // wrote them: clear those and the current ones.
+        let pl = self.levels[0].d.plane();
+        let now = self.levels[0].zr;
+        let planes = self.cg_planes[0].min(now[0])..self.cg_planes[1].max(now[1]);
         for v in [
             &mut self.p,
             &mut self.ap,
@@ -608,18 +649,30 @@ impl NativeMgpcg {
             &mut self.z,
             &mut self.tr,
         ] {
-            v.fill(0.0);
+            v[planes.start * pl..planes.end * pl]
+                .par_iter_mut()
+                .with_min_len(PER_TASK)
+                .for_each(|e| *e = 0.0);
         }
+        self.cg_planes = now;
     }
 
     /// The levels' operators, transfers and fluid planes for these types.
     fn build_levels(&mut self, types: &[u32], ghost: &[f32]) {
-        for (k, &t) in self.levels[0].kind.iter_mut().zip(types) {
-            *k = cell_kind(t);
-        }
+        self.levels[0]
+            .kind
+            .par_iter_mut()
+            .with_min_len(PER_TASK)
+            .zip(types)
+            .for_each(|(k, &t)| *k = cell_kind(t));
         for l in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(l);
             coarsen_kind(&fine[l - 1], &mut coarse[0]);
+        }
+        // Every loop below, and every loop of a solve, runs over the fluid
+        // planes only.
+        for l in self.levels.iter_mut() {
+            l.set_range();
         }
         self.levels[0].build(Some(ghost));
         for l in 1..self.levels.len() {
@@ -628,9 +681,6 @@ impl NativeMgpcg {
         for l in 0..self.levels.len() - 1 {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
             transfer_weights(&mut fine[l], &coarse[0]);
-        }
-        for l in self.levels.iter_mut() {
-            l.set_range();
         }
     }
 
@@ -701,19 +751,25 @@ impl NativeMgpcg {
         max_iterations: u32,
     ) -> SolveReport {
         self.setup(types, ghost);
-        for (qi, &k) in q.iter_mut().zip(&self.levels[0].kind) {
-            if k != FLUID {
-                *qi = 0.0;
-            }
-        }
+        q.par_iter_mut()
+            .with_min_len(PER_TASK)
+            .zip(&self.levels[0].kind)
+            .for_each(|(qi, &k)| {
+                if k != FLUID {
+                    *qi = 0.0;
+                }
+            });
         let kind = &self.levels[0].kind;
-        let bmax = b
+        let span = self.levels[0].span();
+        let bmax = b[span.clone()]
             .par_iter()
-            .zip(kind)
+            .with_min_len(PER_TASK)
+            .zip(&kind[span.clone()])
             .map(|(&b, &k)| if k == FLUID { b.abs() } else { 0.0 })
             .reduce(|| 0.0, f32::max) as f64;
         let mut rel = self.true_residual(b, q, bmax);
-        self.r.copy_from_slice(&self.tr);
+        // r and tr are zero outside the fluid planes.
+        self.r[span.clone()].copy_from_slice(&self.tr[span]);
         let (mut iterations, mut best, mut stalled) = (0u32, rel, 0u32);
         let mut rz_old = 0.0;
         let mut restart = true;
@@ -763,7 +819,8 @@ impl NativeMgpcg {
             }
             if stalled > 0 && stalled % RESTART == 0 {
                 // In f32 the updated r drifts from b - A q: restart from it.
-                self.r.copy_from_slice(&self.tr);
+                let span = self.levels[0].span();
+                self.r[span.clone()].copy_from_slice(&self.tr[span]);
                 restart = true;
             }
         }
