@@ -23,6 +23,11 @@ pub struct AdvectIn<'a> {
     /// particle, so fused they are computed once and the particles streamed
     /// once (the shaders are two passes; the result is the same).
     pub gather: Option<f32>,
+    /// Whether any cell is solid or the distance field is anywhere nearer
+    /// than `collision::FAR`. Without obstacles every distance sample reads
+    /// FAR and every solid lookup 0, so the advection takes them as read
+    /// (two stencils and two lookups a particle fewer; same result).
+    pub obstacles: bool,
 }
 
 /// The three face stencils at x (the advection samples both its fields and
@@ -110,7 +115,14 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
 
     let m = p.collision_margin;
-    let phi0 = lat.sample_sdf(i.sdf, x);
+    let far = |q: V3| {
+        if i.obstacles {
+            lat.sample_sdf(i.sdf, q)
+        } else {
+            crate::collision::FAR
+        }
+    };
+    let phi0 = far(x);
     let travel = length([xn[0] - x[0], xn[1] - x[1], xn[2] - x[2]]);
     if phi0 >= 0.0 && phi0 < 1.7321 * travel + m {
         let steps = ((travel * p.inv_h * 4.0).ceil() as u32).clamp(1, 256);
@@ -140,7 +152,7 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     }
 
     for _ in 0..3 {
-        let phi = lat.sample_sdf(i.sdf, xn);
+        let phi = far(xn);
         if phi >= m {
             break;
         }
@@ -152,7 +164,7 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     }
 
     let c = lat.cell_of(xn);
-    if i.solid[lat.cell_index(c)] != 0 {
+    if i.obstacles && i.solid[lat.cell_index(c)] != 0 {
         let mut best = 1.0e30f32;
         let (mut best_x, mut best_axis, mut best_sign) = (xn, 0usize, 0.0f32);
         for a in 0..3 {

@@ -30,6 +30,10 @@ use std::time::Instant;
 
 type Lane = [f32; 4];
 
+fn any_obstacle(solid: &[u32], sdf: &[f32]) -> bool {
+    solid.iter().any(|&s| s != 0) || sdf.iter().any(|&d| d != crate::collision::FAR)
+}
+
 /// Runs `f` on one of rayon's worker threads. A parallel loop started from
 /// a thread outside the pool is queued to the pool and the caller sleeps
 /// until it is done (a futex wake and wait per loop); a substep starts about
@@ -76,6 +80,8 @@ pub struct NativeWorld {
     tolerance: f64,
     max_iterations: u32,
     has_obstacle_faces: bool,
+    /// Any solid cell, or a distance nearer than FAR (`AdvectIn::obstacles`).
+    obstacles: bool,
     extrapolation_pairs: u32,
     sources: Vec<SourceSites>,
     emitted: Vec<u64>,
@@ -165,6 +171,7 @@ impl NativeWorld {
             bed_n: rough(scene).then(|| bed_roughness(scene, solids)),
             face_open,
         };
+        let obstacles = any_obstacle(&f.solid, &f.sdf);
         let solver = NativeMgpcg::new(
             [params.dims[0], params.dims[1], params.dims[2]],
             &f.face_open,
@@ -181,6 +188,7 @@ impl NativeWorld {
             tolerance: scene.pressure.tolerance,
             max_iterations: scene.pressure.max_iterations,
             has_obstacle_faces: solids.faces.any_closed_inside(&solids.grid),
+            obstacles,
             extrapolation_pairs: extrapolation_pairs(scene.physics.cfl),
             sources: (0..scene.sources.len())
                 .map(|i| SourceSites::new(scene, solids, i))
@@ -224,6 +232,7 @@ impl NativeWorld {
             self.f.face_open.clone_from(&r.face_open);
             self.f.density_scale.clone_from(&r.density_scale);
             self.has_obstacle_faces = r.obstacle_faces;
+            self.obstacles = any_obstacle(&self.f.solid, &self.f.sdf);
             let d = self.params.dims;
             self.solver = NativeMgpcg::new([d[0], d[1], d[2]], &self.f.face_open);
             self.removals.drain(..=k);
@@ -318,6 +327,7 @@ impl NativeWorld {
             solid: &f.solid,
             shift: &f.faces_tmp,
             gather,
+            obstacles: self.obstacles,
         };
         particles::particles_advect(lat, &input, &mut f.pos, &mut f.vel)
     }
