@@ -406,7 +406,9 @@ fn dam_break_through_an_open_end_follows_ritter() {
 /// The same flow at twice the resolution over the depth (h0 = 16 cells, a
 /// channel twice as long: about 40 s with the native engine, 8 min as WGSL
 /// on lavapipe): the front speed converges to Ritter's and the depth error
-/// falls. `FLIP_RITTER_CELLS=32` runs it finer (about 16x the time).
+/// falls. `FLIP_RITTER_CELLS=32` runs it finer (about 16x the time; 299 s
+/// in session 7, where it fails this front bar at 105.1%: the leading
+/// particle does not converge, docs/flood.md).
 #[test]
 #[ignore = "benchmark: about 40 s (native engine)"]
 fn dam_break_through_an_open_end_converges_to_ritter() {
