@@ -262,6 +262,8 @@ pub struct RelaxIn<'a> {
     pub solid: &'a [u32],
     pub density_scale: &'a [f32],
     pub sdf: &'a [f32],
+    /// As `AdvectIn::obstacles`: without any, the step is never refused.
+    pub obstacles: bool,
 }
 
 const STEP: f32 = 0.4;
@@ -311,11 +313,13 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
                 step = [step[0] * s, step[1] * s, step[2] * s];
             }
             let xn = axpy(x, p.h, step);
-            let clear = lat.sample_sdf(i.sdf, xn);
-            if i.solid[lat.cell_index(lat.cell_of(xn))] != 0
-                || (clear < p.collision_margin && clear < lat.sample_sdf(i.sdf, x))
-            {
-                return;
+            if i.obstacles {
+                let clear = lat.sample_sdf(i.sdf, xn);
+                if i.solid[lat.cell_index(lat.cell_of(xn))] != 0
+                    || (clear < p.collision_margin && clear < lat.sample_sdf(i.sdf, x))
+                {
+                    return;
+                }
             }
             q[0] = xn[0];
             q[1] = xn[1];

@@ -377,6 +377,7 @@ impl NativeWorld {
                 solid: &f.solid,
                 density_scale: &f.density_scale,
                 sdf: &f.sdf,
+                obstacles: self.obstacles,
             };
             particles::particles_relax(&lat, &input, &mut f.pos);
         }
