@@ -115,14 +115,14 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
 
     let m = p.collision_margin;
-    let far = |q: V3| {
+    let distance = |q: V3| {
         if i.obstacles {
             lat.sample_sdf(i.sdf, q)
         } else {
             crate::collision::FAR
         }
     };
-    let phi0 = far(x);
+    let phi0 = distance(x);
     let travel = length([xn[0] - x[0], xn[1] - x[1], xn[2] - x[2]]);
     if phi0 >= 0.0 && phi0 < 1.7321 * travel + m {
         let steps = ((travel * p.inv_h * 4.0).ceil() as u32).clamp(1, 256);
@@ -152,7 +152,7 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
     }
 
     for _ in 0..3 {
-        let phi = far(xn);
+        let phi = distance(xn);
         if phi >= m {
             break;
         }

@@ -30,6 +30,8 @@ use std::time::Instant;
 
 type Lane = [f32; 4];
 
+/// Whether any cell is solid or any distance is nearer than FAR (what
+/// `AdvectIn::obstacles` and `RelaxIn::obstacles` say).
 fn any_obstacle(solid: &[u32], sdf: &[f32]) -> bool {
     solid.iter().any(|&s| s != 0) || sdf.iter().any(|&d| d != crate::collision::FAR)
 }
