@@ -116,10 +116,28 @@ struct Level {
     b: Vec<f32>,
     x: Vec<f32>,
     r: Vec<f32>,
-    /// The z-planes [lo, hi) that hold a fluid cell: every loop of a solve
-    /// runs over them only, and the planes outside stay 0 (zeroed when the
-    /// solve starts), which is what the loops would write there.
+    /// The z-planes [lo, hi) that hold a fluid cell: the solve's vector
+    /// loops run over them only (the CG vectors are cleared over them at
+    /// each solve's start), its stencil loops over `rows` within them.
     zr: [usize; 2],
+    /// Per (y, z) row, the x range [from, to) that holds its fluid cells
+    /// (empty where none): the loops walk these only. Every array of the
+    /// level is zero outside them (what the loops would write there), kept
+    /// so by clearing, at a build, the cells a row's range gives up.
+    rows: Vec<[usize; 2]>,
+}
+
+/// A level's row ranges, borrowed apart from its arrays.
+#[derive(Clone, Copy)]
+struct Rows<'a>(&'a [[usize; 2]], usize);
+
+impl Rows<'_> {
+    /// The fluid x range of row y of plane z.
+    #[inline(always)]
+    fn row(&self, y: usize, z: usize) -> std::ops::Range<usize> {
+        let [a, b] = self.0[y + self.1 * z];
+        a..b
+    }
 }
 
 /// A raw view of a slice that parallel loops write at disjoint indices (the
@@ -152,20 +170,42 @@ impl Level {
             x: vec![0.0; c],
             r: vec![0.0; c],
             zr: [0, n[2]],
+            rows: vec![[0, n[0]]; n[1] * n[2]],
         }
     }
 
-    /// The fluid planes of `kind`. Every array of a level is zero outside
-    /// its fluid planes (every loop runs over them only), so only the planes
-    /// that held fluid before and do not now are cleared, not the grid.
+    /// The fluid planes and rows of `kind`. Every array of a level is zero
+    /// outside its rows' ranges (every loop walks them only), so only the
+    /// cells a range gives up are cleared, not the grid.
     fn set_range(&mut self) {
-        let pl = self.d.plane();
-        let fluid = |z: usize| self.kind[z * pl..(z + 1) * pl].contains(&FLUID);
-        let nz = self.d.n[2];
-        let lo = (0..nz).find(|&z| fluid(z)).unwrap_or(nz);
-        let hi = (lo..nz).rev().find(|&z| fluid(z)).map_or(lo, |z| z + 1);
-        let (old, new) = (self.zr, [lo, hi]);
+        let (nx, ny, nz) = (self.d.n[0], self.d.n[1], self.d.n[2]);
+        let kind = &self.kind;
+        let new_rows: Vec<[usize; 2]> = (0..ny * nz)
+            .into_par_iter()
+            .with_min_len(PER_TASK / nx.max(1) + 1)
+            .map(|r| {
+                let row = &kind[r * nx..(r + 1) * nx];
+                match row.iter().position(|&k| k == FLUID) {
+                    Some(lo) => [
+                        lo,
+                        nx - row.iter().rev().position(|&k| k == FLUID).unwrap_or(0),
+                    ],
+                    None => [0, 0],
+                }
+            })
+            .collect();
         self.inv_w.resize(self.d.cells(), 0.0);
+        let (old_rows, rows) = (&self.rows, &new_rows);
+        let stale = |r: usize| {
+            let ([a, b], [c, d]) = (old_rows[r], rows[r]);
+            // old \ new: [a, min(b, c)) and [max(a, d), b), or all of old
+            // where the new range is empty.
+            if c >= d {
+                [a..b, 0..0]
+            } else {
+                [a..b.min(c).max(a), a.max(d).min(b)..b]
+            }
+        };
         for v in [
             &mut self.b,
             &mut self.x,
@@ -173,10 +213,21 @@ impl Level {
             &mut self.diag,
             &mut self.inv_w,
         ] {
-            clear_stale(v, pl, old, new);
+            clear_rows(v, nx, ny * nz, &stale);
         }
-        clear_stale(&mut self.w, pl, old, new);
-        self.zr = new;
+        clear_rows(&mut self.w, nx, ny * nz, &stale);
+        let lo = (0..nz).find(|&z| new_rows[z * ny..(z + 1) * ny].iter().any(|r| r[0] < r[1]));
+        let lo = lo.unwrap_or(nz);
+        let hi = (lo..nz)
+            .rev()
+            .find(|&z| new_rows[z * ny..(z + 1) * ny].iter().any(|r| r[0] < r[1]))
+            .map_or(lo, |z| z + 1);
+        self.zr = [lo, hi];
+        self.rows = new_rows;
+    }
+
+    fn rows(&self) -> Rows<'_> {
+        Rows(&self.rows, self.d.n[1])
     }
 
     /// The cells of the fluid planes, as an index range.
@@ -191,6 +242,7 @@ impl Level {
     fn build(&mut self, ghost: Option<&[f32]>) {
         let d = self.d;
         let (kind, open) = (&self.kind, &self.open);
+        let rows = Rows(&self.rows, d.n[1]);
         let z0 = self.zr[0];
         let planes = self.zr[0] * d.plane()..self.zr[1] * d.plane();
         self.w[planes.clone()]
@@ -201,7 +253,7 @@ impl Level {
             .for_each(|(z, (w, diag))| {
                 let z = z0 + z;
                 for y in 0..d.n[1] {
-                    for x in 0..d.n[0] {
+                    for x in rows.row(y, z) {
                         let l = x + d.n[0] * y;
                         let i = l + d.plane() * z;
                         w[l] = [0.0; 3];
@@ -255,6 +307,7 @@ impl Level {
         let d = self.d;
         let xs = Shared(self.x.as_mut_ptr());
         let (w, diag, b, kind) = (&self.w, &self.diag, &self.b, &self.kind);
+        let rows = Rows(&self.rows, d.n[1]);
         let planes = self.zr[0]..self.zr[1];
         planes
             .into_par_iter()
@@ -263,12 +316,15 @@ impl Level {
                 for y in 0..d.n[1] {
                     // From zero the other colour is cleared too; else only this
                     // colour's cells are visited.
+                    let span = rows.row(y, z);
                     let (first, step) = if from_zero {
-                        (0, 1)
+                        (span.start, 1)
+                    } else if (span.start + y + z) % 2 == color {
+                        (span.start, 2)
                     } else {
-                        ((color + y + z) % 2, 2)
+                        (span.start + 1, 2)
                     };
-                    for x in (first..d.n[0]).step_by(step) {
+                    for x in (first..span.end).step_by(step) {
                         let i = d.index(x, y, z);
                         let mine = (x + y + z) % 2 == color;
                         // SAFETY: this z-plane's cells of one colour are written
@@ -331,16 +387,22 @@ impl Level {
         f: impl Fn(usize, &mut f32) -> f64 + Sync,
     ) -> Vec<f64> {
         let z0 = self.zr[0];
-        let pl = self.d.plane();
+        let (pl, nx) = (self.d.plane(), self.d.n[0]);
+        let rows = self.rows();
         out[self.span()]
             .par_chunks_mut(pl)
             .enumerate()
             .with_min_len(self.d.min_planes())
             .map(|(z, o)| {
                 let base = (z0 + z) * pl;
-                o.iter_mut()
-                    .enumerate()
-                    .fold(0.0, |acc, (l, o)| fold(acc, f(base + l, o)))
+                let mut acc = 0.0;
+                for y in 0..self.d.n[1] {
+                    for x in rows.row(y, z0 + z) {
+                        let l = x + nx * y;
+                        acc = fold(acc, f(base + l, &mut o[l]));
+                    }
+                }
+                acc
             })
             .collect()
     }
@@ -378,22 +440,23 @@ impl Level {
     }
 }
 
-/// Zeroes the planes [old) that are not in [new) (planes of `per_plane`
-/// entries).
-fn clear_stale<T: Copy + Default + Send>(
+/// Zeroes, in each of the first `rows` rows (of `nx` cells), the cells
+/// `stale(row)` names.
+fn clear_rows<T: Copy + Default + Send>(
     v: &mut [T],
-    per_plane: usize,
-    old: [usize; 2],
-    new: [usize; 2],
+    nx: usize,
+    rows: usize,
+    stale: &(impl Fn(usize) -> [std::ops::Range<usize>; 2] + Sync),
 ) {
-    for (a, b) in [(old[0], old[1].min(new[0])), (old[0].max(new[1]), old[1])] {
-        if a < b {
-            v[a * per_plane..b * per_plane]
-                .par_iter_mut()
-                .with_min_len(PER_TASK)
-                .for_each(|e| *e = T::default());
-        }
-    }
+    v[..rows * nx]
+        .par_chunks_mut(nx)
+        .enumerate()
+        .with_min_len(PER_TASK / nx.max(1) + 1)
+        .for_each(|(r, row)| {
+            for span in stale(r) {
+                row[span].fill(T::default());
+            }
+        });
 }
 
 /// The weights to the -x, +x, -y, +y, -z, +z neighbours of cell i (see
@@ -467,6 +530,7 @@ fn for_parents(f: [usize; 3], cd: &Dims, mut visit: impl FnMut(usize, f32)) {
 fn transfer_weights(fine: &mut Level, coarse: &Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let kind = &fine.kind;
+    let rows = Rows(&fine.rows, fd.n[1]);
     let (z0, span) = (fine.zr[0], fine.span());
     fine.inv_w[span]
         .par_chunks_mut(fd.plane())
@@ -475,7 +539,7 @@ fn transfer_weights(fine: &mut Level, coarse: &Level) {
         .for_each(|(z, out)| {
             let z = z0 + z;
             for y in 0..fd.n[1] {
-                for x in 0..fd.n[0] {
+                for x in rows.row(y, z) {
                     let i = fd.index(x, y, z);
                     let l = i - z * fd.plane();
                     if kind[i] != FLUID {
@@ -501,6 +565,7 @@ fn restrict(fine: &Level, coarse: &mut Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let wt = [0.25f32, 0.75, 0.75, 0.25];
     let kind = &coarse.kind;
+    let rows = Rows(&coarse.rows, cd.n[1]);
     let (z0, span) = (coarse.zr[0], coarse.span());
     coarse.b[span]
         .par_chunks_mut(cd.plane())
@@ -509,7 +574,7 @@ fn restrict(fine: &Level, coarse: &mut Level) {
         .for_each(|(z, out)| {
             let z = z0 + z;
             for y in 0..cd.n[1] {
-                for x in 0..cd.n[0] {
+                for x in rows.row(y, z) {
                     let l = x + cd.n[0] * y;
                     if kind[l + z * cd.plane()] != FLUID {
                         out[l] = 0.0;
@@ -543,6 +608,7 @@ fn restrict(fine: &Level, coarse: &mut Level) {
 fn prolong(coarse: &Level, fine: &mut Level) {
     let (fd, cd) = (fine.d, coarse.d);
     let (kind, inv_w) = (&fine.kind, &fine.inv_w);
+    let rows = Rows(&fine.rows, fd.n[1]);
     let (z0, span) = (fine.zr[0], fine.span());
     fine.x[span]
         .par_chunks_mut(fd.plane())
@@ -551,7 +617,7 @@ fn prolong(coarse: &Level, fine: &mut Level) {
         .for_each(|(z, out)| {
             let z = z0 + z;
             for y in 0..fd.n[1] {
-                for x in 0..fd.n[0] {
+                for x in rows.row(y, z) {
                     let i = fd.index(x, y, z);
                     if kind[i] != FLUID {
                         continue;
