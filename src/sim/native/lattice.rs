@@ -108,6 +108,19 @@ pub fn floor_i32(x: f32) -> i32 {
     t - i32::from(t as f32 > x)
 }
 
+/// A lattice coordinate split into its lower corner and the fractions
+/// toward the next (unclamped: callers test the corners against the grid).
+#[inline(always)]
+pub fn split(g: V3) -> (I3, V3) {
+    let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
+    let fr = [
+        g[0] - base[0] as f32,
+        g[1] - base[1] as f32,
+        g[2] - base[2] as f32,
+    ];
+    (base, fr)
+}
+
 /// WGSL's `clamp(x, lo, hi)`.
 #[inline]
 pub fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
@@ -178,20 +191,6 @@ impl Tri {
                 }
             }
         }
-    }
-
-    /// (sample of a, sample of b) over one stencil.
-    #[inline(always)]
-    pub fn sample_pair(&self, a: &[f32], b: &[f32]) -> (f32, f32) {
-        assert_eq!(a.len(), b.len());
-        let (mut sa, mut sb) = (0.0f32, 0.0f32);
-        self.corners(a.len(), |w, i| {
-            // SAFETY: `corners` checked i < a.len() == b.len().
-            let (va, vb) = unsafe { (*a.get_unchecked(i), *b.get_unchecked(i)) };
-            sa += w * va;
-            sb += w * vb;
-        });
-        (sa, sb)
     }
 
     /// (sample of a, of b, of c) over one stencil, each summed as `sample`.

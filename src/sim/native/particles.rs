@@ -3,7 +3,7 @@
 //! collisions, open faces), with g2p_gather fused in front of it, and
 //! particles_relax (the seeding's gradient step).
 
-use super::lattice::{add, corner, dot, floor_i32, length, unit, Lattice, Tri, V3};
+use super::lattice::{add, corner, dot, length, split, unit, Lattice, Tri, V3};
 use rayon::prelude::*;
 
 const PARTICLES_PER_TASK: usize = 512;
@@ -289,12 +289,7 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
             }
             let x = [q[0], q[1], q[2]];
             let g = lat.cell_lattice(x);
-            let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
-            let fr = [
-                g[0] - base[0] as f32,
-                g[1] - base[1] as f32,
-                g[2] - base[2] as f32,
-            ];
+            let (base, fr) = split(g);
             let home = lat.cell_of(x);
             let mut grad = [0.0f32; 3];
             for k in 0..8 {

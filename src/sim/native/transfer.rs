@@ -8,7 +8,7 @@
 //! the GPU's atomics' sums exactly, with no atomics and no sort.
 
 use super::cells::MIN_LEN;
-use super::lattice::{add, corner, corner_weight, floor_i32, round, Lattice, Tri};
+use super::lattice::{add, corner, corner_weight, round, split, Lattice, Tri};
 use rayon::prelude::*;
 
 /// Largest velocity component the fixed point takes (p2g_scatter.wgsl).
@@ -138,12 +138,7 @@ fn scatter_one<const CHECKED: bool>(
     let mut over = false;
     for axis in (0..3).filter(|_| faces) {
         let g = lat.face_lattice(axis, x);
-        let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
-        let fr = [
-            g[0] - base[0] as f32,
-            g[1] - base[1] as f32,
-            g[2] - base[2] as f32,
-        ];
+        let (base, fr) = split(g);
         let d = lat.face_dims(axis);
         let va = v[axis];
         if (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]) {
@@ -169,12 +164,7 @@ fn scatter_one<const CHECKED: bool>(
         flag = flag.max(1);
     }
     let g = lat.cell_lattice(x);
-    let base = [floor_i32(g[0]), floor_i32(g[1]), floor_i32(g[2])];
-    let fr = [
-        g[0] - base[0] as f32,
-        g[1] - base[1] as f32,
-        g[2] - base[2] as f32,
-    ];
+    let (base, fr) = split(g);
     let home = lat.cell_of(x);
     let d = lat.dims();
     let inside = (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]);
