@@ -31,8 +31,13 @@ const STALL: u32 = 6;
 const RESTART: u32 = 3;
 /// Cells per chunk of a reduction.
 const CHUNK: usize = 4096;
-/// Least cells per parallel task.
-const PER_TASK: usize = 16384;
+/// Least cells per parallel task. 16384 made the res-64 dam break's
+/// fluid planes (2048 cells each, a column 16 planes tall) one or two
+/// tasks: its solves ran 1.02x faster on 2 cores than on 1. 512 gives the
+/// finest levels one plane a task and took the solves 1.4x faster
+/// (docs/performance.md, session 8); splitting by rows instead was no
+/// faster, its per-row overhead as large as the balance it bought.
+const PER_TASK: usize = 512;
 
 /// Cell types as the GPU stores them (`shaders/common.wgsl`): 0 air, 1
 /// fluid, 2 solid, 3 spray (air for the pressure).
