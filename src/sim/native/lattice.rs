@@ -97,12 +97,7 @@ pub fn round(x: f32) -> f32 {
 #[inline(always)]
 pub fn floor_i32(x: f32) -> i32 {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: SSE is part of the x86-64 baseline; no memory is touched.
-    #[allow(unused_unsafe)]
-    let t = unsafe {
-        use std::arch::x86_64::{_mm_cvttss_si32, _mm_set_ss};
-        _mm_cvttss_si32(_mm_set_ss(x))
-    };
+    let t = trunc_i32(x);
     #[cfg(not(target_arch = "x86_64"))]
     let t = if x.is_nan() { i32::MIN } else { x as i32 };
     t - i32::from(t as f32 > x)
@@ -119,6 +114,33 @@ pub fn split(g: V3) -> (I3, V3) {
         g[2] - base[2] as f32,
     ];
     (base, fr)
+}
+
+/// One lattice coordinate clamped into a grid `n` points long, split into
+/// its lower point (at most n - 2) and the fraction toward the next. The
+/// clamp leaves g >= 0 (a NaN becomes 0), where truncation is the floor.
+#[inline(always)]
+fn clamped_split(g: f32, n: i32) -> (i32, f32) {
+    let ga = clampf(g, 0.0, n as f32 - 1.0);
+    let b = trunc_i32(ga).min(n - 2);
+    (b, ga - b as f32)
+}
+
+/// `x as i32` for x in i32's range (truncation), without Rust's saturation
+/// and NaN tests: one `cvttss2si` on x86-64.
+#[inline(always)]
+fn trunc_i32(x: f32) -> i32 {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86-64 baseline; no memory is touched.
+    #[allow(unused_unsafe)]
+    unsafe {
+        use std::arch::x86_64::{_mm_cvttss_si32, _mm_set_ss};
+        _mm_cvttss_si32(_mm_set_ss(x))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x as i32
+    }
 }
 
 /// WGSL's `clamp(x, lo, hi)`.
@@ -446,13 +468,35 @@ impl Lattice {
         let mut base = [0; 3];
         let mut fr = [0.0; 3];
         for a in 0..3 {
-            let da = d[a] as f32;
-            let ga = clampf(g[a], 0.0, da - 1.0);
-            let b = floor_i32(ga).min(d[a] - 2);
-            base[a] = b;
-            fr[a] = ga - b as f32;
+            (base[a], fr[a]) = clamped_split(g[a], d[a]);
         }
         (base, fr)
+    }
+
+    /// The three face grids' stencils at x (`face_tri` of axes 0, 1, 2).
+    /// Along each dimension a face grid reads either the face lattice (its
+    /// own axis) or the cell lattice (the other two), so the three share
+    /// six clamped splits instead of taking nine; same stencils to the bit.
+    #[inline]
+    pub fn face_tris(&self, x: V3) -> [Tri; 3] {
+        let gc = self.cell_lattice(x);
+        let mut cell = [(0, 0.0); 3];
+        let mut face = [(0, 0.0); 3];
+        for a in 0..3 {
+            cell[a] = clamped_split(gc[a], self.d[a]);
+            face[a] = clamped_split(gc[a] + 0.5, self.d[a] + 1);
+        }
+        [0, 1, 2].map(|k| {
+            let pick = |a: usize| if a == k { face[a] } else { cell[a] };
+            let [(bx, fx), (by, fy), (bz, fz)] = [pick(0), pick(1), pick(2)];
+            let d = self.face_dims(k);
+            let (dx, dy) = (d[0] as usize, d[1] as usize);
+            Tri::new(
+                self.face_index(k, [bx, by, bz]),
+                [1, dx, dx * dy],
+                [fx, fy, fz],
+            )
+        })
     }
 
     /// `face_stencil` resolved to indices into the face array.

@@ -32,8 +32,9 @@ pub struct AdvectIn<'a> {
 
 /// The three face stencils at x (the advection samples both its fields and
 /// the displacement at the particle's position through one set).
+#[inline(always)]
 fn tris(lat: &Lattice, x: V3) -> [Tri; 3] {
-    [lat.face_tri(0, x), lat.face_tri(1, x), lat.face_tri(2, x)]
+    lat.face_tris(x)
 }
 
 fn displacement(lat: &Lattice, shift: &[f32], t: &[Tri; 3]) -> V3 {

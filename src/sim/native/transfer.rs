@@ -136,9 +136,22 @@ fn scatter_one<const CHECKED: bool>(
         flag = 2;
     }
     let mut over = false;
+    // Along each dimension a face grid's lattice is the face one (its own
+    // axis) or the cell one (the density's, across): two splits a
+    // dimension serve the four stencils.
+    let gc = lat.cell_lattice(x);
+    let (cell_base, cell_fr) = split(gc);
+    let (face_base, face_fr) = split([gc[0] + 0.5, gc[1] + 0.5, gc[2] + 0.5]);
     for axis in (0..3).filter(|_| faces) {
-        let g = lat.face_lattice(axis, x);
-        let (base, fr) = split(g);
+        let pick = |a: usize| {
+            if a == axis {
+                (face_base[a], face_fr[a])
+            } else {
+                (cell_base[a], cell_fr[a])
+            }
+        };
+        let [(bx, fx), (by, fy), (bz, fz)] = [pick(0), pick(1), pick(2)];
+        let (base, fr) = ([bx, by, bz], [fx, fy, fz]);
         let d = lat.face_dims(axis);
         let va = v[axis];
         if (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]) {
@@ -163,8 +176,7 @@ fn scatter_one<const CHECKED: bool>(
     if over {
         flag = flag.max(1);
     }
-    let g = lat.cell_lattice(x);
-    let (base, fr) = split(g);
+    let (base, fr) = (cell_base, cell_fr);
     let home = lat.cell_of(x);
     let d = lat.dims();
     let inside = (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]);
