@@ -28,18 +28,104 @@ pub fn boundary_enforce(lat: &Lattice, faces: &mut [f32], valid: &mut [u32], fac
         });
 }
 
+/// Where a face row's valid faces lie: whether its first and last faces
+/// are valid, and the hull [lo, hi) of the valid ones between them (empty:
+/// lo >= hi). The ends are apart because the domain's walls make them
+/// valid in every row of the u grid: a hull over the whole row would span
+/// it, and the rows far from the water would be walked face by face.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct RowValid {
+    first: bool,
+    last: bool,
+    lo: usize,
+    hi: usize,
+}
+
+impl RowValid {
+    /// Of the cells `within` of a row (the rest of it invalid).
+    fn of(valid: &[u32], within: &[std::ops::Range<usize>]) -> RowValid {
+        let n = valid.len();
+        let mut r = RowValid {
+            first: valid[0] != 0,
+            last: valid[n - 1] != 0,
+            lo: n,
+            hi: 0,
+        };
+        for span in within {
+            let inner = span.start.max(1)..span.end.min(n - 1);
+            if inner.start >= inner.end {
+                continue;
+            }
+            let cells = &valid[inner.clone()];
+            if let Some(a) = cells.iter().position(|&v| v != 0) {
+                let b = cells.iter().rposition(|&v| v != 0).unwrap_or(a);
+                r.lo = r.lo.min(inner.start + a);
+                r.hi = r.hi.max(inner.start + b + 1);
+            }
+        }
+        r
+    }
+}
+
+/// The x ranges of a row of `n` faces (own validity `own`, its up to four
+/// neighbour rows `near`) where a layer can find a valid face: the own
+/// valid faces and those beside them, and the neighbour rows' valid faces.
+/// Every other face of the row has no valid neighbour and stays invalid.
+/// Sorted and disjoint.
+fn active(own: RowValid, near: &[RowValid], n: usize) -> Vec<std::ops::Range<usize>> {
+    if n < 3 {
+        return vec![0..n];
+    }
+    let mut left = if own.first { 2 } else { 0 };
+    let mut right = if own.last { n - 2 } else { n };
+    let (mut lo, mut hi) = if own.lo < own.hi {
+        (own.lo - 1, (own.hi + 1).min(n))
+    } else {
+        (n, 0)
+    };
+    for r in near {
+        if r.first {
+            left = left.max(1);
+        }
+        if r.last {
+            right = right.min(n - 1);
+        }
+        if r.lo < r.hi {
+            (lo, hi) = (lo.min(r.lo), hi.max(r.hi));
+        }
+    }
+    let mut spans: Vec<std::ops::Range<usize>> = Vec::with_capacity(3);
+    for span in [0..left, lo..hi, right..n] {
+        if span.start >= span.end {
+            continue;
+        }
+        match spans.last_mut() {
+            Some(prev) if span.start <= prev.end => prev.end = prev.end.max(span.end),
+            _ => spans.push(span),
+        }
+    }
+    spans
+}
+
 /// One layer of faces_extrapolate.wgsl: each invalid face takes the mean
 /// of its valid neighbours along the three axes (same face grid), summed in
 /// the shader's order (-x, +x, -y, +y, -z, +z). Walks each face grid by
-/// rows, so that neighbours are index offsets (no decoding per face).
+/// rows, so that neighbours are index offsets (no decoding per face), and
+/// in each row only the ranges `active` names from `rows_in` (the source's
+/// per-row validity): the rest of the row is written invalid (0) as the
+/// shader writes a face without valid neighbours. Returns the
+/// destination's per-row validity, for the next layer.
 fn extrapolate_layer(
     lat: &Lattice,
     src: &[f32],
     src_valid: &[u32],
+    rows_in: &[RowValid],
     dst: &mut [f32],
     dst_valid: &mut [u32],
-) {
+) -> Vec<RowValid> {
     let mut rest = (dst, dst_valid);
+    let mut rows_out = Vec::with_capacity(rows_in.len());
+    let mut first_row = 0;
     for axis in 0..3 {
         let d = lat.face_dims(axis);
         let (dx, dy, dz) = (d[0] as usize, d[1] as usize, d[2] as usize);
@@ -49,56 +135,103 @@ fn extrapolate_layer(
         let (grid_valid, tail_valid) = rest.1.split_at_mut(n);
         rest = (tail, tail_valid);
         let (sv, sx) = (&src_valid[off..off + n], &src[off..off + n]);
-        grid.par_chunks_mut(dx)
+        let rows = &rows_in[first_row..first_row + dy * dz];
+        first_row += dy * dz;
+        let out: Vec<RowValid> = grid
+            .par_chunks_mut(dx)
             .zip(grid_valid.par_chunks_mut(dx))
             .enumerate()
             .with_min_len(64)
-            .for_each(|(r, (row, row_valid))| {
+            .map(|(r, (row, row_valid))| {
                 let (y, z) = (r % dy, r / dy);
                 let i0 = r * dx;
                 let plane = dx * dy;
-                for x in 0..dx {
-                    let i = i0 + x;
-                    if sv[i] != 0 {
-                        row[x] = sx[i];
-                        row_valid[x] = 1;
-                        continue;
-                    }
-                    let (mut sum, mut cnt) = (0.0f32, 0u32);
-                    let mut take = |j: usize| {
-                        if sv[j] != 0 {
-                            sum += sx[j];
-                            cnt += 1;
-                        }
-                    };
-                    if x > 0 {
-                        take(i - 1);
-                    }
-                    if x + 1 < dx {
-                        take(i + 1);
-                    }
-                    if y > 0 {
-                        take(i - dx);
-                    }
-                    if y + 1 < dy {
-                        take(i + dx);
-                    }
-                    if z > 0 {
-                        take(i - plane);
-                    }
-                    if z + 1 < dz {
-                        take(i + plane);
-                    }
-                    if cnt > 0 {
-                        row[x] = sum / cnt as f32;
-                        row_valid[x] = 1;
-                    } else {
-                        row[x] = 0.0;
-                        row_valid[x] = 0;
+                let mut near = [RowValid::default(); 4];
+                let mut k = 0;
+                for (ok, j) in [
+                    (y > 0, r.wrapping_sub(1)),
+                    (y + 1 < dy, r + 1),
+                    (z > 0, r.wrapping_sub(dy)),
+                    (z + 1 < dz, r + dy),
+                ] {
+                    if ok {
+                        near[k] = rows[j];
+                        k += 1;
                     }
                 }
-            });
+                let spans = active(rows[r], &near[..k], dx);
+                let mut from = 0;
+                for span in &spans {
+                    row[from..span.start].fill(0.0);
+                    row_valid[from..span.start].fill(0);
+                    from = span.end;
+                    for x in span.clone() {
+                        let i = i0 + x;
+                        if sv[i] != 0 {
+                            row[x] = sx[i];
+                            row_valid[x] = 1;
+                            continue;
+                        }
+                        let (mut sum, mut cnt) = (0.0f32, 0u32);
+                        let mut take = |j: usize| {
+                            if sv[j] != 0 {
+                                sum += sx[j];
+                                cnt += 1;
+                            }
+                        };
+                        if x > 0 {
+                            take(i - 1);
+                        }
+                        if x + 1 < dx {
+                            take(i + 1);
+                        }
+                        if y > 0 {
+                            take(i - dx);
+                        }
+                        if y + 1 < dy {
+                            take(i + dx);
+                        }
+                        if z > 0 {
+                            take(i - plane);
+                        }
+                        if z + 1 < dz {
+                            take(i + plane);
+                        }
+                        if cnt > 0 {
+                            row[x] = sum / cnt as f32;
+                            row_valid[x] = 1;
+                        } else {
+                            row[x] = 0.0;
+                            row_valid[x] = 0;
+                        }
+                    }
+                }
+                row[from..].fill(0.0);
+                row_valid[from..].fill(0);
+                RowValid::of(row_valid, &spans)
+            })
+            .collect();
+        rows_out.extend(out);
     }
+    rows_out
+}
+
+/// Every face row's `RowValid` (u grid, then v, then w).
+fn rows_valid(lat: &Lattice, valid: &[u32]) -> Vec<RowValid> {
+    let mut out = Vec::new();
+    for axis in 0..3 {
+        let d = lat.face_dims(axis);
+        let dx = d[0] as usize;
+        let n = dx * d[1] as usize * d[2] as usize;
+        let off = lat.face_offset(axis);
+        let grid = &valid[off..off + n];
+        out.par_extend(
+            grid.par_chunks(dx)
+                .with_min_len(64)
+                .map(|row| RowValid::of(row, &[0..dx])),
+        );
+    }
+    out
 }
 
 /// `2 * pairs` layers of extrapolation, ending back in `faces`/`valid`.
@@ -110,9 +243,10 @@ pub fn faces_extrapolate(
     tmp_valid: &mut [u32],
     pairs: u32,
 ) {
+    let mut rows = rows_valid(lat, valid);
     for _ in 0..pairs {
-        extrapolate_layer(lat, faces, valid, tmp, tmp_valid);
-        extrapolate_layer(lat, tmp, tmp_valid, faces, valid);
+        rows = extrapolate_layer(lat, faces, valid, &rows, tmp, tmp_valid);
+        rows = extrapolate_layer(lat, tmp, tmp_valid, &rows, faces, valid);
     }
 }
 
