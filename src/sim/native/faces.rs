@@ -74,7 +74,7 @@ impl RowValid {
 /// Sorted and disjoint.
 fn active(own: RowValid, near: &[RowValid], n: usize) -> Vec<std::ops::Range<usize>> {
     if n < 3 {
-        return vec![0..n];
+        return std::iter::once(0..n).collect();
     }
     let mut left = if own.first { 2 } else { 0 };
     let mut right = if own.last { n - 2 } else { n };
@@ -228,7 +228,7 @@ fn rows_valid(lat: &Lattice, valid: &[u32]) -> Vec<RowValid> {
         out.par_extend(
             grid.par_chunks(dx)
                 .with_min_len(64)
-                .map(|row| RowValid::of(row, &[0..dx])),
+                .map(|row| RowValid::of(row, std::slice::from_ref(&(0..dx)))),
         );
     }
     out
@@ -480,4 +480,108 @@ pub fn bed_friction(
             let k = p.dt * g * n * n * speed / depth.powf(4.0 / 3.0);
             *u /= 1.0 + k;
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::params::{face_counts, Params};
+
+    fn lattice(n: [u32; 3]) -> Lattice {
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        let [nu, nv, nw] = face_counts(n);
+        p.dims = [n[0], n[1], n[2], 0];
+        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
+        (p.h, p.inv_h) = (1.0, 1.0);
+        Lattice::new(p)
+    }
+
+    /// The shader's layer: every face of every grid, one by one.
+    fn whole_grid_layer(lat: &Lattice, src: &[f32], sv: &[u32]) -> (Vec<f32>, Vec<u32>) {
+        let (mut dst, mut dv) = (vec![f32::NAN; src.len()], vec![7u32; sv.len()]);
+        for axis in 0..3 {
+            let d = lat.face_dims(axis).map(|v| v as usize);
+            let off = lat.face_offset(axis);
+            for z in 0..d[2] {
+                for y in 0..d[1] {
+                    for x in 0..d[0] {
+                        let i = off + x + d[0] * (y + d[1] * z);
+                        if sv[i] != 0 {
+                            (dst[i], dv[i]) = (src[i], 1);
+                            continue;
+                        }
+                        let (mut sum, mut cnt) = (0.0f32, 0u32);
+                        let c = [x, y, z];
+                        let stride = [1, d[0], d[0] * d[1]];
+                        for a in 0..3 {
+                            for up in [false, true] {
+                                let inside = if up { c[a] + 1 < d[a] } else { c[a] > 0 };
+                                let j = if up {
+                                    i + stride[a]
+                                } else {
+                                    i.wrapping_sub(stride[a])
+                                };
+                                if inside && sv[j] != 0 {
+                                    sum += src[j];
+                                    cnt += 1;
+                                }
+                            }
+                        }
+                        (dst[i], dv[i]) = if cnt > 0 {
+                            (sum / cnt as f32, 1)
+                        } else {
+                            (0.0, 0)
+                        };
+                    }
+                }
+            }
+        }
+        (dst, dv)
+    }
+
+    /// The layers over `active` ranges give the whole-grid layers bit for
+    /// bit (values and validity, six layers deep), on grids with walls
+    /// valid, scattered blobs, thin rows and a grid one cell wide.
+    #[test]
+    fn layers_over_the_active_ranges_are_the_whole_grid_layers() {
+        let mut seed = 0x2545_f491_u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        for n in [[9, 7, 5], [1, 4, 3], [2, 2, 6], [16, 3, 1]] {
+            let lat = lattice(n);
+            let faces = lat.p.face_off[2] as usize;
+            for trial in 0..6 {
+                let mut sv = vec![0u32; faces];
+                let mut src = vec![0.0f32; faces];
+                for f in 0..faces {
+                    let axis = lat.face_axis(f);
+                    let c = lat.face_decode(axis, f);
+                    let wall = lat.face_on_boundary(axis, c);
+                    let blob =
+                        (c[0] as u32 * 3 + c[1] as u32 * 5 + c[2] as u32 * 7 + trial) % 11 == 0;
+                    if (wall && trial % 2 == 0) || blob || next() % 29 == 0 {
+                        sv[f] = 1;
+                        src[f] = (next() % 1000) as f32 / 37.0 - 13.0;
+                    }
+                }
+                let (mut a, mut av) = (src.clone(), sv.clone());
+                let (mut b, mut bv) = (vec![0.0; faces], vec![0u32; faces]);
+                let mut rows = rows_valid(&lat, &av);
+                for _ in 0..6 {
+                    let (want, want_valid) = whole_grid_layer(&lat, &a, &av);
+                    rows = extrapolate_layer(&lat, &a, &av, &rows, &mut b, &mut bv);
+                    assert_eq!(bv, want_valid, "validity, grid {n:?}, trial {trial}");
+                    let same = b.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits());
+                    assert!(same, "values, grid {n:?}, trial {trial}");
+                    assert_eq!(rows, rows_valid(&lat, &bv), "row validity, grid {n:?}");
+                    std::mem::swap(&mut a, &mut b);
+                    std::mem::swap(&mut av, &mut bv);
+                }
+            }
+        }
+    }
 }
