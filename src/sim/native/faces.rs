@@ -3,7 +3,7 @@
 //! forces_apply, pressure_apply, faces_psi_gradient, bed_friction.
 
 use super::cells::MIN_LEN;
-use super::lattice::{add, dot, length, sub, unit, Cells, Lattice, FLUID, SOLID, SPRAY};
+use super::lattice::{add, dot, length, sub, unit, Cells, Lattice, FLUID, I3, SOLID, SPRAY};
 use rayon::prelude::*;
 
 /// boundary_enforce.wgsl: closed faces on the domain's walls hold 0 (valid),
@@ -331,7 +331,26 @@ pub fn pressure_apply(
                     .is_some_and(|j| cells.cell_type[j] == FLUID)
             })
     };
-    lat.for_faces(faces, valid, |axis, c1, f, u, ok| {
+    // Beside rows with neither fluid nor spray only the first two cases
+    // below can arise, and the faces are walked without the rest.
+    let wet_rows = lat.rows_holding(cells.cell_type, |t| t == FLUID || t == SPRAY);
+    let live = |axis, y, z| lat.face_row_beside(&wet_rows, axis, y, z);
+    let dead = |axis: usize, c: I3, first: usize, us: &mut [f32], oks: &mut [u32]| {
+        for (x, (u, ok)) in us.iter_mut().zip(oks.iter_mut()).enumerate() {
+            *ok = 0;
+            if face_open[first + x] != 0.0 {
+                continue;
+            }
+            let c1 = [x as i32, c[1], c[2]];
+            if lat.face_on_boundary(axis, c1)
+                && !(cells.type_at(sub(c1, unit(axis))) == SOLID && cells.type_at(c1) == SOLID)
+            {
+                *u = 0.0;
+                *ok = 1;
+            }
+        }
+    };
+    lat.for_faces_where(faces, valid, live, dead, |axis, c1, f, u, ok| {
         let c0 = sub(c1, unit(axis));
         let t0 = cells.type_at(c0);
         let t1 = cells.type_at(c1);
@@ -371,9 +390,15 @@ pub fn faces_psi_gradient(
             psi[lat.cell_index(c)]
         }
     };
+    // A face with no fluid cell beside it has no gradient (face_gradient
+    // is 0 there), so the rows of faces away from the water are zeroed
+    // whole.
+    let fluid_rows = lat.rows_holding(cells.cell_type, |t| t == FLUID);
+    let live = |axis, y, z| lat.face_row_beside(&fluid_rows, axis, y, z);
+    let dead = |_, _, _, row: &mut [f32], _: &mut [()]| row.fill(0.0);
     // (The second slot is a placeholder: the pass writes one array.)
     let mut none = vec![(); shift.len()];
-    lat.for_faces(shift, &mut none, |axis, c1, f, s, _| {
+    lat.for_faces_where(shift, &mut none, live, dead, |axis, c1, f, s, _| {
         let c0 = sub(c1, unit(axis));
         if face_open[f] == 0.0 {
             *s = 0.0;

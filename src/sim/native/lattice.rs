@@ -433,6 +433,71 @@ impl Lattice {
         }
     }
 
+    /// As `for_faces`, but a face row for which `live(axis, y, z)` is
+    /// false is handed whole to `dead(axis, [0, y, z], first face, a, b)`
+    /// instead (a pass whose result there is known, or cheaper to find,
+    /// without its per-face work).
+    #[inline]
+    pub fn for_faces_where<A: Send, B: Send>(
+        &self,
+        a: &mut [A],
+        b: &mut [B],
+        live: impl Fn(usize, usize, usize) -> bool + Sync,
+        dead: impl Fn(usize, I3, usize, &mut [A], &mut [B]) + Sync,
+        f: impl Fn(usize, I3, usize, &mut A, &mut B) + Sync,
+    ) {
+        use rayon::prelude::*;
+        let (mut ra, mut rb) = (a, b);
+        for axis in 0..3 {
+            let d = self.face_dims(axis);
+            let (dx, dy) = (d[0] as usize, d[1] as usize);
+            let n = dx * dy * d[2] as usize;
+            let off = self.face_offset(axis);
+            let (ga, ta) = std::mem::take(&mut ra).split_at_mut(n);
+            let (gb, tb) = std::mem::take(&mut rb).split_at_mut(n);
+            (ra, rb) = (ta, tb);
+            ga.par_chunks_mut(dx)
+                .zip(gb.par_chunks_mut(dx))
+                .enumerate()
+                .with_min_len(64)
+                .for_each(|(r, (row_a, row_b))| {
+                    let (y, z) = (r % dy, r / dy);
+                    let first = off + r * dx;
+                    if !live(axis, y, z) {
+                        dead(axis, [0, y as i32, z as i32], first, row_a, row_b);
+                        return;
+                    }
+                    for (x, (ea, eb)) in row_a.iter_mut().zip(row_b.iter_mut()).enumerate() {
+                        f(axis, [x as i32, y as i32, z as i32], first + x, ea, eb);
+                    }
+                });
+        }
+    }
+
+    /// Per (y, z) row of cells, whether it holds a cell whose type `is`.
+    pub fn rows_holding(&self, cell_type: &[u32], is: impl Fn(u32) -> bool + Sync) -> Vec<bool> {
+        use rayon::prelude::*;
+        cell_type
+            .par_chunks(self.d[0] as usize)
+            .with_min_len(64)
+            .map(|row| row.iter().any(|&t| is(t)))
+            .collect()
+    }
+
+    /// Whether a cell row beside face row (y, z) of grid `axis` is set in
+    /// `rows` (`rows_holding`): the faces of the row lie between those
+    /// cells.
+    #[inline]
+    pub fn face_row_beside(&self, rows: &[bool], axis: usize, y: usize, z: usize) -> bool {
+        let (ny, nz) = (self.d[1] as usize, self.d[2] as usize);
+        let at = |y: usize, z: usize| y < ny && z < nz && rows[y + ny * z];
+        match axis {
+            0 => at(y, z),
+            1 => at(y, z) || (y > 0 && at(y - 1, z)),
+            _ => at(y, z) || (z > 0 && at(y, z - 1)),
+        }
+    }
+
     #[inline]
     pub fn cell_lattice(&self, x: V3) -> V3 {
         let o = self.p.origin;
