@@ -289,12 +289,13 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
                 return;
             }
             let x = [q[0], q[1], q[2]];
+            let solid = i.obstacles.then_some(i.solid);
             let g = lat.cell_lattice(x);
             let (base, fr) = split(g);
             let home = lat.cell_of(x);
             let mut grad = [0.0f32; 3];
             for k in 0..8 {
-                let c = lat.splat_cell(i.solid, base, k, home);
+                let c = lat.splat_cell(solid, base, k, home);
                 if i.density_scale[c] != 1.0 {
                     continue;
                 }

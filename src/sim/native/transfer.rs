@@ -125,7 +125,7 @@ fn splat_faces<const CHECKED: bool>(
 #[inline(always)]
 fn scatter_one<const CHECKED: bool>(
     lat: &Lattice,
-    solid: &[u32],
+    solid: Option<&[u32]>,
     x: [f32; 3],
     v: [f32; 3],
     s: &mut Sums,
@@ -188,7 +188,9 @@ fn scatter_one<const CHECKED: bool>(
     );
     for k in 0..8 {
         // The corner itself unless it is outside or closed (splat.wgsl).
-        let direct = inside.then(|| t.index(k)).filter(|&i| solid[i] == 0);
+        let direct = inside
+            .then(|| t.index(k))
+            .filter(|&i| solid.is_none_or(|s| s[i] == 0));
         let i = direct.unwrap_or_else(|| lat.splat_cell(solid, base, k, home));
         s.density[i] = s.density[i].wrapping_add(fixed(lat, t.weight(k)));
     }
@@ -210,6 +212,8 @@ fn cannot_overflow(lat: &Lattice, max_count: u32, max_v: f32) -> bool {
 
 /// p2g_scatter.wgsl over the first `lat.p.dims[3]` particles into `out`
 /// (cleared first); `spare` holds the other threads' grids between calls.
+/// `solid`: the closed cells, or None where there is none (the density
+/// splat's 8 lookups a particle skipped; the same sums).
 /// `faces: false` sums the cells only, leaving the face sums as they were
 /// (the seeding's relaxation reads no face velocity). Returns the overflow flag.
 ///
@@ -221,7 +225,7 @@ pub fn p2g_scatter(
     lat: &Lattice,
     pos: &[[f32; 4]],
     vel: &[[f32; 4]],
-    solid: &[u32],
+    solid: Option<&[u32]>,
     out: &mut Sums,
     spare: &mut Vec<Sums>,
     faces: bool,
@@ -246,7 +250,7 @@ fn scatter_pass<const CHECKED: bool>(
     lat: &Lattice,
     pos: &[[f32; 4]],
     vel: &[[f32; 4]],
-    solid: &[u32],
+    solid: Option<&[u32]>,
     out: &mut Sums,
     spare: &mut Vec<Sums>,
     faces: bool,

@@ -278,7 +278,7 @@ impl NativeWorld {
             lat,
             &f.pos,
             &f.vel,
-            &f.solid,
+            self.obstacles.then_some(&f.solid[..]),
             &mut f.sums,
             &mut f.spare,
             faces,
