@@ -34,8 +34,12 @@ impl Order {
     }
 
     /// Sorts the first `lat.p.dims[3]` slots by the cell they are in (removed
-    /// particles last), moving positions, velocities and ids together.
-    pub fn sort(&mut self, lat: &Lattice, pos: &mut [[f32; 4]], vel: &mut [[f32; 4]]) {
+    /// particles last), moving positions, velocities and ids together. The
+    /// sorted arrays are swapped in, not copied back (at res 128 the copy
+    /// was 18 MB a substep): the slots past the live count then hold the
+    /// scratch's stale values, which nothing reads (emission writes a slot
+    /// before it counts it live).
+    pub fn sort(&mut self, lat: &Lattice, pos: &mut Vec<[f32; 4]>, vel: &mut Vec<[f32; 4]>) {
         let n = lat.p.dims[3] as usize;
         let cells = lat.cell_count();
         // The keys in parallel (the cell lookups are most of the sort), the
@@ -57,8 +61,8 @@ impl Order {
         for c in 1..self.starts.len() {
             self.starts[c] += self.starts[c - 1];
         }
-        self.pos.resize(n, [0.0; 4]);
-        self.vel.resize(n, [0.0; 4]);
+        self.pos.resize(pos.len(), [0.0; 4]);
+        self.vel.resize(vel.len(), [0.0; 4]);
         self.sorted_ids.resize(n, 0);
         for (s, &k) in self.keys.iter().enumerate() {
             let at = &mut self.starts[k as usize];
@@ -68,8 +72,8 @@ impl Order {
             self.vel[d] = vel[s];
             self.sorted_ids[d] = self.ids[s];
         }
-        pos[..n].copy_from_slice(&self.pos);
-        vel[..n].copy_from_slice(&self.vel);
+        std::mem::swap(pos, &mut self.pos);
+        std::mem::swap(vel, &mut self.vel);
         self.ids[..n].copy_from_slice(&self.sorted_ids);
     }
 
