@@ -41,23 +41,17 @@ pub(crate) const DENSITY_TOLERANCE: f64 = 1e-3;
 /// iterations instead of the 4 the tolerance took keep the volume figure
 /// (-1.99% .. +0.55% vs -2.11% .. +0.60%) and the energy (+0.36% vs +0.37%
 /// of the releasable), for 12% less CPU time (docs/performance.md).
-const DENSITY_ITERATIONS: u32 = 2;
-
-/// Density error (|rho/rho0 - 1|, largest over the liquid) above which the
-/// density projection takes up to `DENSITY_ITERATIONS_IMPACT` iterations:
-/// at an impact, 2 iterations left 8.6% of the particles in cells more than
-/// 5% compressed (obstacle sample, t = 1.1 s; 5.5% with this rule), and the
-/// volume measure read -1.06% (now -0.85%). Costs 8% of the res-64 bake.
-const DENSITY_ERROR_IMPACT: f64 = 0.05;
-const DENSITY_ITERATIONS_IMPACT: u32 = 8;
-
-pub(crate) fn density_iterations(worst_error: f64) -> u32 {
-    if worst_error > DENSITY_ERROR_IMPACT {
-        DENSITY_ITERATIONS_IMPACT
-    } else {
-        DENSITY_ITERATIONS
-    }
-}
+///
+/// Until session 8 an impact took up to 8 (where the largest density error
+/// exceeded 5%). On today's engine that rule fired on 158 of the res-64
+/// dam break's 160 substeps (some cell of a splashing liquid is always 5%
+/// off) and bought nothing a figure sees: obstacle sample, 3 s, volume
+/// -0.71% .. +0.18% with it and -0.63% .. +0.21% without; particles in
+/// cells more than 5% compressed at its splash (t = 1.0-1.2 s) 2.4-4.6%
+/// with it and 2.5-4.8% without (38-44% with the correction off, which
+/// the same figure reads); the dam break's volume and energy unchanged
+/// (docs/method.md). Without it the bakes are 1.12x faster.
+pub(crate) const DENSITY_ITERATIONS: u32 = 2;
 
 /// Density projections applied to the seeded particles before frame 1:
 /// they remove the smooth part of the jittered seeding's density error.
@@ -566,7 +560,7 @@ impl<'a> FlipWorld<'a> {
         if let Some(p) = prof.as_mut() {
             p.collect(dev);
         }
-        let worst_density_error = self.restrict_solvers_to_the_liquid()?;
+        self.restrict_solvers_to_the_liquid()?;
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
 
         // 3b: density projection solve.
@@ -578,8 +572,7 @@ impl<'a> FlipWorld<'a> {
                 queue,
                 s,
                 self.tolerance.max(DENSITY_TOLERANCE),
-                self.max_iterations
-                    .min(density_iterations(worst_density_error)),
+                self.max_iterations.min(DENSITY_ITERATIONS),
             )?;
             if let Some(p) = prof.as_mut() {
                 p.add_wall("density solve (wall)", t0.elapsed().as_secs_f64());
@@ -734,7 +727,7 @@ impl<'a> FlipWorld<'a> {
     /// cell (the layers cells_classify recorded; `pressure::slab`): one
     /// small readback, and every solver dispatch shrinks to the liquid's
     /// height (docs/performance.md).
-    fn restrict_solvers_to_the_liquid(&mut self) -> Result<f64, GpuError> {
+    fn restrict_solvers_to_the_liquid(&mut self) -> Result<(), GpuError> {
         let (dev, queue, s) = (&self.gpu.device, &self.gpu.queue, &self.state);
         let raw = read_buffers(dev, queue, &[(&s.reduce, slot::COUNT * 4)])?;
         let word = |k: u64| {
@@ -751,10 +744,7 @@ impl<'a> FlipWorld<'a> {
         self.params.solver_cells = [first, count, 0, 0];
         queue.write_buffer(&s.params, 0, bytemuck::bytes_of(&self.params));
         self.pressure.set_layers(queue, layers);
-        // density_rhs.wgsl left max|b| = h^2 s max|e| in MAX_RHS.
-        let b = f32::from_bits(word(slot::MAX_RHS)) as f64;
-        let hs = (self.params.h * self.params.h * self.params.density_correction) as f64;
-        Ok(if hs > 0.0 { b / hs } else { 0.0 })
+        Ok(())
     }
 
     /// Particle positions and velocities as the GPU holds them (vec4 lanes),

@@ -109,22 +109,24 @@ pub fn cells_ghost(lat: &Lattice, cells: Cells<'_>, face_open: &[f32], ghost: &m
 }
 
 /// density_rhs.wgsl: -h^2 s e, the density error e clamped (and at the
-/// surface only compression); returns max|b|.
+/// surface only compression). (The shader also reduces max|b|, which no
+/// caller reads since the density projection's iterations stopped
+/// depending on it.)
 pub fn density_rhs(
     lat: &Lattice,
     cell_type: &[u32],
     density: &[i32],
     rest_target: &[f32],
     rhs: &mut [f32],
-) -> f32 {
+) {
     let p = &lat.p;
     rhs.par_iter_mut()
         .enumerate()
         .with_min_len(MIN_LEN)
-        .map(|(i, r)| {
+        .for_each(|(i, r)| {
             if cell_type[i] != FLUID {
                 *r = 0.0;
-                return 0.0;
+                return;
             }
             let c = lat.cell_decode(i);
             let surface = (0..6u32).any(|k| {
@@ -138,11 +140,8 @@ pub fn density_rhs(
             } else if surface {
                 e = e.max(0.0);
             }
-            let b = -p.h * p.h * p.density_correction * e;
-            *r = b;
-            b.abs()
-        })
-        .reduce(|| 0.0, f32::max)
+            *r = -p.h * p.h * p.density_correction * e;
+        });
 }
 
 /// pressure_rhs.wgsl: -h div(u) / dt over the open face shares; returns max|b|.

@@ -22,8 +22,8 @@ use crate::sim::pressure::NativeMgpcg;
 use crate::sim::seed::seed_particles;
 use crate::sim::sources::SourceSites;
 use crate::sim::world::{
-    clamp_to_blocks, density_iterations, extrapolation_pairs, rest_target, ColumnSample, Removal,
-    Snapshot, StepStats, Tally, DENSITY_TOLERANCE, SEED_GRADIENT_STEPS, SEED_RELAXATION,
+    clamp_to_blocks, extrapolation_pairs, rest_target, ColumnSample, Removal,
+    Snapshot, StepStats, Tally, DENSITY_ITERATIONS, DENSITY_TOLERANCE, SEED_GRADIENT_STEPS, SEED_RELAXATION,
 };
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -468,17 +468,14 @@ impl NativeWorld {
                 &mut f.faces,
             );
         }
-        let mut worst_density_error = 0.0;
         if project_density {
-            let b = cells::density_rhs(
+            cells::density_rhs(
                 &lat,
                 &f.cell_type,
                 &f.sums.density,
                 &f.psi_target,
                 &mut f.rhs,
             );
-            let hs = (self.params.h * self.params.h * self.params.density_correction) as f64;
-            worst_density_error = b as f64 / hs;
         }
         self.time_pass("forces+boundary+density_rhs", t0);
 
@@ -495,8 +492,7 @@ impl NativeWorld {
                 &f.rhs,
                 &mut f.psi,
                 self.tolerance.max(DENSITY_TOLERANCE),
-                self.max_iterations
-                    .min(density_iterations(worst_density_error)),
+                self.max_iterations.min(DENSITY_ITERATIONS),
             );
             self.time_pass("density solve (wall)", t0);
         }
