@@ -65,7 +65,7 @@ pub fn liquid_volume(
     solid: Option<&[u8]>,
     scale: Option<&[f32]>,
 ) -> LiquidVolume {
-    let mut rho = density(positions, grid, solid);
+    let mut rho = density_parallel(positions, grid, solid);
     if let Some(s) = scale {
         scale_density(&mut rho, s);
     }
@@ -143,42 +143,84 @@ pub fn fill_fraction(r: f64) -> f64 {
 /// solid cell mirrored back along the axis that put it there (p2g_scatter.wgsl).
 pub fn density(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec<f64> {
     let mut rho = vec![0f64; grid.cell_count()];
+    for p in positions {
+        splat(p, grid, solid, |i, w| rho[i] += w);
+    }
+    rho
+}
+
+/// Fixed-point scale of `density_parallel`'s sums (2^32).
+const FIXED: f64 = 4_294_967_296.0;
+/// Most partial grids `density_parallel` keeps at once.
+const MAX_PARTS: usize = 4;
+
+/// `density` on the host's cores, for the per-frame figures: each thread
+/// splats its share of the particles into a grid of its own in fixed point
+/// (2^-32 of a particle), and integer sums do not depend on the order, so
+/// the result is the same on any thread count (within 2^-33 per particle
+/// of `density`). The serial f64 sums were 4-5% of a res-64 bake's wall
+/// time (session 8). Start-up figures (the seeding's rest target) keep
+/// `density`, so the simulation does not depend on this.
+pub fn density_parallel(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec<f64> {
+    use rayon::prelude::*;
+    let cells = grid.cell_count();
+    let parts = rayon::current_num_threads().clamp(1, MAX_PARTS);
+    let chunk = positions.len().div_ceil(parts).max(1);
+    let grids: Vec<Vec<i64>> = positions
+        .par_chunks(chunk)
+        .map(|ps| {
+            let mut g = vec![0i64; cells];
+            for p in ps {
+                splat(p, grid, solid, |i, w| g[i] += (w * FIXED).round() as i64);
+            }
+            g
+        })
+        .collect();
+    (0..cells)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|i| grids.iter().map(|g| g[i]).sum::<i64>() as f64 / FIXED)
+        .collect()
+}
+
+/// One particle's trilinear weights, `add(cell, weight)` per corner, each
+/// corner behind a wall or in a solid cell mirrored back along the first
+/// axis that frees it (else the particle's own cell). Non-finite positions
+/// add nothing.
+fn splat(p: &[f32; 3], grid: &Grid, solid: Option<&[u8]>, mut add: impl FnMut(usize, f64)) {
     let d = grid.dims.map(|n| n as i64);
     let blocked = |c: [i64; 3]| {
         (0..3).any(|a| c[a] < 0 || c[a] >= d[a])
             || solid.is_some_and(|s| s[grid.index(c[0] as u32, c[1] as u32, c[2] as u32)] != 0)
     };
-    for p in positions {
-        if !p.iter().all(|x| x.is_finite()) {
-            continue;
-        }
-        let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
-        let b = g.map(|x| x.floor() as i64);
-        let home = [0, 1, 2].map(|a| (((g[a] + 0.5).floor()) as i64).clamp(0, d[a] - 1));
-        for k in 0..8i64 {
-            let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
-            let mut w = 1.0;
-            for a in 0..3 {
-                let f = g[a] - b[a] as f64;
-                w *= if o[a] == 1 { f } else { 1.0 - f };
-            }
-            let mut c = [b[0] + o[0], b[1] + o[1], b[2] + o[2]];
-            if blocked(c) {
-                let mut m = home;
-                for a in 0..3 {
-                    let mut t = c;
-                    t[a] = b[a] + 1 - o[a];
-                    if !blocked(t) {
-                        m = t;
-                        break;
-                    }
-                }
-                c = m;
-            }
-            rho[grid.index(c[0] as u32, c[1] as u32, c[2] as u32)] += w;
-        }
+    if !p.iter().all(|x| x.is_finite()) {
+        return;
     }
-    rho
+    let g: [f64; 3] = [0, 1, 2].map(|a| (p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5);
+    let b = g.map(|x| x.floor() as i64);
+    let home = [0, 1, 2].map(|a| (((g[a] + 0.5).floor()) as i64).clamp(0, d[a] - 1));
+    for k in 0..8i64 {
+        let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
+        let mut w = 1.0;
+        for a in 0..3 {
+            let f = g[a] - b[a] as f64;
+            w *= if o[a] == 1 { f } else { 1.0 - f };
+        }
+        let mut c = [b[0] + o[0], b[1] + o[1], b[2] + o[2]];
+        if blocked(c) {
+            let mut m = home;
+            for a in 0..3 {
+                let mut t = c;
+                t[a] = b[a] + 1 - o[a];
+                if !blocked(t) {
+                    m = t;
+                    break;
+                }
+            }
+            c = m;
+        }
+        add(grid.index(c[0] as u32, c[1] as u32, c[2] as u32), w);
+    }
 }
 
 /// Multiplies a splat by the cut cells' factors (`SolidField::density_scale`),
@@ -266,6 +308,38 @@ mod tests {
             let want = (u + 0.5).clamp(0.0, 1.0);
             assert!((fill_fraction(r) - want).abs() < 1e-12, "u {u}");
         }
+    }
+
+    /// The parallel fixed-point splat is the serial one to 2^-33 a particle,
+    /// and the same bits on any thread count (walls and a solid cell
+    /// mirroring included).
+    #[test]
+    fn parallel_density_is_the_serial_one_on_any_thread_count() {
+        let g = grid();
+        let mut p = block(&g, [0.0; 3], [1.0, 1.0, 0.5], 0.037);
+        p.push([f32::NAN, 0.5, 0.5]);
+        let mut solid = vec![0u8; g.cell_count()];
+        solid[g.index(3, 4, 2)] = 1;
+        let serial = density(&p, &g, Some(&solid));
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| density_parallel(&p, &g, Some(&solid)))
+        };
+        let (one, three) = (on(1), on(3));
+        assert!(one
+            .iter()
+            .zip(&three)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        let worst = serial
+            .iter()
+            .zip(&one)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-8, "{worst}");
+        assert!(serial.iter().sum::<f64>() > 0.99 * (p.len() - 1) as f64);
     }
 
     #[test]

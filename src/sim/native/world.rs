@@ -22,8 +22,8 @@ use crate::sim::pressure::NativeMgpcg;
 use crate::sim::seed::seed_particles;
 use crate::sim::sources::SourceSites;
 use crate::sim::world::{
-    clamp_to_blocks, extrapolation_pairs, rest_target, ColumnSample, Removal,
-    Snapshot, StepStats, Tally, DENSITY_ITERATIONS, DENSITY_TOLERANCE, SEED_GRADIENT_STEPS, SEED_RELAXATION,
+    clamp_to_blocks, extrapolation_pairs, rest_target, ColumnSample, Removal, Snapshot, StepStats,
+    Tally, DENSITY_ITERATIONS, DENSITY_TOLERANCE, SEED_GRADIENT_STEPS, SEED_RELAXATION,
 };
 use std::collections::BTreeMap;
 use std::time::Instant;
