@@ -82,6 +82,15 @@ fn fixed(lat: &Lattice, x: f32) -> i32 {
     round_i32(x.clamp(-VMAX, VMAX) * lat.p.fixed_scale)
 }
 
+/// `fixed` of a trilinear weight (in [0, 1] for every particle the
+/// advection left in the domain, where the clamp to +-VMAX is the
+/// identity): the same value, two instructions fewer on each of a
+/// particle's 32 weights.
+#[inline(always)]
+fn fixed_weight(lat: &Lattice, w: f32) -> i32 {
+    round_i32(w * lat.p.fixed_scale)
+}
+
 /// Splats weight and momentum `va` into the 8 faces of a stencil whose
 /// corners are all inside (lower corner `i0`, strides 1, `sy`, `sz`). The
 /// weights multiply as `corner_weight` does ((wx wy) wz), so the sums are
@@ -110,7 +119,7 @@ fn splat_faces<const CHECKED: bool>(
                 let wk = wx * wy * wz;
                 // SAFETY: row + ox <= last < face.len() (checked above).
                 let e = unsafe { face.get_unchecked_mut(row + ox) };
-                over |= add_fixed::<CHECKED>(&mut e[0], fixed(lat, wk));
+                over |= add_fixed::<CHECKED>(&mut e[0], fixed_weight(lat, wk));
                 over |= add_fixed::<CHECKED>(&mut e[1], fixed(lat, wk * va));
             }
         }
@@ -169,7 +178,7 @@ fn scatter_one<const CHECKED: bool>(
             let w = corner_weight(k, fr);
             let f = lat.face_index(axis, c);
             let e = &mut s.face[f];
-            over |= add_fixed::<CHECKED>(&mut e[0], fixed(lat, w));
+            over |= add_fixed::<CHECKED>(&mut e[0], fixed_weight(lat, w));
             over |= add_fixed::<CHECKED>(&mut e[1], fixed(lat, w * va));
         }
     }
@@ -192,7 +201,7 @@ fn scatter_one<const CHECKED: bool>(
             .then(|| t.index(k))
             .filter(|&i| solid.is_none_or(|s| s[i] == 0));
         let i = direct.unwrap_or_else(|| lat.splat_cell(solid, base, k, home));
-        s.density[i] = s.density[i].wrapping_add(fixed(lat, t.weight(k)));
+        s.density[i] = s.density[i].wrapping_add(fixed_weight(lat, t.weight(k)));
     }
     let h = lat.cell_index(home);
     s.count[h] += 1;
