@@ -7,12 +7,16 @@
 # real GPU needs too).
 #   scripts/bench-vs-mantaflow.sh [RES ...]      (default: 64 128)
 #   FRAMES=30 scripts/bench-vs-mantaflow.sh 64
+#   REPS=3 ...: each side baked REPS times, alternating (flip, Mantaflow,
+#   flip, ...), each run printed and the ratio of the best times as well:
+#   on a shared machine one run's ratio moved by up to 1.3x (session 8).
 # Installs Debian's blender when missing (as root). Builds flip in release.
 set -eu
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 FRAMES="${FRAMES:-30}"
+REPS="${REPS:-1}"
 RESOLUTIONS=("$@")
 [ ${#RESOLUTIONS[@]} -gt 0 ] || RESOLUTIONS=(64 128)
 bash scripts/ensure-vulkan.sh
@@ -31,17 +35,30 @@ for res in "${RESOLUTIONS[@]}"; do
   "fluid": [ { "box": { "min": [0,0,0], "max": [0.5,1,0.5] } } ],
   "output": { "fps": 30, "frames": $FRAMES } }
 JSON
-  t0=$(date +%s.%N)
-  target/release/flip bake "$WORK/scene-$res.json" -o "$WORK/flip-$res" --force --stats 2>&1 \
-    | grep -v XDG_RUNTIME_DIR | grep -Ev '^ +[0-9]+ ' | sed "s/^/  flip $res: /"
-  t1=$(date +%s.%N)
-  m=$(blender -b --factory-startup --python benches/peers/mantaflow_dambreak.py -- "$res" "$FRAMES" "$WORK/manta-$res" 2>/dev/null \
-      | grep -o 'bake_s=[0-9.]*' | cut -d= -f2)
-  f=$(python3 -c "print(f'{$t1 - $t0:.2f}')")
-  python3 - "$res" "$FRAMES" "$f" "$m" <<'PY'
+  fs=(); ms=()
+  for rep in $(seq "$REPS"); do
+    t0=$(date +%s.%N)
+    if [ "$rep" = 1 ]; then
+      target/release/flip bake "$WORK/scene-$res.json" -o "$WORK/flip-$res" --force --stats 2>&1 \
+        | grep -v XDG_RUNTIME_DIR | grep -Ev '^ +[0-9]+ ' | sed "s/^/  flip $res: /"
+    else
+      target/release/flip bake "$WORK/scene-$res.json" -o "$WORK/flip-$res" --force >/dev/null 2>&1
+    fi
+    t1=$(date +%s.%N)
+    m=$(blender -b --factory-startup --python benches/peers/mantaflow_dambreak.py -- "$res" "$FRAMES" "$WORK/manta-$res" 2>/dev/null \
+        | grep -o 'bake_s=[0-9.]*' | cut -d= -f2)
+    fs+=("$(python3 -c "print(f'{$t1 - $t0:.2f}')")"); ms+=("${m:-nan}")
+    rm -rf "$WORK/flip-$res" "$WORK/manta-$res"
+  done
+  python3 - "$res" "$FRAMES" "${fs[*]}" "${ms[*]}" <<'PY'
 import sys
-res, frames, f, m = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4] or 'nan')
-print(f"res {res}, {frames} frames: flip {f:.2f} s (whole process), Mantaflow {m:.2f} s (bake): flip is {m / f:.3f}x as fast")
+res, frames = sys.argv[1], sys.argv[2]
+fs = [float(x) for x in sys.argv[3].split()]
+ms = [float(x) for x in sys.argv[4].split()]
+for i, (f, m) in enumerate(zip(fs, ms)):
+    print(f"res {res}, {frames} frames: flip {f:.2f} s (whole process), Mantaflow {m:.2f} s (bake): flip is {m / f:.3f}x as fast" + (f" (run {i + 1})" if len(fs) > 1 else ""))
+if len(fs) > 1:
+    f, m = min(fs), min(ms)
+    print(f"res {res}, {frames} frames, best of {len(fs)}: flip {f:.2f} s, Mantaflow {m:.2f} s: flip is {m / f:.3f}x as fast")
 PY
-  rm -rf "$WORK/flip-$res" "$WORK/manta-$res"
 done
