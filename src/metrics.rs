@@ -28,7 +28,7 @@ pub fn level_set_volume(
     solid: Option<&[u8]>,
     scale: Option<&[f32]>,
 ) -> f64 {
-    let rho = density(positions, grid, solid);
+    let rho = density_parallel(positions, grid, solid);
     level_set_sum(rho, grid, ppc, scale)
 }
 
@@ -171,7 +171,9 @@ pub fn density_parallel(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]
         .map(|ps| {
             let mut g = vec![0i64; cells];
             for p in ps {
-                splat(p, grid, solid, |i, w| g[i] += (w * FIXED).round() as i64);
+                // w in [0, 1]: + 0.5 and truncation round it (the
+                // library `round` was a call per corner).
+                splat(p, grid, solid, |i, w| g[i] += (w * FIXED + 0.5) as i64);
             }
             g
         })
