@@ -401,42 +401,11 @@ impl Lattice {
     /// Calls `f(axis, c, face, &mut a[face], &mut b[face])` for every face,
     /// in parallel over the rows of each face grid: the coordinates come
     /// from the row, not from decoding each index (integer division was
-    /// most of a per-face pass's time).
-    #[inline]
-    pub fn for_faces<A: Send, B: Send>(
-        &self,
-        a: &mut [A],
-        b: &mut [B],
-        f: impl Fn(usize, I3, usize, &mut A, &mut B) + Sync,
-    ) {
-        use rayon::prelude::*;
-        let (mut ra, mut rb) = (a, b);
-        for axis in 0..3 {
-            let d = self.face_dims(axis);
-            let (dx, dy) = (d[0] as usize, d[1] as usize);
-            let n = dx * dy * d[2] as usize;
-            let off = self.face_offset(axis);
-            let (ga, ta) = std::mem::take(&mut ra).split_at_mut(n);
-            let (gb, tb) = std::mem::take(&mut rb).split_at_mut(n);
-            (ra, rb) = (ta, tb);
-            ga.par_chunks_mut(dx)
-                .zip(gb.par_chunks_mut(dx))
-                .enumerate()
-                .with_min_len(64)
-                .for_each(|(r, (row_a, row_b))| {
-                    let (y, z) = ((r % dy) as i32, (r / dy) as i32);
-                    let first = off + r * dx;
-                    for (x, (ea, eb)) in row_a.iter_mut().zip(row_b.iter_mut()).enumerate() {
-                        f(axis, [x as i32, y, z], first + x, ea, eb);
-                    }
-                });
-        }
-    }
-
-    /// As `for_faces`, but a face row for which `live(axis, y, z)` is
-    /// false is handed whole to `dead(axis, [0, y, z], first face, a, b)`
-    /// instead (a pass whose result there is known, or cheaper to find,
-    /// without its per-face work).
+    /// most of a per-face pass's time). A face row for which
+    /// `live(axis, y, z)` is false is handed whole to
+    /// `dead(axis, [0, y, z], first face, a, b)` instead (a pass whose
+    /// result there is known, or cheaper to find, without its per-face
+    /// work).
     #[inline]
     pub fn for_faces_where<A: Send, B: Send>(
         &self,
