@@ -72,9 +72,11 @@ impl RowValid {
 /// valid faces and those beside them, and the neighbour rows' valid faces.
 /// Every other face of the row has no valid neighbour and stays invalid.
 /// Sorted and disjoint.
-fn active(own: RowValid, near: &[RowValid], n: usize) -> Vec<std::ops::Range<usize>> {
+fn active(own: RowValid, near: &[RowValid], n: usize) -> Spans {
+    let mut spans = Spans::default();
     if n < 3 {
-        return std::iter::once(0..n).collect();
+        spans.add(0..n);
+        return spans;
     }
     let mut left = if own.first { 2 } else { 0 };
     let mut right = if own.last { n - 2 } else { n };
@@ -94,17 +96,39 @@ fn active(own: RowValid, near: &[RowValid], n: usize) -> Vec<std::ops::Range<usi
             (lo, hi) = (lo.min(r.lo), hi.max(r.hi));
         }
     }
-    let mut spans: Vec<std::ops::Range<usize>> = Vec::with_capacity(3);
     for span in [0..left, lo..hi, right..n] {
-        if span.start >= span.end {
-            continue;
-        }
-        match spans.last_mut() {
-            Some(prev) if span.start <= prev.end => prev.end = prev.end.max(span.end),
-            _ => spans.push(span),
-        }
+        spans.add(span);
     }
     spans
+}
+
+/// Up to three sorted, disjoint ranges of a row (`active`'s answer), kept
+/// on the stack: it is asked once per row and layer.
+#[derive(Default)]
+struct Spans {
+    r: [std::ops::Range<usize>; 3],
+    k: usize,
+}
+
+impl Spans {
+    /// Appends a range starting at or after the last one's start, merging
+    /// it into the last where they touch; empty ranges are dropped.
+    fn add(&mut self, span: std::ops::Range<usize>) {
+        if span.start >= span.end {
+            return;
+        }
+        match self.r[..self.k].last_mut() {
+            Some(prev) if span.start <= prev.end => prev.end = prev.end.max(span.end),
+            _ => {
+                self.r[self.k] = span;
+                self.k += 1;
+            }
+        }
+    }
+
+    fn as_slice(&self) -> &[std::ops::Range<usize>] {
+        &self.r[..self.k]
+    }
 }
 
 /// One layer of faces_extrapolate.wgsl: each invalid face takes the mean
@@ -160,8 +184,9 @@ fn extrapolate_layer(
                     }
                 }
                 let spans = active(rows[r], &near[..k], dx);
+                let spans = spans.as_slice();
                 let mut from = 0;
-                for span in &spans {
+                for span in spans {
                     row[from..span.start].fill(0.0);
                     row_valid[from..span.start].fill(0);
                     from = span.end;
@@ -208,7 +233,7 @@ fn extrapolate_layer(
                 }
                 row[from..].fill(0.0);
                 row_valid[from..].fill(0);
-                RowValid::of(row_valid, &spans)
+                RowValid::of(row_valid, spans)
             })
             .collect();
         rows_out.extend(out);
