@@ -4,6 +4,9 @@
 //! fails, a scene too large for the GPU): the frames finished before stay
 //! valid and listed. The bakes need a GPU adapter (lavapipe is enough).
 
+#[path = "common/gpu.rs"]
+mod shared_gpu;
+
 use flip::cache::{Cache, CacheWriter, FrameEntry, PointFrame};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -538,6 +541,53 @@ fn a_write_that_fails_mid_bake_keeps_earlier_frames() {
         "{msg}"
     );
     assert_eq!(listed(&out), vec![1, 2, 3]);
+    assert_listed_frames_valid(&out);
+}
+
+#[test]
+fn a_frame_write_that_fails_on_the_products_thread_stops_the_bake_and_keeps_earlier_frames() {
+    // Frames are written on their own thread while the next ones simulate
+    // (src/bake/products.rs). A folder where frame 7's temporary file goes
+    // (put there once frame 2 is reported: the simulation is at most two
+    // frames ahead of the writer) makes that write fail: the bake must
+    // stop with the error naming the file, and frames 1-6 stay listed and
+    // valid.
+    use flip::bake::{self, BakeOptions, Prepared};
+    use std::sync::atomic::AtomicBool;
+    let t = tempfile::tempdir().unwrap();
+    let sc = flip::scene::Scene::parse(
+        &GOOD.replace(r#""frames":5"#, r#""frames":10"#),
+        Path::new("s.json"),
+    )
+    .unwrap();
+    let prep = Prepared {
+        solids: flip::collision::build(&sc, Path::new(".")).unwrap(),
+        scene: sc,
+        scene_dir: ".".into(),
+    };
+    let out = t.path().join("out");
+    let opts = BakeOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    let blocker = out.join("points/.frame_000007.ply.tmp");
+    let mut reported = Vec::new();
+    let r = bake::bake(
+        shared_gpu::gpu(),
+        &prep,
+        &opts,
+        &AtomicBool::new(false),
+        |f| {
+            reported.push(f.entry.frame);
+            if f.entry.frame == 2 {
+                std::fs::create_dir_all(&blocker).unwrap();
+            }
+        },
+    );
+    let msg = r.expect_err("the bake must fail").to_string();
+    assert!(msg.contains("frame_000007.ply"), "{msg}");
+    assert_eq!(reported, vec![1, 2, 3, 4, 5, 6]);
+    assert_eq!(listed(&out), vec![1, 2, 3, 4, 5, 6]);
     assert_listed_frames_valid(&out);
 }
 

@@ -658,7 +658,14 @@ fn a_resumed_hydraulic_bake_is_byte_identical() {
     let Plan::From(c) = plan(&b, &sc, &mut notes) else {
         panic!("no checkpoint to resume from: {notes:?}")
     };
-    assert_eq!(c.frame, 6);
+    // The stop is seen between frames once frame 8 is reported; frames are
+    // written (and reported) while the next simulates, so the bake may end
+    // after the checkpoint of frame 9.
+    assert!(
+        c.frame == 6 || c.frame == 9,
+        "checkpoint of frame {}",
+        c.frame
+    );
     let resumed = BakeOptions {
         resume: Some(std::sync::Arc::new(*c)),
         ..opts(&b)

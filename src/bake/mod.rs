@@ -1,6 +1,9 @@
 //! The bake loop: scene -> solids -> GPU world -> frames on disk. Each frame
-//! is written (atomically) as soon as it is simulated, so an interrupted or
+//! is written (atomically) as soon as it is simulated, on the products
+//! thread (`products`) while the next one simulates, so an interrupted or
 //! failed bake leaves every finished frame valid and listed.
+
+mod products;
 
 use crate::cache::manifest::{Bounds, FrameEntry};
 use crate::cache::{checkpoint, CacheWriter};
@@ -10,7 +13,7 @@ use crate::fault;
 use crate::flood::FloodRecord;
 use crate::frame::PointFrame;
 use crate::gpu::GpuContext;
-use crate::mesh::{self, MeshContext};
+use crate::mesh::MeshContext;
 use crate::metrics;
 use crate::scene::Scene;
 use crate::sim::{timestep, Engine, StepStats};
@@ -61,6 +64,18 @@ pub fn frame_entry(
     solids: &SolidField,
     physics: &crate::scene::Physics,
 ) -> FrameEntry {
+    frame_entry_with(frame, time, points, solids, &solids.closed(), physics)
+}
+
+/// [`frame_entry`] with the field's closed cells computed once by the caller.
+fn frame_entry_with(
+    frame: u32,
+    time: f64,
+    points: &PointFrame,
+    solids: &SolidField,
+    closed: &[u8],
+    physics: &crate::scene::Physics,
+) -> FrameEntry {
     let grid = &solids.grid;
     let ppc = physics.particles_per_cell;
     let mass = metrics::particle_mass(grid.cell_size, ppc, physics.density);
@@ -84,7 +99,7 @@ pub fn frame_entry(
         &points.positions,
         grid,
         ppc,
-        Some(&solids.closed()),
+        Some(closed),
         Some(&solids.density_scale),
     );
     FrameEntry {
@@ -282,25 +297,35 @@ pub fn bake(
 ) -> Result<BakeSummary> {
     let started = Instant::now();
     let counts0 = crate::gpu::counters::now();
-    let mut b = Bake::start(gpu, prep, opts)?;
-    let last = b.scene.output.frames;
-    for frame in b.first..=last {
-        let t0 = Instant::now();
-        let step = b.advance(frame)?;
-        let (entry, points) = b.write(frame, &step)?;
-        b.mesh(frame, &points)?;
-        b.record_last_frame(frame, &points);
-        b.checkpoint(frame)?;
-        fault::at("after", frame);
-        on_frame(&FrameReport {
-            entry,
-            wall_seconds: t0.elapsed().as_secs_f64(),
-            pressure_iterations_total: step.iterations_total,
-        });
-        if stop.load(Ordering::SeqCst) && frame < last {
-            return Err(Error::Interrupted);
+    let (mut b, products) = Bake::start(gpu, prep, opts)?;
+    b.host.add("start-up (host)", started);
+    let (jobs, jobs_rx) = std::sync::mpsc::sync_channel(1);
+    let (done_tx, done) = std::sync::mpsc::channel();
+    let mut pipe = products::Pipe {
+        jobs: Some(jobs),
+        done,
+        sent: b.first - 1,
+        written: b.first - 1,
+    };
+    let (result, products_times) = std::thread::scope(|s| {
+        let thread = s.spawn(move || products.run(jobs_rx, done_tx));
+        let mut result = b.run_frames(stop, &mut pipe, &mut on_frame);
+        // Every frame handed over is written before the bake returns, even
+        // when the simulation stopped with an error (the frames before it
+        // stay valid); the simulation's error comes first.
+        pipe.jobs = None;
+        let flushed = pipe.flush(&mut on_frame);
+        if result.is_ok() {
+            result = flushed;
         }
-    }
+        let times = match thread.join() {
+            Ok((_writer, times)) => times,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        (result, times)
+    });
+    result?;
+    b.host.0.extend(products_times.0);
     b.finish(started, counts0)
 }
 
@@ -333,20 +358,42 @@ struct Advanced {
 /// state other stages keep between frames.
 struct Bake<'a> {
     scene: Scene,
-    solids: &'a SolidField,
     out: PathBuf,
     world: Engine<'a>,
-    writer: CacheWriter,
     flood: Option<FloodRecord>,
-    mesh_ctx: MeshContext<'a>,
     /// First frame this run writes (1, or the one after the checkpoint).
     first: u32,
     summary: BakeSummary,
+    /// Wall time of the host's stages between frames, for `--stats`.
+    host: HostTimes,
+}
+
+/// Wall time per host stage (label -> seconds, count), reported beside the
+/// passes: at res 64 the work between frames is a tenth of a bake.
+#[derive(Default)]
+struct HostTimes(Vec<(&'static str, f64, u64)>);
+
+impl HostTimes {
+    fn add(&mut self, label: &'static str, since: Instant) {
+        let secs = since.elapsed().as_secs_f64();
+        match self.0.iter_mut().find(|e| e.0 == label) {
+            Some(e) => {
+                e.1 += secs;
+                e.2 += 1;
+            }
+            None => self.0.push((label, secs, 1)),
+        }
+    }
 }
 
 impl<'a> Bake<'a> {
     /// A fresh bake, or one continuing after `opts.resume`'s checkpoint.
-    fn start(gpu: &'a GpuContext, prep: &'a Prepared, opts: &BakeOptions) -> Result<Bake<'a>> {
+    /// The products thread's side (the cache writer) comes with it.
+    fn start(
+        gpu: &'a GpuContext,
+        prep: &'a Prepared,
+        opts: &BakeOptions,
+    ) -> Result<(Bake<'a>, products::Products<'a>)> {
         let scene = scene_for(prep, opts)?;
         crate::budget::check(&scene, &gpu.limits)?;
         let solids = &prep.solids;
@@ -396,21 +443,26 @@ impl<'a> Bake<'a> {
             grid: solids.grid.dims,
             ..Default::default()
         };
-        Ok(Bake {
+        let products = products::Products {
             mesh_ctx: MeshContext {
                 grid: solids.grid,
                 solid: Some(solids),
                 particle_radius: scene.particle_radius(),
             },
-            scene,
+            writer,
+            scene: scene.clone(),
             solids,
+        };
+        let bake = Bake {
+            scene,
             out: opts.out.clone(),
             world,
-            writer,
             flood,
             first,
             summary,
-        })
+            host: HostTimes::default(),
+        };
+        Ok((bake, products))
     }
 
     /// Simulates up to `frame` (nothing for frame 1, the initial state).
@@ -438,8 +490,45 @@ impl<'a> Bake<'a> {
         })
     }
 
-    /// Reads the particles back and writes them as the frame (checked finite).
-    fn write(&mut self, frame: u32, step: &Advanced) -> Result<(FrameEntry, PointFrame)> {
+    /// Simulates and hands over every frame (the products thread writes
+    /// them, `report` sees each once written); checkpoints once their frame
+    /// is written.
+    fn run_frames(
+        &mut self,
+        stop: &AtomicBool,
+        pipe: &mut products::Pipe,
+        report: &mut impl FnMut(&FrameReport),
+    ) -> Result<()> {
+        let last = self.scene.output.frames;
+        for frame in self.first..=last {
+            let t0 = Instant::now();
+            let step = self.advance(frame)?;
+            let job = self.read_back(frame, step, t0)?;
+            let points = job.points.clone();
+            pipe.send(job, report)?;
+            self.record_last_frame(frame, &points);
+            if checkpoint::due(&self.scene.output, frame) {
+                // A checkpoint's frame is on disk and listed before it.
+                pipe.wait_for(frame, report)?;
+                let t = Instant::now();
+                self.checkpoint(frame)?;
+                self.host.add("frame: checkpoint (host)", t);
+            }
+            if fault::armed("after", frame) {
+                pipe.wait_for(frame, report)?;
+            }
+            fault::at("after", frame);
+            pipe.poll(report)?;
+            if stop.load(Ordering::SeqCst) && frame < last {
+                return Err(Error::Interrupted);
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the particles back (checked finite) as the frame to write.
+    fn read_back(&mut self, frame: u32, step: Advanced, t0: Instant) -> Result<products::Finished> {
+        let t = Instant::now();
         let (points, tally) = self.world.read_particles_tallied()?;
         if let Some(cause) = check_finite(&points) {
             return Err(SimError::BlowUp {
@@ -449,29 +538,19 @@ impl<'a> Bake<'a> {
             }
             .into());
         }
-        let (solids, physics) = (self.solids, &self.scene.physics);
-        let mut entry = frame_entry(frame, self.world.time(), &points, solids, physics);
-        add_volumes(&mut entry, &tally, &self.scene);
-        entry.substeps = step.substeps;
-        if let Some(st) = step.last {
-            entry.pressure_iterations = st.pressure.iterations;
-            entry.pressure_residual = st.pressure.residual;
-        }
-        self.writer.write_frame(entry.clone(), &points)?;
+        self.host.add("frame: read back (host)", t);
         let s = &mut self.summary;
         s.frames = frame;
         s.substeps += step.substeps as u64;
         s.particle_steps += step.substeps as u64 * self.world.particle_count() as u64;
-        Ok((entry, points))
-    }
-
-    /// Meshes the frame's surface into the cache, when the scene asks.
-    fn mesh(&mut self, frame: u32, points: &PointFrame) -> Result<()> {
-        if self.scene.output.mesh {
-            let (settings, ctx) = (&self.scene.mesh, &self.mesh_ctx);
-            mesh::mesh_into_cache(&mut self.writer, frame, points, settings, ctx)?;
-        }
-        Ok(())
+        Ok(products::Finished {
+            frame,
+            time: self.world.time(),
+            points: std::sync::Arc::new(points),
+            tally,
+            step,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+        })
     }
 
     /// The last frame's state closes the flood record.
@@ -484,12 +563,10 @@ impl<'a> Bake<'a> {
         }
     }
 
-    /// Saves the full state after `frame` when a checkpoint is due.
+    /// Saves the full state after `frame`.
     fn checkpoint(&mut self, frame: u32) -> Result<()> {
-        if checkpoint::due(&self.scene.output, frame) {
-            let extra = self.flood.iter().map(FloodRecord::section).collect();
-            checkpoint::save_with(&self.out, &self.scene, frame, self.world.snapshot()?, extra)?;
-        }
+        let extra = self.flood.iter().map(FloodRecord::section).collect();
+        checkpoint::save_with(&self.out, &self.scene, frame, self.world.snapshot()?, extra)?;
         Ok(())
     }
 
@@ -500,14 +577,17 @@ impl<'a> Bake<'a> {
         started: Instant,
         counts0: crate::gpu::counters::Counts,
     ) -> Result<BakeSummary> {
+        let t = Instant::now();
         if let Some(record) = &self.flood {
             // Written last: it rewrites cache.json with the flood entry.
-            record.write(self.writer.dir())?;
+            record.write(&self.out)?;
         }
+        self.host.add("flood products (host)", t);
         if let Some(totals) = self.world.pass_totals() {
             self.summary.passes = totals
                 .iter()
                 .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
+                .chain(self.host.0.iter().map(|&(k, s, n)| (k.to_string(), s, n)))
                 .collect();
         }
         self.summary.wall_seconds = started.elapsed().as_secs_f64();
