@@ -111,6 +111,12 @@ fn splat_faces<const CHECKED: bool>(
     ];
     let last = i0 + sy + sz + 1;
     assert!(last < face.len(), "face stencil past the face grid");
+    #[cfg(target_arch = "x86_64")]
+    if !CHECKED {
+        // SAFETY: every row touched ends at or before `last` (checked above).
+        unsafe { splat_faces_sse2(lat, face, i0, [sy, sz], w, va) };
+        return false;
+    }
     let mut over = false;
     for (oz, &wz) in w[2].iter().enumerate() {
         for (oy, &wy) in w[1].iter().enumerate() {
@@ -125,6 +131,78 @@ fn splat_faces<const CHECKED: bool>(
         }
     }
     over
+}
+
+/// `splat_faces` unchecked, four corners at a time in SSE2 (the x86-64
+/// baseline): a z layer's (x, y) corners in the lanes, the same products
+/// ((wx wy) wz, then times va), clamp and rounding as the scalar path lane
+/// by lane (`_mm_cvtps_epi32` rounds in the FPU's mode as `cvtss2si` does;
+/// max/min ordered so a NaN passes through as in `f32::clamp`), and each
+/// row's two faces' (weight, momentum) pairs added as one 128-bit integer
+/// add: the sums are the scalar path's to the bit (integer adds commute).
+/// Why: the P2G was a fifth of a res-64 substep.
+///
+/// # Safety
+/// `face[i0 + oy sy + oz sz + ox]` must exist for ox, oy, oz in {0, 1}.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn splat_faces_sse2(
+    lat: &Lattice,
+    face: &mut [[i32; 2]],
+    i0: usize,
+    [sy, sz]: [usize; 2],
+    w: [[f32; 2]; 3],
+    va: f32,
+) {
+    use std::arch::x86_64::*;
+    let wx = _mm_setr_ps(w[0][0], w[0][1], w[0][0], w[0][1]);
+    let wy = _mm_setr_ps(w[1][0], w[1][0], w[1][1], w[1][1]);
+    let wxy = _mm_mul_ps(wx, wy);
+    let scale = _mm_set1_ps(lat.p.fixed_scale);
+    let (lo, hi) = (_mm_set1_ps(-VMAX), _mm_set1_ps(VMAX));
+    let v = _mm_set1_ps(va);
+    let base = face.as_mut_ptr();
+    for (oz, &wz) in w[2].iter().enumerate() {
+        let wk = _mm_mul_ps(wxy, _mm_set1_ps(wz));
+        let fw = _mm_cvtps_epi32(_mm_mul_ps(wk, scale));
+        let m = _mm_min_ps(hi, _mm_max_ps(lo, _mm_mul_ps(wk, v)));
+        let fm = _mm_cvtps_epi32(_mm_mul_ps(m, scale));
+        for (oy, pair) in [_mm_unpacklo_epi32(fw, fm), _mm_unpackhi_epi32(fw, fm)]
+            .into_iter()
+            .enumerate()
+        {
+            // SAFETY: the caller's bound; [i32; 2] pairs are contiguous.
+            let at = base.add(i0 + oy * sy + oz * sz) as *mut __m128i;
+            _mm_storeu_si128(at, _mm_add_epi32(_mm_loadu_si128(at), pair));
+        }
+    }
+}
+
+/// The density splat of a stencil whose corners are all open cells, in
+/// SSE2 as `splat_faces_sse2`: the weights multiplied as `Tri::weight`,
+/// rounded as `fixed_weight`, each row's two cells added as one 64-bit
+/// integer add; the same sums as the scalar corners.
+///
+/// # Safety
+/// `t.index(k) < density.len()` for the 8 corners, and `t.s[0] == 1`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn splat_density_sse2(lat: &Lattice, density: &mut [i32], t: &Tri) {
+    use std::arch::x86_64::*;
+    let w = t.w;
+    let wx = _mm_setr_ps(w[0][0], w[0][1], w[0][0], w[0][1]);
+    let wy = _mm_setr_ps(w[1][0], w[1][0], w[1][1], w[1][1]);
+    let wxy = _mm_mul_ps(wx, wy);
+    let scale = _mm_set1_ps(lat.p.fixed_scale);
+    let base = density.as_mut_ptr();
+    for (oz, &wz) in w[2].iter().enumerate() {
+        let fw = _mm_cvtps_epi32(_mm_mul_ps(_mm_mul_ps(wxy, _mm_set1_ps(wz)), scale));
+        for (oy, pair) in [fw, _mm_unpackhi_epi64(fw, fw)].into_iter().enumerate() {
+            // SAFETY: the caller's bound; a row's two cells are adjacent.
+            let at = base.add(t.i0 + oy * t.s[1] + oz * t.s[2]) as *mut __m128i;
+            _mm_storel_epi64(at, _mm_add_epi32(_mm_loadl_epi64(at), pair));
+        }
+    }
 }
 
 /// One particle's splat (the body of p2g_scatter.wgsl); returns its
@@ -195,6 +273,14 @@ fn scatter_one<const CHECKED: bool>(
         [1, nx, nx * ny],
         fr,
     );
+    #[cfg(target_arch = "x86_64")]
+    if inside && solid.is_none_or(|s| (0..8).all(|k| s[t.index(k)] == 0)) {
+        // SAFETY: every corner of an inside stencil is a cell.
+        unsafe { splat_density_sse2(lat, &mut s.density, &t) };
+        let h = lat.cell_index(home);
+        s.count[h] += 1;
+        return flag;
+    }
     for k in 0..8 {
         // The corner itself unless it is outside or closed (splat.wgsl).
         let direct = inside
