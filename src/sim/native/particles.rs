@@ -278,9 +278,32 @@ fn corner_gradient(k: u32, fr: V3) -> V3 {
 }
 
 /// particles_relax.wgsl: one gradient step of the seeding's density error.
-pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
+/// `error` is scratch for the cells' errors.
+///
+/// Each cell's error (density ratio minus target, 0 where a cut cell's
+/// scale is not 1: the shader skips those corners, and adding 0 times a
+/// finite gradient leaves the sum as it was) is taken once per cell, not
+/// once per particle corner as the shader does: the same values, 8
+/// divisions and two loads a particle fewer (the 64 steps were 0.28 of the
+/// res-64 dam break's 0.56 s start-up).
+pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, error: &mut Vec<f32>, pos: &mut [[f32; 4]]) {
     let p = &lat.p;
     let n = p.dims[3] as usize;
+    error.resize(i.density.len(), 0.0);
+    error
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(super::cells::MIN_LEN)
+        .for_each(|(c, e)| {
+            *e = if i.density_scale[c] != 1.0 {
+                0.0
+            } else {
+                lat.density_ratio(i.density[c]) - i.rest_target[c]
+            };
+        });
+    let error: &[f32] = error;
+    let d = lat.dims();
+    let strides = [1, d[0] as usize, (d[0] * d[1]) as usize];
     pos[..n]
         .par_iter_mut()
         .with_min_len(PARTICLES_PER_TASK)
@@ -293,15 +316,18 @@ pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, pos: &mut [[f32; 4]]) {
             let g = lat.cell_lattice(x);
             let (base, fr) = split(g);
             let home = lat.cell_of(x);
+            let inside = solid.is_none() && (0..3).all(|a| base[a] >= 0 && base[a] + 1 < d[a]);
+            let t = Tri::new(if inside { lat.cell_index(base) } else { 0 }, strides, fr);
             let mut grad = [0.0f32; 3];
             for k in 0..8 {
-                let c = lat.splat_cell(solid, base, k, home);
-                if i.density_scale[c] != 1.0 {
-                    continue;
-                }
-                let e = lat.density_ratio(i.density[c]) - i.rest_target[c];
-                let cg = corner_gradient(k, fr);
-                grad = axpy(grad, e, cg);
+                // Every corner a cell of its own where the stencil is inside
+                // a grid without solids (splat_cell's answer, no lookups).
+                let c = if inside {
+                    t.index(k)
+                } else {
+                    lat.splat_cell(solid, base, k, home)
+                };
+                grad = axpy(grad, error[c], corner_gradient(k, fr));
             }
             let mut step = [-STEP * grad[0], -STEP * grad[1], -STEP * grad[2]];
             let len = length(step);

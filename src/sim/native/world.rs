@@ -369,6 +369,7 @@ impl NativeWorld {
             f.faces_old.fill(0.0);
             self.psi_gradient_and_advect(&lat, None);
         }
+        let mut error = Vec::new();
         for _ in 0..gradient_steps {
             self.transfer(&lat, false);
             self.classify(&lat);
@@ -381,7 +382,7 @@ impl NativeWorld {
                 sdf: &f.sdf,
                 obstacles: self.obstacles,
             };
-            particles::particles_relax(&lat, &input, &mut f.pos);
+            particles::particles_relax(&lat, &input, &mut error, &mut f.pos);
         }
         self.f.pressure.fill(0.0);
         self.f.psi.fill(0.0);
