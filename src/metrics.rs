@@ -65,25 +65,38 @@ pub fn liquid_volume(
     solid: Option<&[u8]>,
     scale: Option<&[f32]>,
 ) -> LiquidVolume {
-    let mut rho = density_parallel(positions, grid, solid);
+    // One splat of every particle serves both parts: the bulk's sums are
+    // all particles' minus the spray's, exactly (integers), so the bulk's
+    // level set reads what splatting the bulk alone gives, to the bit, for
+    // the price of splatting the few spray particles (a res-64 frame's
+    // figures took two full splats, 7-10 ms).
+    let mut sums = density_fixed(positions, grid, solid);
+    let mut rho = from_fixed(&sums);
     if let Some(s) = scale {
         scale_density(&mut rho, s);
     }
     let half = 0.5 * ppc.max(1) as f64;
     let near = near_liquid(&rho, grid, half);
     let d = grid.dims.map(|n| n as i64);
-    let (bulk, spray): (Vec<[f32; 3]>, Vec<[f32; 3]>) = positions
+    let spray: Vec<[f32; 3]> = positions
         .iter()
         .filter(|p| p.iter().all(|x| x.is_finite()))
-        .partition(|p| {
+        .filter(|p| {
             let c = [0, 1, 2].map(|a| {
                 (((p[a] as f64 - grid.origin[a]) / grid.cell_size).floor() as i64)
                     .clamp(0, d[a] - 1) as u32
             });
-            near[grid.index(c[0], c[1], c[2])]
-        });
+            !near[grid.index(c[0], c[1], c[2])]
+        })
+        .copied()
+        .collect();
+    if !spray.is_empty() {
+        for (t, sp) in sums.iter_mut().zip(density_fixed(&spray, grid, solid)) {
+            *t -= sp;
+        }
+    }
     LiquidVolume {
-        bulk: level_set_volume(&bulk, grid, ppc, solid, scale),
+        bulk: level_set_sum(from_fixed(&sums), grid, ppc, scale),
         spray: spray.len() as f64 * grid.cell_size.powi(3) / ppc.max(1) as f64,
     }
 }
@@ -162,6 +175,13 @@ const MAX_PARTS: usize = 4;
 /// time (session 8). Start-up figures (the seeding's rest target) keep
 /// `density`, so the simulation does not depend on this.
 pub fn density_parallel(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec<f64> {
+    from_fixed(&density_fixed(positions, grid, solid))
+}
+
+/// `density_parallel`'s integer sums (2^-32 of a particle per unit), before
+/// the conversion: sums of disjoint sets of particles add and subtract
+/// exactly.
+fn density_fixed(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec<i64> {
     use rayon::prelude::*;
     let cells = grid.cell_count();
     let parts = rayon::current_num_threads().clamp(1, MAX_PARTS);
@@ -181,7 +201,15 @@ pub fn density_parallel(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]
     (0..cells)
         .into_par_iter()
         .with_min_len(4096)
-        .map(|i| grids.iter().map(|g| g[i]).sum::<i64>() as f64 / FIXED)
+        .map(|i| grids.iter().map(|g| g[i]).sum::<i64>())
+        .collect()
+}
+
+fn from_fixed(sums: &[i64]) -> Vec<f64> {
+    use rayon::prelude::*;
+    sums.par_iter()
+        .with_min_len(4096)
+        .map(|&s| s as f64 / FIXED)
         .collect()
 }
 
