@@ -251,6 +251,107 @@ impl Tri {
     }
 }
 
+/// The three face grids' stencils of one point sampled side by side, one
+/// SSE2 lane per axis (x86-64 baseline): each lane multiplies and adds in
+/// `Tri::sample_three` / `sample_blend`'s order, with the same products
+/// ((wx wy) wz per corner, no fused multiply-add), so every sample is the
+/// scalar one to the bit. Why: the advection's stencils were ~a third of
+/// its pass, the pass ~30% of a res-64 substep; in lanes the weights and
+/// sums take a third of the instructions.
+#[cfg(target_arch = "x86_64")]
+pub mod lanes {
+    use super::Tri;
+    use std::arch::x86_64::*;
+
+    /// Per-axis weights of corner offset o along each dimension (lane 3 zero).
+    #[inline(always)]
+    fn weights(t: &[Tri; 3], dim: usize, o: usize) -> __m128 {
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { _mm_setr_ps(t[0].w[dim][o], t[1].w[dim][o], t[2].w[dim][o], 0.0) }
+    }
+
+    /// Calls `f(weights, [index of axis 0, 1, 2])` for the 8 corners in
+    /// `Tri::corners`' order, the indices checked against `len` once.
+    #[inline(always)]
+    fn corners(t: &[Tri; 3], len: usize, mut f: impl FnMut(__m128, [usize; 3])) {
+        for tri in t {
+            let [sx, sy, sz] = tri.s;
+            assert!(sx == 1, "face stencils step 1 along x");
+            assert!(tri.i0 + sx + sy + sz < len, "stencil past the field");
+        }
+        let wx = [weights(t, 0, 0), weights(t, 0, 1)];
+        let wy = [weights(t, 1, 0), weights(t, 1, 1)];
+        let wz = [weights(t, 2, 0), weights(t, 2, 1)];
+        for (oz, &wz) in wz.iter().enumerate() {
+            for (oy, &wy) in wy.iter().enumerate() {
+                let row = [0, 1, 2].map(|a| t[a].i0 + oy * t[a].s[1] + oz * t[a].s[2]);
+                for (ox, &wx) in wx.iter().enumerate() {
+                    // SAFETY: SSE2 is part of the x86-64 baseline.
+                    let w = unsafe { _mm_mul_ps(_mm_mul_ps(wx, wy), wz) };
+                    f(w, row.map(|r| r + ox));
+                }
+            }
+        }
+    }
+
+    /// The three axes' values of `v` at `i` (lane 3 zero).
+    ///
+    /// # Safety
+    /// Each index must be in `v`.
+    #[inline(always)]
+    unsafe fn gather(v: &[f32], i: [usize; 3]) -> __m128 {
+        _mm_setr_ps(
+            *v.get_unchecked(i[0]),
+            *v.get_unchecked(i[1]),
+            *v.get_unchecked(i[2]),
+            0.0,
+        )
+    }
+
+    fn lanes3(v: __m128) -> [f32; 3] {
+        let mut out = [0.0f32; 4];
+        // SAFETY: out has room for four lanes.
+        unsafe { _mm_storeu_ps(out.as_mut_ptr(), v) };
+        [out[0], out[1], out[2]]
+    }
+
+    /// `[t[k].sample_three(a, b, c) for k]`, as ([a per axis], [b], [c]).
+    #[inline(always)]
+    pub fn sample_three(t: &[Tri; 3], a: &[f32], b: &[f32], c: &[f32]) -> [[f32; 3]; 3] {
+        assert!(a.len() == b.len() && b.len() == c.len());
+        // SAFETY: SSE2 is part of the x86-64 baseline; `corners` checked
+        // every index against a.len() == b.len() == c.len().
+        unsafe {
+            let (mut sa, mut sb, mut sc) = (_mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps());
+            corners(t, a.len(), |w, i| {
+                sa = _mm_add_ps(sa, _mm_mul_ps(w, gather(a, i)));
+                sb = _mm_add_ps(sb, _mm_mul_ps(w, gather(b, i)));
+                sc = _mm_add_ps(sc, _mm_mul_ps(w, gather(c, i)));
+            });
+            [lanes3(sa), lanes3(sb), lanes3(sc)]
+        }
+    }
+
+    /// `[t[k].sample_blend(a, b, s) for k]`.
+    #[inline(always)]
+    pub fn sample_blend(t: &[Tri; 3], a: &[f32], b: &[f32], s: f32) -> [f32; 3] {
+        assert_eq!(a.len(), b.len());
+        // SAFETY: as `sample_three`.
+        unsafe {
+            let (keep, take) = (_mm_set1_ps(1.0 - s), _mm_set1_ps(s));
+            let mut sum = _mm_setzero_ps();
+            corners(t, a.len(), |w, i| {
+                let blend = _mm_add_ps(
+                    _mm_mul_ps(gather(a, i), keep),
+                    _mm_mul_ps(gather(b, i), take),
+                );
+                sum = _mm_add_ps(sum, _mm_mul_ps(w, blend));
+            });
+            lanes3(sum)
+        }
+    }
+}
+
 /// The uniform's grid, with the indexing helpers every kernel uses.
 #[derive(Debug, Clone, Copy)]
 pub struct Lattice {

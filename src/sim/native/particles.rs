@@ -44,6 +44,34 @@ fn displacement(lat: &Lattice, shift: &[f32], t: &[Tri; 3]) -> V3 {
     )
 }
 
+/// The three stencils' samples of three fields, (a per axis, b, c): in
+/// SSE2 lanes where the target has them (`lattice::lanes`, the same bits).
+#[inline(always)]
+fn sample_three(t: &[Tri; 3], a: &[f32], b: &[f32], c: &[f32]) -> [[f32; 3]; 3] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        super::lattice::lanes::sample_three(t, a, b, c)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let s = t.map(|t| t.sample_three(a, b, c));
+        [0, 1, 2].map(|f| [s[0][f], s[1][f], s[2][f]])
+    }
+}
+
+/// The three stencils' samples of a (1 - s) + b s (as `sample_three`).
+#[inline(always)]
+fn sample_blend(t: &[Tri; 3], a: &[f32], b: &[f32], s: f32) -> V3 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        super::lattice::lanes::sample_blend(t, a, b, s)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        t.map(|t| t.sample_blend(a, b, s))
+    }
+}
+
 /// The density displacement, at most half a cell long.
 fn cap_displacement(lat: &Lattice, mut d: V3) -> V3 {
     let len = length(d);
@@ -94,8 +122,9 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
         Some(r) => {
             let mut k1 = [0.0f32; 3];
             let mut d = [0.0f32; 3];
+            let samples = sample_three(&at_x, i.faces, i.faces_old, i.shift);
             for a in 0..3 {
-                let [pic, old, shift] = at_x[a].sample_three(i.faces, i.faces_old, i.shift);
+                let [pic, old, shift] = samples.map(|s| s[a]);
                 // g2p_gather.wgsl
                 let flip = v[a] + (pic - old);
                 v[a] = pic * (1.0 - r) + flip * r;
@@ -110,7 +139,7 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
         ),
     };
     let xm = axpy(x, 0.5 * p.dt, k1);
-    let k2 = grid_velocity(i, &tris(lat, xm), 0.5);
+    let k2 = sample_blend(&tris(lat, xm), i.faces_old, i.faces, 0.5);
     let mut xn = axpy(x, p.dt, k2);
     xn = [xn[0] + d[0], xn[1] + d[1], xn[2] + d[2]];
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;
