@@ -10,6 +10,11 @@
 #   REPS=3 ...: each side baked REPS times, alternating (flip, Mantaflow,
 #   flip, ...), each run printed and the ratio of the best times as well:
 #   on a shared machine one run's ratio moved by up to 1.3x (session 8).
+# Then the figures a real GPU needs: the WGSL path (--backend gpu) on a cube
+# tank (1 m, column 0.25 x 1 x 0.5 m) at CUBES cells a side, CUBE_FRAMES
+# frames: particle-steps/s and the per-pass GPU times. CUBES defaults to
+# "128 256" on a GPU adapter; on a CPU adapter (lavapipe) they are skipped
+# unless CUBES is given (e.g. CUBES=32 to check the mechanics).
 # Installs Debian's blender when missing (as root). Builds flip in release.
 set -eu
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -61,4 +66,24 @@ if len(fs) > 1:
     f, m = min(fs), min(ms)
     print(f"res {res}, {frames} frames, best of {len(fs)}: flip {f:.2f} s, Mantaflow {m:.2f} s: flip is {m / f:.3f}x as fast")
 PY
+done
+ADAPTER="$(target/release/flip gpu 2>/dev/null | head -1 | sed "s/^adapter: //")"
+if [ -z "${CUBES+x}" ]; then
+  case "$ADAPTER" in
+    *"(Cpu,"*) echo "GPU figures: skipped, the adapter is a CPU ($ADAPTER); CUBES=\"128 256\" forces them"; CUBES="" ;;
+    *) CUBES="128 256" ;;
+  esac
+fi
+CUBE_FRAMES="${CUBE_FRAMES:-10}"
+for n in $CUBES; do
+  cell=$(python3 -c "print(1.0 / $n)")
+  cat >"$WORK/cube-$n.json" <<JSON
+{ "version": 1, "domain": { "min": [0,0,0], "max": [1,1,1], "cell_size": $cell },
+  "fluid": [ { "box": { "min": [0,0,0], "max": [0.25,1,0.5] } } ],
+  "output": { "fps": 30, "frames": $CUBE_FRAMES } }
+JSON
+  echo "GPU figures, ${n}^3 cells, $CUBE_FRAMES frames, WGSL on $ADAPTER:"
+  target/release/flip bake "$WORK/cube-$n.json" -o "$WORK/cube-$n" --force --stats --backend gpu 2>&1 \
+    | grep -v XDG_RUNTIME_DIR | grep -Ev '^ +[0-9]+ ' | sed "s/^/  cube $n: /" || true
+  rm -rf "$WORK/cube-$n"
 done

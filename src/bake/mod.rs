@@ -52,6 +52,9 @@ pub struct BakeSummary {
     pub grid: [u32; 3],
     /// Pass name -> (total seconds, count), when profiling.
     pub passes: Vec<(String, f64, u64)>,
+    /// Host stage (start-up, read-back, the products thread's figures and
+    /// writes, checkpoints) -> (wall seconds, count), always.
+    pub host: Vec<(String, f64, u64)>,
     /// Dispatches, submits, GPU waits and bytes read back over the bake.
     pub gpu: crate::gpu::counters::Counts,
 }
@@ -298,7 +301,7 @@ pub fn bake(
     let started = Instant::now();
     let counts0 = crate::gpu::counters::now();
     let (mut b, products) = Bake::start(gpu, prep, opts)?;
-    b.host.add("start-up (host)", started);
+    b.host.add("start-up", started);
     let (jobs, jobs_rx) = std::sync::mpsc::sync_channel(1);
     let (done_tx, done) = std::sync::mpsc::channel();
     let mut pipe = products::Pipe {
@@ -368,8 +371,8 @@ struct Bake<'a> {
     host: HostTimes,
 }
 
-/// Wall time per host stage (label -> seconds, count), reported beside the
-/// passes: at res 64 the work between frames is a tenth of a bake.
+/// Wall time per host stage (label -> seconds, count), reported after the
+/// passes: at res 64 the work between frames was a tenth of a bake.
 #[derive(Default)]
 struct HostTimes(Vec<(&'static str, f64, u64)>);
 
@@ -512,7 +515,7 @@ impl<'a> Bake<'a> {
                 pipe.wait_for(frame, report)?;
                 let t = Instant::now();
                 self.checkpoint(frame)?;
-                self.host.add("frame: checkpoint (host)", t);
+                self.host.add("frame: checkpoint", t);
             }
             if fault::armed("after", frame) {
                 pipe.wait_for(frame, report)?;
@@ -538,7 +541,7 @@ impl<'a> Bake<'a> {
             }
             .into());
         }
-        self.host.add("frame: read back (host)", t);
+        self.host.add("frame: read back", t);
         let s = &mut self.summary;
         s.frames = frame;
         s.substeps += step.substeps as u64;
@@ -582,14 +585,19 @@ impl<'a> Bake<'a> {
             // Written last: it rewrites cache.json with the flood entry.
             record.write(&self.out)?;
         }
-        self.host.add("flood products (host)", t);
+        self.host.add("flood products", t);
         if let Some(totals) = self.world.pass_totals() {
             self.summary.passes = totals
                 .iter()
                 .map(|(k, (ns, n))| (k.to_string(), ns * 1e-9, *n))
-                .chain(self.host.0.iter().map(|&(k, s, n)| (k.to_string(), s, n)))
                 .collect();
         }
+        self.summary.host = self
+            .host
+            .0
+            .iter()
+            .map(|&(k, s, n)| (k.to_string(), s, n))
+            .collect();
         self.summary.wall_seconds = started.elapsed().as_secs_f64();
         self.summary.gpu = crate::gpu::counters::now() - counts0;
         Ok(self.summary)

@@ -233,6 +233,26 @@ fn print_summary(s: &bake::BakeSummary) {
         s.particle_steps as f64 / s.wall_seconds.max(1e-9)
     );
     println!("{}", s.gpu.per_substep(s.substeps));
+    print_passes(s);
+    // Host stages: shares of the bake's wall time (the products thread's
+    // overlap the simulation, so they need not add up with the passes).
+    println!(
+        "{:40} {:>10} {:>8} {:>10} {:>6}",
+        "host stage (wall)", "total_ms", "count", "mean_us", "of bake"
+    );
+    for (name, secs, n) in &s.host {
+        println!(
+            "{:40} {:10.1} {:8} {:10.1} {:5.1}%",
+            name,
+            secs * 1e3,
+            n,
+            secs * 1e6 / (*n).max(1) as f64,
+            100.0 * secs / s.wall_seconds.max(1e-12)
+        );
+    }
+}
+
+fn print_passes(s: &bake::BakeSummary) {
     if s.passes.is_empty() {
         println!("per-pass GPU time: the adapter has no timestamp queries");
         return;
