@@ -830,3 +830,67 @@ impl Cells<'_> {
         0.0
     }
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::sim::params::{face_counts, Params};
+
+    /// A 7 x 5 x 6 grid of 1/8 m cells off the origin.
+    fn lattice() -> Lattice {
+        let n = [7u32, 5, 6];
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        let [nu, nv, nw] = face_counts(n);
+        p.dims = [n[0], n[1], n[2], 0];
+        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
+        (p.h, p.inv_h) = (0.125, 8.0);
+        p.origin = [0.3, -0.2, 1.1, 0.0];
+        Lattice::new(p)
+    }
+
+    /// Points all over the grid, walls and corners included, and fields
+    /// of mixed signs and magnitudes (so a reordered sum would show).
+    fn cases(lat: &Lattice) -> (Vec<V3>, [Vec<f32>; 3]) {
+        let faces = lat.p.face_off[2] as usize;
+        let field = |seed: u32| {
+            (0..faces)
+                .map(|i| {
+                    let h = (i as u32 ^ seed).wrapping_mul(2_654_435_761);
+                    (h >> 8) as f32 / (1 << 24) as f32 * 7.0 - 3.0 + (i % 5) as f32 * 1e-3
+                })
+                .collect::<Vec<f32>>()
+        };
+        let mut pts = Vec::new();
+        for k in 0..400u32 {
+            let r = |s: u32| ((k.wrapping_mul(s) % 1009) as f32) / 1008.0;
+            let ext = [7.0, 5.0, 6.0];
+            pts.push([0, 1, 2].map(|a| {
+                lat.p.origin[a] + lat.p.h * (ext[a] * 1.1 * r([31, 57, 91][a]) - 0.05 * ext[a])
+            }));
+        }
+        (pts, [field(1), field(2), field(3)])
+    }
+
+    #[test]
+    fn the_lanes_sample_the_three_stencils_as_the_scalar_path_to_the_bit() {
+        let lat = lattice();
+        let (pts, [a, b, c]) = cases(&lat);
+        for x in pts {
+            let t = lat.face_tris(x);
+            let lanes3 = lanes::sample_three(&t, &a, &b, &c);
+            let blend = lanes::sample_blend(&t, &a, &b, 0.5);
+            for axis in 0..3 {
+                let s = t[axis].sample_three(&a, &b, &c);
+                for f in 0..3 {
+                    assert_eq!(
+                        lanes3[f][axis].to_bits(),
+                        s[f].to_bits(),
+                        "{x:?} axis {axis}"
+                    );
+                }
+                let sb = t[axis].sample_blend(&a, &b, 0.5);
+                assert_eq!(blend[axis].to_bits(), sb.to_bits(), "{x:?} axis {axis}");
+            }
+        }
+    }
+}

@@ -273,8 +273,10 @@ fn scatter_one<const CHECKED: bool>(
         [1, nx, nx * ny],
         fr,
     );
+    // (The checked pass keeps the scalar corners: it is the reference the
+    // unit test holds the SSE2 splats to.)
     #[cfg(target_arch = "x86_64")]
-    if inside && solid.is_none_or(|s| (0..8).all(|k| s[t.index(k)] == 0)) {
+    if !CHECKED && inside && solid.is_none_or(|s| (0..8).all(|k| s[t.index(k)] == 0)) {
         // SAFETY: every corner of an inside stencil is a cell.
         unsafe { splat_density_sse2(lat, &mut s.density, &t) };
         let h = lat.cell_index(home);
@@ -477,4 +479,61 @@ pub fn flood_columns(
         }
     }
     (depth, speed)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::sim::params::{face_counts, Params};
+
+    #[test]
+    fn the_sse2_splats_sum_as_the_scalar_corners_to_the_bit() {
+        // The unchecked pass splats in SSE2, the checked one corner by
+        // corner: with no sum near the i32 range they must agree exactly,
+        // with and without solid cells, walls and corners included.
+        let n = [9u32, 6, 7];
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        let [nu, nv, nw] = face_counts(n);
+        p.dims = [n[0], n[1], n[2], 0];
+        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
+        (p.h, p.inv_h) = (0.1, 10.0);
+        p.origin = [-0.4, 0.2, 0.0, 0.0];
+        p.fixed_scale = 65536.0;
+        let mut pos = Vec::new();
+        let mut vel = Vec::new();
+        for k in 0..3000u32 {
+            let r = |s: u32| ((k.wrapping_mul(s) % 997) as f32) / 996.0;
+            let x = [0, 1, 2].map(|a| p.origin[a] + 0.1 * n[a] as f32 * r([37, 61, 89][a]));
+            pos.push([x[0], x[1], x[2], if k % 97 == 0 { 1.0 } else { 0.0 }]);
+            vel.push([3.0 * r(13) - 1.5, 2.0 * r(29) - 1.0, -0.7 * r(41), 0.0]);
+        }
+        p.dims[3] = pos.len() as u32;
+        let lat = Lattice::new(p);
+        let cells = (n[0] * n[1] * n[2]) as usize;
+        let mut solid = vec![0u32; cells];
+        for (i, s) in solid.iter_mut().enumerate() {
+            *s = u32::from(i % 11 == 3);
+        }
+        for solid in [None, Some(&solid[..])] {
+            let faces = p.face_off[2] as usize;
+            let (mut fast, mut slow) = (Sums::new(faces, cells), Sums::new(faces, cells));
+            let (mut spare_a, mut spare_b) = (Vec::new(), Vec::new());
+            scatter_pass::<false>(&lat, &pos, &vel, solid, &mut fast, &mut spare_a, true);
+            let (flag, _) =
+                scatter_pass::<true>(&lat, &pos, &vel, solid, &mut slow, &mut spare_b, true);
+            assert_eq!(flag, 0);
+            assert!(
+                fast.face == slow.face,
+                "face sums differ (solid: {})",
+                solid.is_some()
+            );
+            assert!(
+                fast.density == slow.density,
+                "densities differ (solid: {})",
+                solid.is_some()
+            );
+            assert!(fast.count == slow.count);
+            assert!(fast.face.iter().any(|f| f[1] != 0) && fast.density.iter().any(|&d| d != 0));
+        }
+    }
 }
