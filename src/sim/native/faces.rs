@@ -535,15 +535,9 @@ pub fn bed_friction(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::params::{face_counts, Params};
 
     fn lattice(n: [u32; 3]) -> Lattice {
-        let mut p: Params = bytemuck::Zeroable::zeroed();
-        let [nu, nv, nw] = face_counts(n);
-        p.dims = [n[0], n[1], n[2], 0];
-        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
-        (p.h, p.inv_h) = (1.0, 1.0);
-        Lattice::new(p)
+        super::super::lattice::test_lattice(n, 1.0, [0.0; 3])
     }
 
     /// The shader's layer: every face of every grid, one by one.

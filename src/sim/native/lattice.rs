@@ -831,21 +831,27 @@ impl Cells<'_> {
     }
 }
 
+/// A lattice of `n` cells of side `h` from `origin`, the other parameters
+/// zero, for the native passes' unit tests.
+#[cfg(test)]
+pub(super) fn test_lattice(n: [u32; 3], h: f32, origin: [f32; 3]) -> Lattice {
+    use crate::sim::params::{face_counts, Params};
+    let mut p: Params = bytemuck::Zeroable::zeroed();
+    let [nu, nv, nw] = face_counts(n);
+    p.dims = [n[0], n[1], n[2], 0];
+    p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
+    (p.h, p.inv_h) = (h, 1.0 / h);
+    p.origin = [origin[0], origin[1], origin[2], 0.0];
+    Lattice::new(p)
+}
+
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::sim::params::{face_counts, Params};
 
     /// A 7 x 5 x 6 grid of 1/8 m cells off the origin.
     fn lattice() -> Lattice {
-        let n = [7u32, 5, 6];
-        let mut p: Params = bytemuck::Zeroable::zeroed();
-        let [nu, nv, nw] = face_counts(n);
-        p.dims = [n[0], n[1], n[2], 0];
-        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
-        (p.h, p.inv_h) = (0.125, 8.0);
-        p.origin = [0.3, -0.2, 1.1, 0.0];
-        Lattice::new(p)
+        test_lattice([7, 5, 6], 0.125, [0.3, -0.2, 1.1])
     }
 
     /// Points all over the grid, walls and corners included, and fields

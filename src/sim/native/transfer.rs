@@ -484,7 +484,6 @@ pub fn flood_columns(
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::sim::params::{face_counts, Params};
 
     #[test]
     fn the_sse2_splats_sum_as_the_scalar_corners_to_the_bit() {
@@ -492,12 +491,7 @@ mod tests {
         // corner: with no sum near the i32 range they must agree exactly,
         // with and without solid cells, walls and corners included.
         let n = [9u32, 6, 7];
-        let mut p: Params = bytemuck::Zeroable::zeroed();
-        let [nu, nv, nw] = face_counts(n);
-        p.dims = [n[0], n[1], n[2], 0];
-        p.face_off = [nu, nu + nv, nu + nv + nw, n[0] * n[1] * n[2]];
-        (p.h, p.inv_h) = (0.1, 10.0);
-        p.origin = [-0.4, 0.2, 0.0, 0.0];
+        let mut p = super::super::lattice::test_lattice(n, 0.1, [-0.4, 0.2, 0.0]).p;
         p.fixed_scale = 65536.0;
         let mut pos = Vec::new();
         let mut vel = Vec::new();
