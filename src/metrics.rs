@@ -68,8 +68,10 @@ pub fn liquid_volume(
     // One splat of every particle serves both parts: the bulk's sums are
     // all particles' minus the spray's, exactly (integers), so the bulk's
     // level set reads what splatting the bulk alone gives, to the bit, for
-    // the price of splatting the few spray particles (a res-64 frame's
-    // figures took two full splats, 7-10 ms).
+    // the price of splatting the few spray particles instead of the bulk
+    // again. (At res 64 no change in the figures' time was measurable: it
+    // is the level set and the neighbourhood walk's; the splat saved grows
+    // with the particles.)
     let mut sums = density_fixed(positions, grid, solid);
     let mut rho = from_fixed(&sums);
     if let Some(s) = scale {

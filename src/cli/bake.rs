@@ -235,7 +235,8 @@ fn print_summary(s: &bake::BakeSummary) {
     println!("{}", s.gpu.per_substep(s.substeps));
     print_passes(s);
     // Host stages: shares of the bake's wall time (the products thread's
-    // overlap the simulation, so they need not add up with the passes).
+    // stages overlap the simulation, so they need not add up with the
+    // passes).
     println!(
         "{:40} {:>10} {:>8} {:>10} {:>6}",
         "host stage (wall)", "total_ms", "count", "mean_us", "of bake"
