@@ -311,10 +311,11 @@ fn corner_gradient(k: u32, fr: V3) -> V3 {
 ///
 /// Each cell's error (density ratio minus target, 0 where a cut cell's
 /// scale is not 1: the shader skips those corners, and adding 0 times a
-/// finite gradient leaves the sum as it was) is taken once per cell, not
-/// once per particle corner as the shader does: the same values, 8
-/// divisions and two loads a particle fewer (the 64 steps were 0.28 of the
-/// res-64 dam break's 0.56 s start-up).
+/// finite gradient leaves the sum as it was, up to the sign of a zero,
+/// which moves no particle) is taken once per cell, not once per particle
+/// corner as the shader does: the same values, 8 divisions and two loads
+/// a particle fewer (the 64 steps' moves were 0.28 s of the res-64 dam
+/// break's 0.56 s start-up, 0.08 s since).
 pub fn particles_relax(lat: &Lattice, i: &RelaxIn<'_>, error: &mut Vec<f32>, pos: &mut [[f32; 4]]) {
     let p = &lat.p;
     let n = p.dims[3] as usize;
