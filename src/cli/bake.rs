@@ -233,44 +233,42 @@ fn print_summary(s: &bake::BakeSummary) {
         s.particle_steps as f64 / s.wall_seconds.max(1e-9)
     );
     println!("{}", s.gpu.per_substep(s.substeps));
-    print_passes(s);
+    if s.passes.is_empty() {
+        println!("per-pass GPU time: the adapter has no timestamp queries");
+    } else {
+        let total: f64 = s.passes.iter().map(|p| p.1).sum();
+        print_table(("pass", 28), "share", &s.passes, total);
+    }
     // Host stages: shares of the bake's wall time (the products thread's
     // stages overlap the simulation, so they need not add up with the
     // passes).
-    println!(
-        "{:40} {:>10} {:>8} {:>10} {:>6}",
-        "host stage (wall)", "total_ms", "count", "mean_us", "of bake"
+    print_table(
+        ("host stage (wall)", 40),
+        "of bake",
+        &s.host,
+        s.wall_seconds,
     );
-    for (name, secs, n) in &s.host {
-        println!(
-            "{:40} {:10.1} {:8} {:10.1} {:5.1}%",
-            name,
-            secs * 1e3,
-            n,
-            secs * 1e6 / (*n).max(1) as f64,
-            100.0 * secs / s.wall_seconds.max(1e-12)
-        );
-    }
 }
 
-fn print_passes(s: &bake::BakeSummary) {
-    if s.passes.is_empty() {
-        println!("per-pass GPU time: the adapter has no timestamp queries");
-        return;
-    }
-    let total: f64 = s.passes.iter().map(|p| p.1).sum();
+/// Rows of (name, seconds, count) as total, mean and share of `whole`
+/// seconds, under a header naming the first column (and its width).
+fn print_table(
+    (title, width): (&str, usize),
+    share: &str,
+    rows: &[(String, f64, u64)],
+    whole: f64,
+) {
     println!(
-        "{:28} {:>10} {:>8} {:>10} {:>6}",
-        "pass", "total_ms", "count", "mean_us", "share"
+        "{title:width$} {:>10} {:>8} {:>10} {share:>6}",
+        "total_ms", "count", "mean_us"
     );
-    for (name, secs, n) in &s.passes {
+    for (name, secs, n) in rows {
         println!(
-            "{:28} {:10.1} {:8} {:10.1} {:5.1}%",
-            name,
+            "{name:width$} {:10.1} {:8} {:10.1} {:5.1}%",
             secs * 1e3,
             n,
             secs * 1e6 / (*n).max(1) as f64,
-            100.0 * secs / total.max(1e-12)
+            100.0 * secs / whole.max(1e-12)
         );
     }
 }
