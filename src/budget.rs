@@ -9,6 +9,7 @@ use crate::collision::regions::Regions;
 use crate::error::{GpuError, SimError};
 use crate::scene::{Aabb, Scene};
 use crate::sim::params::face_counts;
+use crate::sim::passes::whitewater::DIFFUSE_BYTES;
 use crate::sim::state::estimate_bytes;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -160,16 +161,26 @@ fn estimate_of(scene: &Scene, seeded: u64) -> Estimate {
     let cells = dims.iter().map(|&n| n as u64).product();
     let faces = face_counts(dims).iter().map(|&n| n as u64).sum();
     let particles = seeded + scene.source_particle_bound();
-    let (largest_bytes, largest) = if particles * 16 >= faces * 4 {
+    let (mut largest_bytes, mut largest) = if particles * 16 >= faces * 4 {
         (particles * 16, "particle positions")
     } else {
         (faces * 4, "face velocities")
     };
+    // The whitewater's slots (48 bytes each, `passes::whitewater::Diffuse`)
+    // and its per-cell counts.
+    let mut whitewater = 0;
+    if scene.whitewater.enabled {
+        let slots = scene.whitewater.max_particles as u64 * DIFFUSE_BYTES;
+        whitewater = slots + cells * 4 + 64;
+        if slots > largest_bytes {
+            (largest_bytes, largest) = (slots, "whitewater particles");
+        }
+    }
     Estimate {
         particles,
         cells,
         faces,
-        total_bytes: estimate_bytes(cells, faces, particles),
+        total_bytes: estimate_bytes(cells, faces, particles) + whitewater,
         largest_bytes,
         largest,
     }

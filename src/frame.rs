@@ -19,6 +19,38 @@ impl PointFrame {
     }
 }
 
+/// The whitewater's diffuse particles of one frame, in id order
+/// (`whitewater/frame_NNNNNN.ply`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DiffuseFrame {
+    pub positions: Vec<[f32; 3]>,
+    pub velocities: Vec<[f32; 3]>,
+    pub ids: Vec<u32>,
+    /// 0 spray, 1 foam, 2 bubble (`sim::contract::diffuse`).
+    pub kinds: Vec<u8>,
+    /// Lifetime left, seconds.
+    pub life: Vec<f32>,
+}
+
+impl DiffuseFrame {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+    /// Particles of each kind: [spray, foam, bubble].
+    pub fn counts(&self) -> [u64; 3] {
+        let mut n = [0u64; 3];
+        for &k in &self.kinds {
+            if let Some(c) = n.get_mut(k as usize) {
+                *c += 1;
+            }
+        }
+        n
+    }
+}
+
 /// A triangle mesh with per-vertex normals and velocities.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshFrame {

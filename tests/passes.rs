@@ -471,6 +471,8 @@ fn the_list_follows_the_substep() {
         "end",
         "read_pressure",
         "read_cell_types",
+        // Its own test: whitewater_matches.
+        "whitewater",
     ];
     let listed: Vec<&str> = PHASES
         .iter()
@@ -492,4 +494,133 @@ fn the_relaxation_list_follows_relax() {
     let listed: Vec<&str> = RELAX.iter().map(|(n, ..)| *n).collect();
     let called = called_phases("pub(crate) fn relax<", &skip);
     assert_eq!(called, listed, "phases of relax() vs this test's list");
+}
+
+/// A block thrown at a wall fast enough to emit whitewater, on a grid
+/// coarse enough for the test (whitewater on, thresholds as the defaults).
+const SPLASH: &str = r#"{
+  "domain": { "min": [0,0,0], "max": [1,0.25,0.5], "cell_size": 0.0625 },
+  "fluid": [ { "box": { "min": [0,0,0], "max": [0.375,0.25,0.3125] }, "velocity": [3, 0, 1] } ],
+  "obstacles": [ { "box": { "min": [0.7,0,0], "max": [0.8,0.25,0.2] } } ],
+  "whitewater": { "enabled": true }
+}"#;
+
+/// The whitewater phase (advance, potentials, emission) on both engines
+/// from the same liquid fields and the same diffuse particles: the
+/// advanced particles slot by slot (positions and velocities within ULPS
+/// or 1e-6 of the largest magnitude, kinds the same), the emitted ones
+/// matched by their emission key (the GPU's slots are taken in any order),
+/// at least 99% of the keys on both sides.
+#[test]
+fn whitewater_matches() {
+    use flip::sim::contract::diffuse::{DEAD, FOAM};
+    use flip::sim::whitewater::{Diffuse, WhitewaterParams};
+    let gpu = shared_gpu::gpu();
+    let scene = flip::scene::Scene::parse(SPLASH, Path::new("passes.json")).unwrap();
+    let solids = flip::collision::build(&scene, Path::new(".")).unwrap();
+    // A start with diffuse particles of every kind: 12 native substeps.
+    let mut start = NativeWorld::new(&scene, &solids).unwrap();
+    let dt = 1.0 / 240.0;
+    for _ in 0..12 {
+        start.step(dt).unwrap();
+    }
+    let diffuse = start.whitewater_frame().unwrap().unwrap();
+    assert!(
+        diffuse.len() > 50,
+        "only {} diffuse particles",
+        diffuse.len()
+    );
+    let snap = start.snapshot().unwrap();
+    let mut g = FlipWorld::restore(gpu, &scene, &solids, &snap).unwrap();
+    let mut n = NativeWorld::restore(&scene, &solids, &snap).unwrap();
+    let mut params = n.params();
+    params.dt = dt as f32;
+    let count = params.dims[3];
+    for p in [&mut g.passes as &mut dyn Passes, &mut n.passes] {
+        p.begin(&params).unwrap();
+    }
+    // The liquid of a substep: the native phases up to the advection.
+    n.passes.transfer().unwrap();
+    n.passes.extrapolate().unwrap();
+    let fields = n.passes.read_fields(count).unwrap();
+    g.passes.write_fields(&fields).unwrap();
+    n.passes.write_fields(&fields).unwrap();
+    g.write_whitewater(&diffuse).unwrap();
+    n.write_whitewater(&diffuse).unwrap();
+    let w = WhitewaterParams {
+        expected: 40.0,
+        serial: 99,
+        count: diffuse.len() as u32,
+        capacity: 100_000,
+        trapped_air: [0.05, 0.8],
+        wave_crest: [0.05, 0.5],
+        energy: [0.1, 5.0],
+        lifetime: [1.0, 3.0],
+        drag: 1.0,
+        bubble_drag: 10.0,
+        buoyancy: 0.25,
+        pad: 0.0,
+    };
+    g.passes.whitewater(&w).unwrap();
+    n.passes.whitewater(&w).unwrap();
+    let (ea, eb) = (g.passes.end().unwrap(), n.passes.end().unwrap());
+    let a = g.passes.read_whitewater(ea.diffuse).unwrap();
+    let b = n.passes.read_whitewater(eb.diffuse).unwrap();
+    let m = diffuse.len();
+    let mut problems = Vec::new();
+    let lanes_of = |d: &[Diffuse]| -> Vec<f32> {
+        d.iter()
+            .flat_map(|p| p.pos[..3].iter().chain(&p.vel))
+            .copied()
+            .collect()
+    };
+    problems.extend(compare_f32(
+        "advanced",
+        &lanes_of(&a[..m]),
+        &lanes_of(&b[..m]),
+        Bound::Ulps,
+    ));
+    let kinds = |d: &[Diffuse]| d.iter().map(|p| p.tag).collect::<Vec<_>>();
+    problems.extend(compare_exact(
+        "advanced tags",
+        &kinds(&a[..m]),
+        &kinds(&b[..m]),
+    ));
+    let mut ka: Vec<Diffuse> = a[m..].to_vec();
+    ka.sort_by_key(Diffuse::key);
+    let kb = &b[m..];
+    let shared: Vec<(Diffuse, Diffuse)> = ka
+        .iter()
+        .filter_map(|x| {
+            kb.binary_search_by_key(&x.key(), Diffuse::key)
+                .ok()
+                .map(|i| (*x, kb[i]))
+        })
+        .collect();
+    println!(
+        "advanced {m} (dead {}), emitted wgsl {} native {} ({} keys shared)",
+        b[..m].iter().filter(|p| p.kind() == DEAD).count(),
+        ka.len(),
+        kb.len(),
+        shared.len()
+    );
+    assert!(kb.len() > 20, "the native side emitted only {}", kb.len());
+    if (shared.len() as f64) < 0.99 * ka.len().max(kb.len()) as f64 {
+        problems.push(format!(
+            "emitted: {} shared keys of wgsl {} / native {}",
+            shared.len(),
+            ka.len(),
+            kb.len()
+        ));
+    }
+    let (sa, sb): (Vec<Diffuse>, Vec<Diffuse>) = shared.into_iter().unzip();
+    problems.extend(compare_f32(
+        "emitted",
+        &lanes_of(&sa),
+        &lanes_of(&sb),
+        Bound::Ulps,
+    ));
+    problems.extend(compare_exact("emitted tags", &kinds(&sa), &kinds(&sb)));
+    assert!(sb.iter().all(|p| p.kind() == FOAM));
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
 }

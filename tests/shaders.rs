@@ -38,13 +38,15 @@ fn wgsl_files() -> Vec<std::path::PathBuf> {
 #[test]
 fn every_wgsl_file_is_listed() {
     // Every .wgsl under the pass folders is a kernel of its group's table,
-    // but for the lattice's helpers (placed around kernels, not kernels).
+    // but for the helpers (placed around kernels, not kernels).
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let files = wgsl_files();
     assert!(files.len() > 30, "found {} WGSL files", files.len());
     for f in files {
         let rel = f.strip_prefix(root).unwrap().display().to_string();
-        if rel.contains("/passes/lattice/") {
+        let text = std::fs::read_to_string(&f).unwrap();
+        if rel.contains("/passes/lattice/") || flip::sim::shaders::HELPERS.contains(&text.as_str())
+        {
             continue;
         }
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
@@ -94,9 +96,12 @@ fn every_kernel_is_built_with_the_bindings_its_wgsl_declares() {
         let json = format!(
             r#"{{ "domain": {{ "min": [0,0,0], "max": [0.5,0.25,0.25], "cell_size": 0.0625 }},
                  "fluid": [ {{ "box": {{ "min": [0,0,0], "max": [0.125,0.25,0.125] }} }} ],
-                 "pressure": {{ "solver": "{solver}", "backend": "gpu" }}, "physics": {{ "manning_n": {n} }} }}"#,
-            // Bed friction (a pass only rough beds record) on one of them.
-            n = if solver == "mgpcg" { 0.03 } else { 0.0 }
+                 "pressure": {{ "solver": "{solver}", "backend": "gpu" }}, "physics": {{ "manning_n": {n} }},
+                 "whitewater": {{ "enabled": {ww} }} }}"#,
+            // Bed friction (a pass only rough beds record) and the
+            // whitewater on one of them.
+            n = if solver == "mgpcg" { 0.03 } else { 0.0 },
+            ww = solver == "mgpcg"
         );
         let scene = flip::scene::Scene::parse(&json, std::path::Path::new("t.json")).unwrap();
         let solids = flip::collision::build(&scene, std::path::Path::new(".")).unwrap();
@@ -218,4 +223,68 @@ fn params_layout_matches_the_rust_struct() {
     let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
     assert_eq!(wgsl, rust, "Params members (name, offset): WGSL vs Rust");
     assert_eq!(*span as usize, std::mem::size_of::<Params>(), "Params size");
+}
+
+/// naga's layout of a WGSL struct of kernel `kernel`: (member, offset), size.
+fn wgsl_layout(kernel: &str, name: &str) -> (Vec<(String, usize)>, usize) {
+    let src = flip::sim::shaders::source(kernel);
+    let module = naga::front::wgsl::parse_str(&src).unwrap();
+    let (_, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("struct {name} in {kernel}"));
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("{name} is not a struct");
+    };
+    let m = members
+        .iter()
+        .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+        .collect();
+    (m, *span as usize)
+}
+
+/// The whitewater's `Whitewater` and `Diffuse` (diffuse.wgsl) against
+/// `WhitewaterParams` and `Diffuse` (src/sim/passes/whitewater/mod.rs).
+#[test]
+fn whitewater_layouts_match_the_rust_structs() {
+    use flip::sim::whitewater::{Diffuse, WhitewaterParams as W};
+    use std::mem::offset_of;
+    let rust: Vec<(String, usize)> = [
+        ("expected", offset_of!(W, expected)),
+        ("serial", offset_of!(W, serial)),
+        ("count", offset_of!(W, count)),
+        ("capacity", offset_of!(W, capacity)),
+        ("trapped_air", offset_of!(W, trapped_air)),
+        ("wave_crest", offset_of!(W, wave_crest)),
+        ("energy", offset_of!(W, energy)),
+        ("lifetime", offset_of!(W, lifetime)),
+        ("drag", offset_of!(W, drag)),
+        ("bubble_drag", offset_of!(W, bubble_drag)),
+        ("buoyancy", offset_of!(W, buoyancy)),
+        ("pad", offset_of!(W, pad)),
+    ]
+    .iter()
+    .map(|(n, o)| (n.to_string(), *o))
+    .collect();
+    for kernel in [
+        "whitewater_potential",
+        "whitewater_emit",
+        "whitewater_advance",
+    ] {
+        let (m, span) = wgsl_layout(kernel, "Whitewater");
+        assert_eq!(m, rust, "{kernel}: Whitewater members (name, offset)");
+        assert_eq!(span, std::mem::size_of::<W>(), "Whitewater size");
+    }
+    let (m, span) = wgsl_layout("whitewater_emit", "Diffuse");
+    let rust: Vec<(String, usize)> = [
+        ("pos", offset_of!(Diffuse, pos)),
+        ("vel", offset_of!(Diffuse, vel)),
+        ("tag", offset_of!(Diffuse, tag)),
+    ]
+    .iter()
+    .map(|(n, o)| (n.to_string(), *o))
+    .collect();
+    assert_eq!(m, rust, "Diffuse members (name, offset)");
+    assert_eq!(span, std::mem::size_of::<Diffuse>(), "Diffuse size");
 }

@@ -593,6 +593,29 @@ impl<'a> Bake<'a> {
                 world.set_solid_work(solid_work_of(c));
             }
         }
+        if scene.whitewater.enabled {
+            if let Some(c) = &opts.resume {
+                let section = c
+                    .extra
+                    .iter()
+                    .find(|(k, _)| k == crate::sim::whitewater::SECTION)
+                    .ok_or_else(|| {
+                        SimError::Snapshot(format!(
+                            "checkpoint of frame {} has no whitewater section",
+                            c.frame
+                        ))
+                    })?;
+                world.restore_whitewater(&section.1)?;
+            }
+            let radius = scene.whitewater.display_radius(scene.particle_radius());
+            writer.set_extra(
+                "whitewater",
+                serde_json::json!({
+                    "radius": radius,
+                    "max_particles": scene.whitewater.max_particles,
+                }),
+            )?;
+        }
         writer.bundle_scene(&scene, &prep.scene_dir)?;
         writer.set_crs(solids.crs.as_ref())?;
         let flood = if scene.flood.enabled {
@@ -737,9 +760,18 @@ impl<'a> Bake<'a> {
                 work: self.world.solid_work(),
             }
         });
+        let t = Instant::now();
+        let whitewater = self
+            .world
+            .whitewater_frame()?
+            .map(|d| crate::sim::whitewater::frame_of(&d));
+        if whitewater.is_some() {
+            self.host.add("frame: whitewater read back", t);
+        }
         Ok(products::Finished {
             frame,
             moving,
+            whitewater,
             time: self.world.time(),
             points: std::sync::Arc::new(points),
             tally,
@@ -768,6 +800,7 @@ impl<'a> Bake<'a> {
                 self.world.solid_work().to_le_bytes().to_vec(),
             ));
         }
+        extra.extend(self.world.whitewater_section()?);
         checkpoint::save_with(&self.out, &self.scene, frame, self.world.snapshot()?, extra)?;
         Ok(())
     }

@@ -34,6 +34,8 @@ pub(super) struct Finished {
     pub wall_seconds: f64,
     /// The moving obstacles at the frame (None: none moves).
     pub moving: Option<super::MovingFrame>,
+    /// The whitewater's particles at the frame (None: it is off).
+    pub whitewater: Option<crate::frame::DiffuseFrame>,
 }
 
 /// What the products thread owns: the cache being written and what the
@@ -105,6 +107,15 @@ impl Products<'_> {
             entry
                 .extra
                 .insert("solid_work".into(), serde_json::json!(m.work));
+        }
+        if let Some(d) = &job.whitewater {
+            let t = Instant::now();
+            let rel = self.writer.write_whitewater(job.frame, job.time, d)?;
+            entry.extra.insert("whitewater".into(), rel.into());
+            entry
+                .extra
+                .insert("whitewater_count".into(), serde_json::json!(d.counts()));
+            times.add("frame: whitewater PLY (products thread)", t);
         }
         entry.substeps = job.step.substeps;
         if let Some(st) = job.step.last {

@@ -40,7 +40,13 @@ pub const FLOOD_LAYERS: [&str; 12] = [
 ];
 
 /// Sub-folders a bake writes frames, products and checkpoints into.
-pub const PRODUCT_DIRS: [&str; 4] = ["points", "mesh", "flood", super::checkpoint::DIR];
+pub const PRODUCT_DIRS: [&str; 5] = [
+    "points",
+    "mesh",
+    "whitewater",
+    "flood",
+    super::checkpoint::DIR,
+];
 
 /// The name a file has before the atomic writer renames it (`.NAME.tmp`),
 /// or `None` for a name that is not a temporary one.
@@ -80,7 +86,7 @@ pub fn cache_pattern(rel: &Path) -> bool {
     let plain = |name: &str| untemp(name).unwrap_or(name).to_owned();
     match parts.as_slice() {
         [name] => plain(name) == "cache.json",
-        [dir, name] if *dir == "points" || *dir == "mesh" => {
+        [dir, name] if *dir == "points" || *dir == "mesh" || *dir == "whitewater" => {
             numbered(&plain(name), "frame_", ".ply")
         }
         [dir, name] if *dir == super::checkpoint::DIR => numbered(&plain(name), "ckpt_", ".bin"),
@@ -156,7 +162,7 @@ pub fn listed(dir: &Path) -> BTreeSet<PathBuf> {
     let mut names = Vec::new();
     if let Some(frames) = m.get("frames").and_then(|f| f.as_array()) {
         for f in frames {
-            for key in ["points", "mesh"] {
+            for key in ["points", "mesh", "whitewater"] {
                 if let Some(s) = f.get(key).and_then(|v| v.as_str()) {
                     names.push(s.to_owned());
                 }
@@ -302,6 +308,7 @@ pub fn remove_owned(dir: &Path, owned: &[PathBuf]) -> Result<(), CacheError> {
         "flood/gauges",
         "points",
         "mesh",
+        "whitewater",
         "flood",
         super::checkpoint::DIR,
     ] {

@@ -269,53 +269,141 @@ pub fn read_points(path: &Path) -> Result<PointFrame, CacheError> {
 }
 
 pub fn points_from_bytes(bytes: &[u8], path: &Path) -> Result<PointFrame, CacheError> {
-    let bad = |m: String| CacheError::format(path, m);
-    let (elements, body) = parse_header(bytes, path)?;
-    let el = elements
-        .iter()
-        .find(|e| e.name == "vertex")
-        .ok_or_else(|| bad("no 'vertex' element".into()))?;
-    if elements[0].name != "vertex" {
-        return Err(bad("'vertex' must be the first element".into()));
-    }
-    let stride = el
-        .fixed_stride()
-        .ok_or_else(|| bad("vertex element has list properties".into()))?;
-    let need = (el.count as u128) * stride as u128;
-    let have = (bytes.len() - body) as u128;
-    if need > have {
-        return Err(bad(format!(
-            "truncated: header says {} vertices ({} bytes) but only {} bytes follow",
-            el.count, need, have
-        )));
-    }
-    if elements.len() == 1 && need != have {
-        return Err(bad(format!(
-            "{} bytes of trailing data after {} vertices",
-            have - need,
-            el.count
-        )));
-    }
-    let mut offs = Vec::with_capacity(7);
-    for name in POINT_PROPS {
-        let o = el
-            .offset_of(name)
-            .ok_or_else(|| bad(format!("vertex property '{name}' missing")))?;
-        offs.push(o);
-    }
-    let n = el.count as usize;
+    let v = Vertices::parse(bytes, path, &POINT_PROPS)?;
     let mut f = PointFrame {
-        positions: Vec::with_capacity(n),
-        velocities: Vec::with_capacity(n),
-        ids: Vec::with_capacity(n),
+        positions: Vec::with_capacity(v.count),
+        velocities: Vec::with_capacity(v.count),
+        ids: Vec::with_capacity(v.count),
     };
-    let data = &bytes[body..];
-    for i in 0..n {
-        let rec = &data[i * stride..(i + 1) * stride];
-        let g = |k: usize| offs[k].1.read(&rec[offs[k].0..]);
+    for i in 0..v.count {
+        let g = |k: usize| v.get(i, k);
         f.positions.push([g(0) as f32, g(1) as f32, g(2) as f32]);
         f.velocities.push([g(3) as f32, g(4) as f32, g(5) as f32]);
         f.ids.push(g(6) as u32);
+    }
+    Ok(f)
+}
+
+/// The vertex element of a PLY: its records and where the named
+/// properties lie in each.
+struct Vertices<'b> {
+    data: &'b [u8],
+    stride: usize,
+    count: usize,
+    offs: Vec<(usize, Scalar)>,
+}
+
+impl<'b> Vertices<'b> {
+    /// Refuses a file without a first `vertex` element of fixed size, one
+    /// missing a named property, a body shorter than its count or (for a
+    /// file of one element) longer.
+    fn parse(bytes: &'b [u8], path: &Path, names: &[&str]) -> Result<Vertices<'b>, CacheError> {
+        let bad = |m: String| CacheError::format(path, m);
+        let (elements, body) = parse_header(bytes, path)?;
+        let el = elements
+            .iter()
+            .find(|e| e.name == "vertex")
+            .ok_or_else(|| bad("no 'vertex' element".into()))?;
+        if elements[0].name != "vertex" {
+            return Err(bad("'vertex' must be the first element".into()));
+        }
+        let stride = el
+            .fixed_stride()
+            .ok_or_else(|| bad("vertex element has list properties".into()))?;
+        let need = (el.count as u128) * stride as u128;
+        let have = (bytes.len() - body) as u128;
+        if need > have {
+            return Err(bad(format!(
+                "truncated: header says {} vertices ({} bytes) but only {} bytes follow",
+                el.count, need, have
+            )));
+        }
+        if elements.len() == 1 && need != have {
+            return Err(bad(format!(
+                "{} bytes of trailing data after {} vertices",
+                have - need,
+                el.count
+            )));
+        }
+        let mut offs = Vec::with_capacity(names.len());
+        for name in names {
+            let o = el
+                .offset_of(name)
+                .ok_or_else(|| bad(format!("vertex property '{name}' missing")))?;
+            offs.push(o);
+        }
+        Ok(Vertices {
+            data: &bytes[body..],
+            stride,
+            count: el.count as usize,
+            offs,
+        })
+    }
+
+    /// Property `k` (of the names asked for) of vertex `i`.
+    fn get(&self, i: usize, k: usize) -> f64 {
+        let rec = &self.data[i * self.stride..(i + 1) * self.stride];
+        self.offs[k].1.read(&rec[self.offs[k].0..])
+    }
+}
+
+/// The whitewater PLY's vertex properties, in the order written.
+const DIFFUSE_PROPS: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "id", "type", "life"];
+
+/// Serialises a frame's diffuse particles (33 bytes per point after the
+/// header: x y z vx vy vz, uint id, uchar type, float life).
+pub fn write_diffuse(
+    w: &mut impl Write,
+    frame: &crate::frame::DiffuseFrame,
+    comment: &str,
+) -> std::io::Result<()> {
+    let n = frame.len();
+    assert!(
+        frame.velocities.len() == n
+            && frame.ids.len() == n
+            && frame.kinds.len() == n
+            && frame.life.len() == n,
+        "DiffuseFrame arrays differ in length"
+    );
+    let mut h = String::from("ply\nformat binary_little_endian 1.0\n");
+    for line in comment.lines() {
+        h.push_str(&format!("comment {line}\n"));
+    }
+    h.push_str(&format!("element vertex {n}\n"));
+    for p in &DIFFUSE_PROPS[..6] {
+        h.push_str(&format!("property float {p}\n"));
+    }
+    h.push_str("property uint id\nproperty uchar type\nproperty float life\nend_header\n");
+    w.write_all(h.as_bytes())?;
+    let mut buf = Vec::with_capacity(33 * 4096);
+    for chunk in 0..n.div_ceil(4096) {
+        buf.clear();
+        for i in chunk * 4096..((chunk + 1) * 4096).min(n) {
+            for v in frame.positions[i].iter().chain(frame.velocities[i].iter()) {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+            buf.extend_from_slice(&frame.ids[i].to_le_bytes());
+            buf.push(frame.kinds[i]);
+            buf.extend_from_slice(&frame.life[i].to_le_bytes());
+        }
+        w.write_all(&buf)?;
+    }
+    Ok(())
+}
+
+/// Reads a whitewater frame written by [`write_diffuse`] (properties by
+/// name, in any order).
+pub fn read_diffuse(path: &Path) -> Result<crate::frame::DiffuseFrame, CacheError> {
+    let bytes = read_file(path)?;
+    let v = Vertices::parse(&bytes, path, &DIFFUSE_PROPS)?;
+    let mut f = crate::frame::DiffuseFrame::default();
+    for i in 0..v.count {
+        let g = |k: usize| v.get(i, k);
+        f.positions.push([g(0) as f32, g(1) as f32, g(2) as f32]);
+        f.velocities.push([g(3) as f32, g(4) as f32, g(5) as f32]);
+        f.ids.push(g(6) as u32);
+        f.kinds.push(g(7) as u8);
+        f.life.push(g(8) as f32);
     }
     Ok(f)
 }

@@ -187,6 +187,23 @@ impl CacheWriter {
         self.write_manifest()
     }
 
+    /// Writes frame `frame`'s whitewater (`whitewater/frame_NNNNNN.ply`,
+    /// atomically) and returns its path relative to the cache, for the
+    /// frame's entry (listed by the `write_frame` that follows).
+    pub fn write_whitewater(
+        &self,
+        frame: u32,
+        time: f64,
+        d: &crate::frame::DiffuseFrame,
+    ) -> Result<String, CacheError> {
+        let dir = self.dir.join("whitewater");
+        std::fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
+        let rel = format!("whitewater/{}", frame_file_name(frame));
+        let comment = format!("flip-cache whitewater frame {frame} time {time}");
+        write_atomic_with(&self.dir.join(&rel), |w| ply::write_diffuse(w, d, &comment))?;
+        Ok(rel)
+    }
+
     /// Records a field the format does not define (kept by every rewrite).
     pub fn set_extra(&mut self, key: &str, value: serde_json::Value) -> Result<(), CacheError> {
         self.manifest.extra.insert(key.to_owned(), value);

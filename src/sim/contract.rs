@@ -38,6 +38,36 @@ pub mod slot {
     pub const COUNT: u64 = 6;
 }
 
+/// The diffuse particles of the whitewater (`sim::passes::whitewater`):
+/// their kinds (the `tag.w` lane), the sentinel of an id not yet given,
+/// the emission's bound and the classification's thresholds.
+pub mod diffuse {
+    /// In the air: ballistic, with air drag.
+    pub const SPRAY: u32 = 0;
+    /// On the surface band: carried by the liquid.
+    pub const FOAM: u32 = 1;
+    /// Under the surface: buoyant, dragged towards the liquid's velocity.
+    pub const BUBBLE: u32 = 2;
+    /// Removed (lifetime over, left through an open face, into a sink or a
+    /// solid); its slot is freed at the frame's end.
+    pub const DEAD: u32 = 3;
+    /// `tag.z` of a particle emitted since the last frame: the host gives
+    /// ids at the frame's end, in emission order.
+    pub const NO_ID: u32 = u32::MAX;
+    /// Most diffuse particles one cell emits in one substep (the tag's
+    /// `cell * EMIT_MAX + k` key stays unique below 2^32 / 8 cells).
+    pub const EMIT_MAX: u32 = 8;
+    /// Liquid fraction (trilinear rho / rho0) below which a diffuse
+    /// particle is spray, and above which a bubble; foam in between: a
+    /// band about one cell thick around the half-density surface.
+    pub const SPRAY_BELOW: f32 = 0.25;
+    pub const BUBBLE_ABOVE: f32 = 0.75;
+    /// A wave crest counts where the liquid moves outward: the cosine
+    /// between its velocity and the surface normal is at least this
+    /// (Ihmsen et al. 2012).
+    pub const CREST_ALIGN: f32 = 0.6;
+}
+
 /// Threads per workgroup of every kernel.
 pub const WG: u32 = 64;
 
@@ -87,6 +117,12 @@ pub fn wgsl_prelude() -> String {
         ("SPRAY", cell::SPRAY),
         ("OPEN", cell::OPEN),
         ("WG", WG),
+        ("WW_SPRAY", diffuse::SPRAY),
+        ("WW_FOAM", diffuse::FOAM),
+        ("WW_BUBBLE", diffuse::BUBBLE),
+        ("WW_DEAD", diffuse::DEAD),
+        ("WW_NO_ID", diffuse::NO_ID),
+        ("WW_EMIT_MAX", diffuse::EMIT_MAX),
     ] {
         s += &u(name, v as u64);
     }
@@ -108,6 +144,9 @@ pub fn wgsl_prelude() -> String {
         ("VSCALE", VSCALE),
         ("RELAX_STEP", RELAX_STEP),
         ("RELAX_MAX_MOVE", RELAX_MAX_MOVE),
+        ("WW_SPRAY_BELOW", diffuse::SPRAY_BELOW),
+        ("WW_BUBBLE_ABOVE", diffuse::BUBBLE_ABOVE),
+        ("WW_CREST_ALIGN", diffuse::CREST_ALIGN),
     ] {
         s += &f(name, v);
     }

@@ -40,6 +40,8 @@ pub(crate) struct Host {
     /// Wall time spent placing the moving solids (s) and the substeps that
     /// did (`--stats`).
     pub motion_time: (f64, u64),
+    /// The whitewater's bookkeeping, when the scene has it on.
+    pub whitewater: Option<super::whitewater::WhitewaterHost>,
 }
 
 impl Host {
@@ -87,6 +89,7 @@ impl Host {
             moving_faces: None,
             solid_work: 0.0,
             motion_time: (0.0, 0),
+            whitewater: super::whitewater::WhitewaterHost::new(scene),
         })
     }
 

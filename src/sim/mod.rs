@@ -20,6 +20,7 @@ pub mod state;
 pub mod substep;
 pub mod timestep;
 pub mod wgsl;
+pub mod whitewater;
 pub mod world;
 
 pub use engine::{open_adapter, Device, Engine};

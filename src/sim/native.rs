@@ -19,6 +19,8 @@ use super::passes::particles::native::{self as particles, AdvectIn, RelaxIn};
 use super::passes::pressure::native as pressure;
 use super::passes::transfer::native::{self as transfer, Sums};
 use super::passes::transfer::order::Order;
+use super::passes::whitewater::native as ww;
+use super::whitewater::{Diffuse, WhitewaterParams};
 use crate::collision::SolidField;
 use crate::error::Error;
 use crate::sim::host::Host;
@@ -82,6 +84,9 @@ pub struct NativePasses {
     columns: Option<crate::frame::Columns>,
     /// Wall time per pass (ns, count), when profiling is on.
     timings: Option<BTreeMap<&'static str, (f64, u64)>>,
+    /// The whitewater's particles (the slots in use) and each cell's
+    /// emission count, when the scene has it on.
+    whitewater: Option<(Vec<Diffuse>, Vec<u32>)>,
 }
 
 impl NativePasses {
@@ -135,6 +140,7 @@ impl NativePasses {
             max_speed: 0.0,
             columns: None,
             timings: None,
+            whitewater: scene.whitewater.enabled.then(|| (Vec::new(), vec![0; nc])),
         }
     }
 
@@ -397,11 +403,35 @@ impl Passes for NativePasses {
         Ok(())
     }
 
+    fn whitewater(&mut self, w: &WhitewaterParams) -> Result<(), Error> {
+        let (lat, t0) = (self.lat, Instant::now());
+        let f = &self.f;
+        let Some((list, counts)) = self.whitewater.as_mut() else {
+            return Ok(());
+        };
+        let liquid = ww::Liquid {
+            faces: &f.faces,
+            density: &f.sums.density,
+            cell_type: &f.cell_type,
+            solid: &f.solid,
+            sdf: &f.sdf,
+            sink: (!f.sink.is_empty()).then_some(&f.sink[..]),
+            solid_vel: &f.solid_vel,
+        };
+        list.truncate(w.count as usize);
+        ww::whitewater_advance(&lat, w, &liquid, list);
+        let requested = ww::whitewater_potential(&lat, w, &liquid, counts);
+        ww::whitewater_emit(&lat, w, &liquid, counts, requested, list);
+        self.time_pass("whitewater", t0);
+        Ok(())
+    }
+
     fn end(&mut self) -> Result<StepEnd, Error> {
         Ok(StepEnd {
             max_speed: self.max_speed as f64,
             overflow: self.overflow,
             columns: self.columns.take(),
+            diffuse: self.whitewater.as_ref().map_or(0, |w| w.0.len() as u32),
         })
     }
 
@@ -499,6 +529,21 @@ impl Passes for NativePasses {
 
     fn read_pressure(&self) -> Result<Vec<f32>, Error> {
         Ok(self.f.pressure.clone())
+    }
+
+    fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error> {
+        Ok(self
+            .whitewater
+            .as_ref()
+            .map_or_else(Vec::new, |w| w.0[..(n as usize).min(w.0.len())].to_vec()))
+    }
+
+    fn write_whitewater(&mut self, d: &[Diffuse]) -> Result<(), Error> {
+        if let Some(w) = self.whitewater.as_mut() {
+            w.0.clear();
+            w.0.extend_from_slice(d);
+        }
+        Ok(())
     }
 
     fn read_cell_types(&self) -> Result<Vec<u32>, Error> {

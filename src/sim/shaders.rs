@@ -6,9 +6,10 @@
 use crate::gpu::{Binding, Kernel};
 
 use crate::sim::passes::lattice::{COMMON, DISTANCE, MOTION, SPLAT, SURFACE};
+use crate::sim::passes::whitewater::DIFFUSE;
 
 /// Helper files appended to the kernels that call one of their functions.
-const HELPERS: &[&str] = &[SURFACE, DISTANCE, SPLAT, MOTION];
+pub const HELPERS: &[&str] = &[SURFACE, DISTANCE, SPLAT, MOTION, DIFFUSE];
 
 /// (name, source) of every kernel file (`sim::passes`' groups), for
 /// pipelines and for validation.

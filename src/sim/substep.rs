@@ -22,6 +22,7 @@ use super::host::Host;
 use super::params::Params;
 use super::pressure::SolveReport;
 use super::seed::seed_particles;
+use super::whitewater::{Diffuse, WhitewaterParams};
 use crate::collision::SolidField;
 use crate::error::Error;
 use crate::scene::Scene;
@@ -214,6 +215,8 @@ pub struct StepEnd {
     /// The flood columns sampled at the substep's start,
     /// when sampling is on.
     pub columns: Option<crate::frame::Columns>,
+    /// The whitewater's slots in use after the substep (0 when it is off).
+    pub diffuse: u32,
 }
 
 /// The phases of a substep and of the seeding's relaxation, and the state
@@ -247,7 +250,12 @@ pub trait Passes: Send {
     /// 4-5: psi's gradient, G2P (FLIP/PIC blend), RK2 advection,
     /// collisions and the removal of particles through open faces.
     fn advect(&mut self) -> Result<(), Error>;
-    /// What the substep measured (largest speed, overflow, flood columns).
+    /// 6: the whitewater (`passes::whitewater`): its particles advanced
+    /// through this substep's liquid, then new ones emitted from the
+    /// surface cells' potentials. Called only when the scene has it on.
+    fn whitewater(&mut self, w: &WhitewaterParams) -> Result<(), Error>;
+    /// What the substep measured (largest speed, overflow, flood columns,
+    /// the whitewater's slots in use).
     fn end(&mut self) -> Result<StepEnd, Error>;
 
     /// Relaxation set-up: `params` with dt = 0, the density aimed at the
@@ -268,6 +276,11 @@ pub trait Passes: Send {
     fn read_particles(&self, n: u32) -> Result<(Vec<Lane>, Vec<Lane>), Error>;
     /// The pressure solve's warm start, one value per cell.
     fn read_pressure(&self) -> Result<Vec<f32>, Error>;
+    /// The whitewater's first `n` slots (empty when it is off).
+    fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error>;
+    /// Loads diffuse particles into slots 0.. (the frame's compaction, a
+    /// checkpoint, a test); the slots in use become `d.len()`.
+    fn write_whitewater(&mut self, d: &[Diffuse]) -> Result<(), Error>;
     /// Each cell's type (`contract::cell`), as the last classification left it.
     fn read_cell_types(&self) -> Result<Vec<u32>, Error>;
     fn write_pressure(&mut self, pressure: &[f32]) -> Result<(), Error>;
@@ -323,12 +336,18 @@ pub(crate) fn substep<P: Passes + ?Sized>(
     p.pressure_apply()?;
     p.extrapolate()?;
     p.advect()?;
+    if let Some(w) = &host.whitewater {
+        p.whitewater(&w.params(dt))?;
+    }
     let end = p.end()?;
     if host.motion().is_some() {
         let (q, types) = (p.read_pressure()?, p.read_cell_types()?);
         host.add_solid_work(dt, &q, &types);
     }
     host.finish(dt, end.max_speed, end.columns);
+    if let Some(w) = host.whitewater.as_mut() {
+        w.finish(end.diffuse);
+    }
     Ok(StepStats {
         dt,
         max_speed: end.max_speed,

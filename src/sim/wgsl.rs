@@ -11,9 +11,11 @@ use super::passes::faces::gpu::{BedFriction, FacesExtrapolate};
 use super::passes::flood::gpu::FloodColumns;
 use super::passes::pressure::{PressureSolver, SolveReport};
 use super::passes::single::SinglePass;
+use super::passes::whitewater::gpu::WhitewaterGpu;
 use super::passes::{cells, density, faces, particles, pressure, transfer};
 use super::state::{slot, SimState};
 use super::substep::{extrapolation_pairs, Lane, Passes, PhaseFields, SolidUpdate, StepEnd};
+use super::whitewater::{Diffuse, WhitewaterParams};
 use crate::collision::SolidField;
 use crate::error::{Error, GpuError};
 use crate::gpu::profiler::Profiler;
@@ -50,6 +52,8 @@ pub struct GpuPasses<'a> {
     extrapolation_pairs: u32,
     staging: wgpu::Buffer,
     flood: Option<FloodColumns>,
+    /// The whitewater's kernels and buffers, when the scene has it on.
+    whitewater: Option<WhitewaterGpu>,
     /// The commands recorded since the last submission.
     encoder: Option<wgpu::CommandEncoder>,
     /// Per-pass GPU times, when profiling is on.
@@ -75,6 +79,10 @@ impl<'a> GpuPasses<'a> {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let whitewater = scene
+            .whitewater
+            .enabled
+            .then(|| WhitewaterGpu::new(d, &state, scene.whitewater.max_particles));
         Ok(GpuPasses {
             gpu,
             params: *params,
@@ -101,6 +109,7 @@ impl<'a> GpuPasses<'a> {
             state,
             staging,
             flood: None,
+            whitewater,
             encoder: None,
             profiler: None,
         })
@@ -335,10 +344,17 @@ impl Passes for GpuPasses<'_> {
             if let Some(f) = flood {
                 f.copy_out(enc);
             }
+            if let Some(w) = &self.whitewater {
+                w.copy_out(enc);
+            }
         }
         self.submit();
         let dev = &self.gpu.device;
         let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
+        let diffuse = match &self.whitewater {
+            Some(w) => w.slots_in_use(&map_staging(dev, &w.staging, 16)?),
+            None => 0,
+        };
         let columns = match &self.flood {
             Some(f) => {
                 let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&map_staging(
@@ -364,7 +380,21 @@ impl Passes for GpuPasses<'_> {
             max_speed: f32::from_bits(word(slot::MAX_SPEED)) as f64,
             overflow: word(slot::OVERFLOW),
             columns,
+            diffuse,
         })
+    }
+
+    fn whitewater(&mut self, w: &WhitewaterParams) -> Result<(), Error> {
+        let Some(ww) = self.whitewater.as_mut() else {
+            return Ok(());
+        };
+        ww.begin(&self.gpu.queue, w);
+        self.pass("whitewater", |pass, me| {
+            if let Some(ww) = &me.whitewater {
+                ww.record(pass, &me.state);
+            }
+        });
+        Ok(())
     }
 
     fn relax_begin(&mut self, params: &Params) -> Result<(), Error> {
@@ -470,6 +500,20 @@ impl Passes for GpuPasses<'_> {
         let vel = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
         let pos = bytemuck::pod_collect_to_vec(&raw.pop().unwrap_or_default());
         Ok((pos, vel))
+    }
+
+    fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error> {
+        match &self.whitewater {
+            Some(w) => Ok(w.read(&self.gpu.device, &self.gpu.queue, n)?),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    fn write_whitewater(&mut self, d: &[Diffuse]) -> Result<(), Error> {
+        if let Some(w) = self.whitewater.as_mut() {
+            w.write(&self.gpu.queue, d)?;
+        }
+        Ok(())
     }
 
     fn read_pressure(&self) -> Result<Vec<f32>, Error> {

@@ -8,6 +8,7 @@ use super::host::Host;
 use super::native::NativePasses;
 use super::substep::{self, rest_target, Lane, Passes, Snapshot, StepStats, Tally};
 use super::wgsl::GpuPasses;
+use super::whitewater::{Diffuse, SECTION as WHITEWATER_SECTION};
 use crate::collision::SolidField;
 use crate::error::{Error, SimError};
 use crate::frame::PointFrame;
@@ -283,6 +284,65 @@ impl<P: Passes + ?Sized> World<P> {
 
     pub fn read_particles(&self) -> Result<PointFrame, Error> {
         Ok(self.read_particles_tallied()?.0)
+    }
+
+    /// The whitewater at a frame's end (`None` when it is off): the removed
+    /// particles dropped, the rest sorted by emission and the new ones
+    /// given ids (`WhitewaterHost::compact`), loaded back into the slots.
+    pub fn whitewater_frame(&mut self) -> Result<Option<Vec<Diffuse>>, Error> {
+        let Some(w) = self.host.whitewater.as_mut() else {
+            return Ok(None);
+        };
+        let d = w.compact(self.passes.read_whitewater(w.count)?);
+        self.passes.write_whitewater(&d)?;
+        Ok(Some(d))
+    }
+
+    /// The whitewater's slots in use, in slot order (`None` when it is off).
+    pub fn read_whitewater(&self) -> Result<Option<Vec<Diffuse>>, Error> {
+        match &self.host.whitewater {
+            Some(w) => Ok(Some(self.passes.read_whitewater(w.count)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// Loads diffuse particles into the whitewater's slots (tests; a bake
+    /// restores them from its checkpoint with `restore_whitewater`).
+    pub fn write_whitewater(&mut self, d: &[Diffuse]) -> Result<(), Error> {
+        if let Some(w) = self.host.whitewater.as_mut() {
+            if d.len() > w.capacity() as usize {
+                return Err(SimError::Snapshot(format!(
+                    "{} diffuse particles, more than max_particles ({})",
+                    d.len(),
+                    w.capacity()
+                ))
+                .into());
+            }
+            w.count = d.len() as u32;
+            self.passes.write_whitewater(d)?;
+        }
+        Ok(())
+    }
+
+    /// The whitewater's checkpoint section (taken at a frame's end, after
+    /// `whitewater_frame`), when it is on.
+    pub fn whitewater_section(&self) -> Result<Option<(String, Vec<u8>)>, Error> {
+        match &self.host.whitewater {
+            Some(w) => {
+                let d = self.passes.read_whitewater(w.count)?;
+                Ok(Some((WHITEWATER_SECTION.to_string(), w.encode(&d))))
+            }
+            None => Ok(None),
+        }
+    }
+
+    /// Continues the whitewater of a checkpoint's section.
+    pub fn restore_whitewater(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        if let Some(w) = self.host.whitewater.as_mut() {
+            let d = w.decode(bytes)?;
+            self.passes.write_whitewater(&d)?;
+        }
+        Ok(())
     }
 
     /// Everything a later step depends on, read back bit for bit: a world

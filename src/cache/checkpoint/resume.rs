@@ -109,7 +109,7 @@ fn frame_of(name: &str) -> Option<u32> {
 pub fn reopen(cache_dir: &Path, scene: &Scene, c: &Checkpoint) -> Result<CacheWriter, CacheError> {
     let cache = Cache::open(cache_dir)?;
     let mut manifest: Manifest = cache.manifest;
-    for sub in ["points", "mesh", DIR] {
+    for sub in ["points", "mesh", "whitewater", DIR] {
         let dir = cache_dir.join(sub);
         for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
             let name = e.file_name().to_string_lossy().into_owned();

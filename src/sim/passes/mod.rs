@@ -23,6 +23,7 @@ pub mod particles;
 pub mod pressure;
 pub mod single;
 pub mod transfer;
+pub mod whitewater;
 
 /// Every kernel file, group by group.
 pub const GROUPS: &[&[(&str, &str)]] = &[
@@ -33,5 +34,6 @@ pub const GROUPS: &[&[(&str, &str)]] = &[
     pressure::WGSL,
     particles::WGSL,
     flood::WGSL,
+    whitewater::WGSL,
     bench::WGSL,
 ];
