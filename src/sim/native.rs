@@ -144,6 +144,15 @@ impl NativePasses {
         }
     }
 
+    /// Times the interval t0..t1 as `label` (when profiling).
+    fn time_since(&mut self, label: &'static str, t0: Instant, t1: Instant) {
+        if let Some(t) = self.timings.as_mut() {
+            let e = t.entry(label).or_insert((0.0, 0));
+            e.0 += (t1 - t0).as_secs_f64() * 1e9;
+            e.1 += 1;
+        }
+    }
+
     fn time_pass(&mut self, label: &'static str, t0: Instant) {
         if let Some(t) = self.timings.as_mut() {
             let e = t.entry(label).or_insert((0.0, 0));
@@ -417,12 +426,17 @@ impl Passes for NativePasses {
             sdf: &f.sdf,
             sink: (!f.sink.is_empty()).then_some(&f.sink[..]),
             solid_vel: &f.solid_vel,
+            obstacles: self.obstacles,
         };
         list.truncate(w.count as usize);
         ww::whitewater_advance(&lat, w, &liquid, list);
+        let t1 = Instant::now();
         let requested = ww::whitewater_potential(&lat, w, &liquid, counts);
+        let t2 = Instant::now();
         ww::whitewater_emit(&lat, w, &liquid, counts, requested, list);
-        self.time_pass("whitewater", t0);
+        self.time_since("whitewater_advance", t0, t1);
+        self.time_since("whitewater_potential", t1, t2);
+        self.time_pass("whitewater_emit", t2);
         Ok(())
     }
 

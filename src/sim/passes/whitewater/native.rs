@@ -24,6 +24,11 @@ pub struct Liquid<'a> {
     /// 1 in a sink's cells (`None`: the scene has no sinks).
     pub sink: Option<&'a [u32]>,
     pub solid_vel: &'a [f32],
+    /// Whether any cell is solid or the distance field is anywhere nearer
+    /// than `collision::FAR` (as `AdvectIn::obstacles`): without, every
+    /// distance sample reads FAR and the push-out never acts, so the
+    /// advance skips it (same result).
+    pub obstacles: bool,
 }
 
 fn offset(k: u32) -> I3 {
@@ -75,9 +80,10 @@ impl Liquid<'_> {
         }
     }
 
-    /// ww_liquid_velocity.
+    /// ww_liquid_velocity (the three face stencils from one set of splits,
+    /// `Lattice::face_tris`: the same stencils to the bit).
     pub fn velocity(&self, lat: &Lattice, x: V3) -> V3 {
-        [0, 1, 2].map(|a| lat.sample_faces(self.faces, a, x))
+        lat.face_tris(x).map(|t| t.sample(self.faces))
     }
 
     /// ww_cell_velocity.
@@ -286,7 +292,8 @@ pub fn advance(lat: &Lattice, w: &WhitewaterParams, l: &Liquid, d: &mut Diffuse)
     }
 
     let m = p.collision_margin;
-    for _ in 0..3 {
+    let pushes = if l.obstacles { 3 } else { 0 };
+    for _ in 0..pushes {
         let phi = lat.sample_sdf(l.sdf, xn);
         if phi >= m {
             break;
@@ -330,7 +337,7 @@ pub fn advance(lat: &Lattice, w: &WhitewaterParams, l: &Liquid, d: &mut Diffuse)
         }
     }
     let cell = lat.cell_index(lat.cell_of(xn));
-    if l.solid[cell] != 0 || l.sink.is_some_and(|s| s[cell] != 0) {
+    if (l.obstacles && l.solid[cell] != 0) || l.sink.is_some_and(|s| s[cell] != 0) {
         dead = true;
     }
     d.pos = [xn[0], xn[1], xn[2], 0.0];
