@@ -19,6 +19,21 @@ impl PointFrame {
     }
 }
 
+/// The render attributes of a frame's liquid particles, one value per
+/// point of its `PointFrame`, in the same order (docs/cache-format.md).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointAttributes {
+    /// |velocity|, m/s.
+    pub speed: Vec<f32>,
+    /// |curl u| of the grid's velocity at the particle, 1/s.
+    pub vorticity: Vec<f32>,
+    /// Seconds since the particle was seeded or emitted.
+    pub age: Vec<f32>,
+    /// Where it came from: its index in the manifest's `point_sources`
+    /// (the fluid blocks, then the sources).
+    pub source: Vec<u16>,
+}
+
 /// The whitewater's diffuse particles of one frame, in id order
 /// (`whitewater/frame_NNNNNN.ply`).
 #[derive(Debug, Clone, Default, PartialEq)]

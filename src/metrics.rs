@@ -164,6 +164,75 @@ pub fn density(positions: &[[f32; 3]], grid: &Grid, solid: Option<&[u8]>) -> Vec
     rho
 }
 
+/// |curl u| at each cell centre of a MAC grid's face velocities (`faces`:
+/// the u, v, w grids back to back, `sim::params::face_counts`), 1/s: the
+/// cell-centred velocity (the mean of each axis' two faces) differenced
+/// centrally between the neighbours (one-sided at the grid's edge).
+pub fn vorticity(faces: &[f32], grid: &Grid) -> Vec<f32> {
+    let [nx, ny, nz] = grid.dims.map(|n| n as usize);
+    let (nu, nv) = ((nx + 1) * ny * nz, nx * (ny + 1) * nz);
+    let face = |a: usize, i: usize, j: usize, k: usize| -> f32 {
+        match a {
+            0 => faces[i + (nx + 1) * (j + ny * k)],
+            1 => faces[nu + i + nx * (j + (ny + 1) * k)],
+            _ => faces[nu + nv + i + nx * (j + ny * k)],
+        }
+    };
+    let e = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+    let centre: Vec<[f32; 3]> = (0..nx * ny * nz)
+        .map(|c| {
+            let (i, j, k) = (c % nx, (c / nx) % ny, c / (nx * ny));
+            [0, 1, 2]
+                .map(|a| 0.5 * (face(a, i, j, k) + face(a, i + e[a][0], j + e[a][1], k + e[a][2])))
+        })
+        .collect();
+    let h = grid.cell_size as f32;
+    let dims = [nx, ny, nz];
+    (0..nx * ny * nz)
+        .map(|c| {
+            let at = [c % nx, (c / nx) % ny, c / (nx * ny)];
+            // d u_b / d x_a.
+            let d = |a: usize, b: usize| -> f32 {
+                let (lo, hi) = (at[a].saturating_sub(1), (at[a] + 1).min(dims[a] - 1));
+                if hi == lo {
+                    return 0.0;
+                }
+                let idx = |n: usize| {
+                    let mut q = at;
+                    q[a] = n;
+                    q[0] + nx * (q[1] + ny * q[2])
+                };
+                (centre[idx(hi)][b] - centre[idx(lo)][b]) / ((hi - lo) as f32 * h)
+            };
+            let w = [d(1, 2) - d(2, 1), d(2, 0) - d(0, 2), d(0, 1) - d(1, 0)];
+            (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
+        })
+        .collect()
+}
+
+/// Trilinear sample at `p` of a field at the cell centres (clamped into
+/// the grid).
+pub fn sample_cells(values: &[f32], grid: &Grid, p: [f32; 3]) -> f32 {
+    let d = grid.dims.map(|n| n as i64);
+    let g: [f64; 3] = [0, 1, 2].map(|a| {
+        ((p[a] as f64 - grid.origin[a]) / grid.cell_size - 0.5).clamp(0.0, (d[a] - 1) as f64)
+    });
+    let b = [0, 1, 2].map(|a| (g[a].floor() as i64).min((d[a] - 2).max(0)));
+    let mut s = 0.0f64;
+    for k in 0..8i64 {
+        let o = [k & 1, (k >> 1) & 1, (k >> 2) & 1];
+        let mut w = 1.0;
+        let mut c = [0u32; 3];
+        for a in 0..3 {
+            let f = g[a] - b[a] as f64;
+            w *= if o[a] == 1 { f } else { 1.0 - f };
+            c[a] = (b[a] + o[a]).min(d[a] - 1) as u32;
+        }
+        s += w * values[grid.index(c[0], c[1], c[2])] as f64;
+    }
+    s as f32
+}
+
 /// Fixed-point scale of `density_parallel`'s sums (2^32).
 const FIXED: f64 = 4_294_967_296.0;
 /// Most partial grids `density_parallel` keeps at once.
@@ -295,6 +364,48 @@ pub fn energy(
     Energy {
         kinetic: 0.5 * mass * v2,
         potential: -mass * gx,
+    }
+}
+
+#[cfg(test)]
+mod vorticity_tests {
+    use super::*;
+
+    /// Solid-body rotation about z at rate w (u = -w y, v = w x): the
+    /// vorticity is 2 w everywhere, a uniform flow's zero.
+    #[test]
+    fn solid_body_rotation_has_twice_its_rate() {
+        let grid = Grid {
+            origin: [0.0; 3],
+            cell_size: 0.1,
+            dims: [8, 8, 4],
+        };
+        let [nx, ny, nz] = [8usize, 8, 4];
+        let (nu, nv, nw) = ((nx + 1) * ny * nz, nx * (ny + 1) * nz, nx * ny * (nz + 1));
+        let w = 3.0f32;
+        let mut faces = vec![0.0f32; nu + nv + nw];
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..=nx {
+                    faces[i + (nx + 1) * (j + ny * k)] = -w * (j as f32 + 0.5) * 0.1;
+                }
+            }
+            for j in 0..=ny {
+                for i in 0..nx {
+                    faces[nu + i + nx * (j + (ny + 1) * k)] = w * (i as f32 + 0.5) * 0.1;
+                }
+            }
+        }
+        let v = vorticity(&faces, &grid);
+        assert!(
+            v.iter().all(|&x| (x - 2.0 * w).abs() < 1e-4),
+            "{:?}",
+            &v[..8]
+        );
+        let s = sample_cells(&v, &grid, [0.33, 0.41, 0.2]);
+        assert!((s - 2.0 * w).abs() < 1e-4);
+        let uniform = vec![1.5f32; nu + nv + nw];
+        assert!(vorticity(&uniform, &grid).iter().all(|&x| x.abs() < 1e-5));
     }
 }
 

@@ -428,3 +428,61 @@ fn resume_with_whitewater_is_byte_identical() {
         );
     }
 }
+
+/// The liquid points' render attributes: speed is |v|, a seeded
+/// particle's age is the clock and its source its block, a source's
+/// particles are younger than the clock and numbered after the blocks.
+#[test]
+fn the_liquid_points_carry_speed_vorticity_age_and_source() {
+    let json = r#"{"domain": {"min": [0,0,0], "max": [1,0.25,0.5], "cell_size": 0.0625},
+        "fluid": [{"box": {"min": [0,0,0], "max": [0.25,0.25,0.25]}},
+                  {"box": {"min": [0.75,0,0], "max": [1,0.25,0.25]}}],
+        "sources": [{"box": {"min": [0.4,0,0.3], "max": [0.6,0.25,0.45]}, "velocity": [0,0,-1],
+                     "hydrograph": [[0, 0.02], [1, 0.02]]}],
+        "pressure": {"backend": "cpu"},
+        "output": {"fps": 20, "frames": 11}}"#;
+    let t = tempfile::tempdir().unwrap();
+    let c = bake(json, t.path());
+    assert_eq!(
+        c.manifest.extra["point_sources"],
+        serde_json::json!(["fluid[0]", "fluid[1]", "sources[0]"])
+    );
+    let last = c.manifest.frames.last().unwrap();
+    let points = c.points(last.frame).unwrap();
+    let a = flip::cache::ply::read_point_attributes(&c.dir.join(&last.points))
+        .unwrap()
+        .expect("attributes in the PLY");
+    let t_end = last.time as f32;
+    let mut seen = [0usize; 3];
+    let mut vort_max = 0f32;
+    for i in 0..points.len() {
+        let v = points.velocities[i];
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((a.speed[i] - speed).abs() <= 1e-6 * speed.max(1.0));
+        let s = a.source[i] as usize;
+        seen[s] += 1;
+        match s {
+            0 | 1 => assert!((a.age[i] - t_end).abs() < 1e-6, "seeded age {}", a.age[i]),
+            2 => assert!(
+                a.age[i] > 0.0 && a.age[i] < t_end,
+                "source age {}",
+                a.age[i]
+            ),
+            _ => panic!("source {s}"),
+        }
+        vort_max = vort_max.max(a.vorticity[i]);
+    }
+    println!("per source {seen:?}, largest vorticity {vort_max} 1/s");
+    assert!(seen.iter().all(|&n| n > 50), "{seen:?}");
+    // The source's oldest particles were emitted at t = 0, its youngest
+    // within the last frame: the ages span the bake.
+    let ages: Vec<f32> = (0..points.len())
+        .filter(|&i| a.source[i] == 2)
+        .map(|i| a.age[i])
+        .collect();
+    let (lo, hi) = ages
+        .iter()
+        .fold((f32::MAX, 0f32), |(l, h), &x| (l.min(x), h.max(x)));
+    assert!(lo < 0.06 && hi > t_end - 0.06, "source ages {lo} .. {hi}");
+    assert!(vort_max > 0.5, "no vorticity in a splashing tank");
+}

@@ -593,6 +593,13 @@ impl<'a> Bake<'a> {
                 world.set_solid_work(solid_work_of(c));
             }
         }
+        if scene.output.point_attributes {
+            let names: Vec<String> = (0..scene.fluid.len())
+                .map(|i| format!("fluid[{i}]"))
+                .chain((0..scene.sources.len()).map(|i| format!("sources[{i}]")))
+                .collect();
+            writer.set_extra("point_sources", serde_json::json!(names))?;
+        }
         if scene.whitewater.enabled {
             if let Some(c) = &opts.resume {
                 let section = c
@@ -726,7 +733,12 @@ impl<'a> Bake<'a> {
     /// Reads the particles back (checked finite) as the frame to write.
     fn read_back(&mut self, frame: u32, step: Advanced, t0: Instant) -> Result<products::Finished> {
         let t = Instant::now();
-        let (points, tally) = self.world.read_particles_tallied()?;
+        let (pos, vel) = self.world.read_lanes()?;
+        let (points, tally) = self.world.split(&pos, &vel);
+        let attributes = match self.scene.output.point_attributes {
+            true => Some(self.world.point_attributes(&pos, &vel)?),
+            false => None,
+        };
         if let Some(cause) = check_finite(&points) {
             return Err(SimError::BlowUp {
                 frame,
@@ -772,6 +784,7 @@ impl<'a> Bake<'a> {
             frame,
             moving,
             whitewater,
+            attributes,
             time: self.world.time(),
             points: std::sync::Arc::new(points),
             tally,

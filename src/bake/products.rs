@@ -36,6 +36,9 @@ pub(super) struct Finished {
     pub moving: Option<super::MovingFrame>,
     /// The whitewater's particles at the frame (None: it is off).
     pub whitewater: Option<crate::frame::DiffuseFrame>,
+    /// The particles' render attributes (None: `output.point_attributes`
+    /// is off).
+    pub attributes: Option<crate::frame::PointAttributes>,
 }
 
 /// What the products thread owns: the cache being written and what the
@@ -124,7 +127,8 @@ impl Products<'_> {
         }
         times.add("frame: figures (products thread)", t);
         let t = Instant::now();
-        self.writer.write_frame(entry.clone(), &job.points)?;
+        self.writer
+            .write_frame_with(entry.clone(), &job.points, job.attributes.as_ref())?;
         times.add("frame: PLY + manifest (products thread)", t);
         if self.scene.output.mesh {
             let t = Instant::now();

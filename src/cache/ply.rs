@@ -29,13 +29,36 @@ fn points_header(n: usize, comment: &str) -> String {
 
 /// Serialises a particle frame (28 bytes per point after the header).
 pub fn write_points(w: &mut impl Write, frame: &PointFrame, comment: &str) -> std::io::Result<()> {
+    write_points_with(w, frame, None, comment)
+}
+
+/// [`write_points`] with the render attributes after `id` (float speed,
+/// float vorticity, float age, ushort source: 42 bytes per point).
+pub fn write_points_with(
+    w: &mut impl Write,
+    frame: &PointFrame,
+    attrs: Option<&crate::frame::PointAttributes>,
+    comment: &str,
+) -> std::io::Result<()> {
     let n = frame.len();
     assert!(
         frame.velocities.len() == n && frame.ids.len() == n,
         "PointFrame arrays differ in length"
     );
-    w.write_all(points_header(n, comment).as_bytes())?;
-    let mut buf = Vec::with_capacity(28 * 4096);
+    let mut header = points_header(n, comment);
+    if let Some(a) = attrs {
+        assert!(
+            a.speed.len() == n && a.vorticity.len() == n && a.age.len() == n && a.source.len() == n,
+            "PointAttributes and PointFrame differ in length"
+        );
+        let at = header.len() - "end_header\n".len();
+        header.insert_str(
+            at,
+            "property float speed\nproperty float vorticity\nproperty float age\nproperty ushort source\n",
+        );
+    }
+    w.write_all(header.as_bytes())?;
+    let mut buf = Vec::with_capacity(42 * 4096);
     for chunk in 0..n.div_ceil(4096) {
         buf.clear();
         for i in chunk * 4096..((chunk + 1) * 4096).min(n) {
@@ -43,10 +66,35 @@ pub fn write_points(w: &mut impl Write, frame: &PointFrame, comment: &str) -> st
                 buf.extend_from_slice(&v.to_le_bytes());
             }
             buf.extend_from_slice(&frame.ids[i].to_le_bytes());
+            if let Some(a) = attrs {
+                for v in [a.speed[i], a.vorticity[i], a.age[i]] {
+                    buf.extend_from_slice(&v.to_le_bytes());
+                }
+                buf.extend_from_slice(&a.source[i].to_le_bytes());
+            }
         }
         w.write_all(&buf)?;
     }
     Ok(())
+}
+
+/// Reads the render attributes of a particle file written with them
+/// (`None` for a file without).
+pub fn read_point_attributes(
+    path: &Path,
+) -> Result<Option<crate::frame::PointAttributes>, CacheError> {
+    let bytes = read_file(path)?;
+    let Ok(v) = Vertices::parse(&bytes, path, &["speed", "vorticity", "age", "source"]) else {
+        return Ok(None);
+    };
+    let mut a = crate::frame::PointAttributes::default();
+    for i in 0..v.count {
+        a.speed.push(v.get(i, 0) as f32);
+        a.vorticity.push(v.get(i, 1) as f32);
+        a.age.push(v.get(i, 2) as f32);
+        a.source.push(v.get(i, 3) as u16);
+    }
+    Ok(Some(a))
 }
 
 /// Serialises a mesh: vertices (x y z nx ny nz vx vy vz) then triangles.
@@ -54,7 +102,8 @@ pub fn write_mesh(w: &mut impl Write, mesh: &MeshFrame) -> std::io::Result<()> {
     let n = mesh.positions.len();
     let mut h = String::from("ply\nformat binary_little_endian 1.0\ncomment flip-cache surface\n");
     h.push_str(&format!("element vertex {n}\n"));
-    for p in ["x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz"] {
+    // speed: |velocity|, for shaders (the render attribute of the points).
+    for p in ["x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz", "speed"] {
         h.push_str(&format!("property float {p}\n"));
     }
     h.push_str(&format!(
@@ -62,13 +111,15 @@ pub fn write_mesh(w: &mut impl Write, mesh: &MeshFrame) -> std::io::Result<()> {
         mesh.triangles.len()
     ));
     w.write_all(h.as_bytes())?;
-    let mut buf = Vec::with_capacity(36 * 4096);
+    let mut buf = Vec::with_capacity(40 * 4096);
     for i in 0..n {
         let nrm = mesh.normals.get(i).copied().unwrap_or([0.0; 3]);
         let vel = mesh.velocities.get(i).copied().unwrap_or([0.0; 3]);
+        let speed = (vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2]).sqrt();
         for v in mesh.positions[i].iter().chain(nrm.iter()).chain(vel.iter()) {
             buf.extend_from_slice(&v.to_le_bytes());
         }
+        buf.extend_from_slice(&speed.to_le_bytes());
         if buf.len() >= 36 * 4096 {
             w.write_all(&buf)?;
             buf.clear();

@@ -164,14 +164,25 @@ impl CacheWriter {
     /// Writes the particle file of `entry.frame`, then lists it in the manifest.
     pub fn write_frame(
         &mut self,
+        entry: FrameEntry,
+        points: &PointFrame,
+    ) -> Result<(), CacheError> {
+        self.write_frame_with(entry, points, None)
+    }
+
+    /// [`write_frame`](Self::write_frame) with the particles' render
+    /// attributes in the PLY.
+    pub fn write_frame_with(
+        &mut self,
         mut entry: FrameEntry,
         points: &PointFrame,
+        attrs: Option<&crate::frame::PointAttributes>,
     ) -> Result<(), CacheError> {
         let rel = format!("points/{}", frame_file_name(entry.frame));
         let path = self.dir.join(&rel);
         let comment = format!("flip-cache frame {} time {}", entry.frame, entry.time);
         write_atomic_with(&path, |w| {
-            ply::write_points(w, points, &comment)?;
+            ply::write_points_with(w, points, attrs, &comment)?;
             if crate::fault::armed("frame", entry.frame) {
                 std::io::Write::flush(w)?;
                 crate::fault::at("frame", entry.frame);

@@ -97,11 +97,14 @@ pub fn read_frame(dir: &Path, e: &FrameEntry) -> (Option<PointFrame>, Vec<Proble
     }
 }
 
-/// Bytes per particle the cache format fixes: six f32 and one u32.
+/// Bytes per particle the cache format fixes: six f32 and one u32, and
+/// with the render attributes three f32 and a u16 more.
 pub const RECORD_BYTES: u64 = 28;
+pub const RECORD_BYTES_WITH_ATTRIBUTES: u64 = 42;
 
 /// The reader accepts any binary PLY with the right properties; the cache
-/// format is stricter: 28-byte records right after the header.
+/// format is stricter: 28-byte records right after the header (42 with the
+/// render attributes).
 fn record_size(path: &Path, count: usize) -> Result<(), String> {
     use std::io::Read;
     let mut head = Vec::with_capacity(4096);
@@ -118,9 +121,18 @@ fn record_size(path: &Path, count: usize) -> Result<(), String> {
         .map_err(|e| format!("cannot stat: {e}"))?
         .len();
     let body = len.saturating_sub(end as u64);
-    if count > 0 && body != RECORD_BYTES * count as u64 {
+    let header = String::from_utf8_lossy(&head[..end]);
+    let (record, layout) = if header.contains("property float speed\n") {
+        (
+            RECORD_BYTES_WITH_ATTRIBUTES,
+            "float x y z vx vy vz, uint id, float speed vorticity age, ushort source",
+        )
+    } else {
+        (RECORD_BYTES, "float x y z vx vy vz, uint id")
+    };
+    if count > 0 && body != record * count as u64 {
         return Err(format!(
-            "{body} bytes for {count} particles: records must be {RECORD_BYTES} bytes (float x y z vx vy vz, uint id)"
+            "{body} bytes for {count} particles: records must be {record} bytes ({layout})"
         ));
     }
     Ok(())

@@ -138,6 +138,28 @@ impl Source {
         v
     }
 
+    /// When the hydrograph has delivered `volume` m^3 (the first such
+    /// time, by bisection to 1e-6 s; the hydrograph's end when it never
+    /// does): the emission time of a source's particle k is that of
+    /// volume (k + 1) times the particle volume, to within the substep
+    /// that emitted it.
+    pub fn time_of_volume(&self, volume: f64) -> f64 {
+        let end = self.hydrograph.last().map_or(0.0, |p| p[0]);
+        let (mut lo, mut hi) = (self.hydrograph.first().map_or(0.0, |p| p[0]).min(0.0), end);
+        if self.volume_until(hi) < volume {
+            return end;
+        }
+        while hi - lo > 1e-6 {
+            let mid = 0.5 * (lo + hi);
+            if self.volume_until(mid) >= volume {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
+    }
+
     /// Everything the hydrograph delivers, m^3.
     pub fn total_volume(&self) -> f64 {
         self.hydrograph

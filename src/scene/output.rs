@@ -18,6 +18,9 @@ pub struct Output {
     pub checkpoint_every: u32,
     /// How many of the newest checkpoints are kept (older ones are deleted).
     pub checkpoints_kept: u32,
+    /// Whether the particle files carry the render attributes (speed,
+    /// vorticity, age, source; docs/cache-format.md).
+    pub point_attributes: bool,
 }
 
 impl Default for Output {
@@ -30,6 +33,7 @@ impl Default for Output {
             gauges: Vec::new(),
             checkpoint_every: 10,
             checkpoints_kept: 2,
+            point_attributes: true,
         }
     }
 }

@@ -42,11 +42,15 @@ pub(crate) struct Host {
     pub motion_time: (f64, u64),
     /// The whitewater's bookkeeping, when the scene has it on.
     pub whitewater: Option<super::whitewater::WhitewaterHost>,
+    /// Per source, the emission times of its particles 0.. found so far
+    /// (`birth`; a pure function of the hydrograph, so never checkpointed).
+    births: Vec<Vec<f32>>,
 }
 
 impl Host {
     /// The bookkeeping of a world starting from `positions`/`velocities`
-    /// (seeded ones have vel.w = 0, those of source s vel.w = s + 1) in
+    /// (seeded ones have vel.w = -(block + 1), or 0 where the block is not
+    /// known; those of source s vel.w = s + 1) in
     /// `scene` (grid-local). Slots are allocated for the seeded particles
     /// and all the sources' hydrographs can emit.
     pub fn new(
@@ -56,7 +60,7 @@ impl Host {
         velocities: &[Lane],
     ) -> Result<Host, SimError> {
         let params = Params::new(scene, &solids.grid, positions.len() as u32);
-        let seeded = velocities.iter().filter(|v| v[3] == 0.0).count() as u32;
+        let seeded = velocities.iter().filter(|v| v[3] <= 0.0).count() as u32;
         let emitted: Vec<u64> = (0..scene.sources.len())
             .map(|s| velocities.iter().filter(|v| v[3] == (s + 1) as f32).count() as u64)
             .collect();
@@ -90,6 +94,7 @@ impl Host {
             solid_work: 0.0,
             motion_time: (0.0, 0),
             whitewater: super::whitewater::WhitewaterHost::new(scene),
+            births: vec![Vec::new(); scene.sources.len()],
         })
     }
 
@@ -258,6 +263,19 @@ impl Host {
         }
         self.time += dt;
         self.max_speed = max_speed;
+    }
+
+    /// When source `s` emitted its particle `k`: when its hydrograph had
+    /// delivered k + 1 particle volumes (to within the substep that
+    /// emitted it).
+    pub fn birth(&mut self, s: usize, k: usize) -> f32 {
+        let vp = self.scene.particle_volume();
+        let (source, known) = (&self.scene.sources[s], &mut self.births[s]);
+        while known.len() <= k {
+            let n = known.len() as f64 + 1.0;
+            known.push(source.time_of_volume(n * vp) as f32);
+        }
+        known[k]
     }
 
     /// Where the particles came from and went (none removed yet: the

@@ -545,6 +545,10 @@ impl Passes for NativePasses {
         Ok(self.f.pressure.clone())
     }
 
+    fn read_face_velocities(&self) -> Result<Vec<f32>, Error> {
+        Ok(self.f.faces.clone())
+    }
+
     fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error> {
         Ok(self
             .whitewater

@@ -131,8 +131,14 @@ fn seed(scene: &Scene, solids: &SolidField, jitter: bool, first_only: bool) -> S
                     let v = block.velocity;
                     out.positions
                         .push([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
-                    out.velocities
-                        .push([v[0] as f32, v[1] as f32, v[2] as f32, 0.0]);
+                    // vel.w: -(block + 1), the particle's origin (the
+                    // render attribute `source`; sources' are s + 1).
+                    out.velocities.push([
+                        v[0] as f32,
+                        v[1] as f32,
+                        v[2] as f32,
+                        -(bi as f32 + 1.0),
+                    ]);
                 }
             }
         }

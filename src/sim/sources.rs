@@ -10,7 +10,7 @@
 //! left out; `stride` coprime to M near 0.618 M, so consecutive
 //! particles spread over the box and every site is used once per M), with
 //! the seeding's jitter hashed from (source, k): the same on every machine.
-//! Emitted particles carry vel.w = s + 1 (seeded ones 0), which is how a
+//! Emitted particles carry vel.w = s + 1 (seeded ones -(block + 1)), which is how a
 //! restored world counts what each source has emitted.
 
 use crate::collision::SolidField;

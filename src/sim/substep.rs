@@ -30,7 +30,8 @@ use std::collections::BTreeMap;
 
 /// One particle attribute as both engines store it (xyz + a lane: w of a
 /// position is non-zero once the particle left the domain; w of a velocity
-/// is 0 for a seeded particle and s + 1 for one emitted by source s).
+/// is -(block + 1) for a particle seeded in fluid block `block` and s + 1
+/// for one emitted by source s).
 pub type Lane = [f32; 4];
 
 /// Layers of velocity extrapolation, in pairs, for a CFL number: a particle
@@ -276,6 +277,8 @@ pub trait Passes: Send {
     fn read_particles(&self, n: u32) -> Result<(Vec<Lane>, Vec<Lane>), Error>;
     /// The pressure solve's warm start, one value per cell.
     fn read_pressure(&self) -> Result<Vec<f32>, Error>;
+    /// The MAC face velocities the last substep ended with.
+    fn read_face_velocities(&self) -> Result<Vec<f32>, Error>;
     /// The whitewater's first `n` slots (empty when it is off).
     fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error>;
     /// Loads diffuse particles into slots 0.. (the frame's compaction, a

@@ -502,6 +502,12 @@ impl Passes for GpuPasses<'_> {
         Ok((pos, vel))
     }
 
+    fn read_face_velocities(&self) -> Result<Vec<f32>, Error> {
+        Ok(bytemuck::pod_collect_to_vec(
+            &self.read_faces(&self.state.faces)?,
+        ))
+    }
+
     fn read_whitewater(&self, n: u32) -> Result<Vec<Diffuse>, Error> {
         match &self.whitewater {
             Some(w) => Ok(w.read(&self.gpu.device, &self.gpu.queue, n)?),

@@ -282,6 +282,54 @@ impl<P: Passes + ?Sized> World<P> {
         (frame, tally)
     }
 
+    /// The render attributes of the particles `split` keeps from these
+    /// lanes, in its order: speed, the grid's vorticity at each one, age
+    /// (the clock minus its emission time; seeded ones were born at 0) and
+    /// source (the fluid block of a seeded particle, the fluid blocks'
+    /// count plus s for source s's).
+    pub fn point_attributes(
+        &mut self,
+        pos: &[Lane],
+        vel: &[Lane],
+    ) -> Result<crate::frame::PointAttributes, Error> {
+        let p = self.host.params;
+        let grid = crate::grid::Grid {
+            origin: [0, 1, 2].map(|a| p.origin[a] as f64),
+            cell_size: p.h as f64,
+            dims: [p.dims[0], p.dims[1], p.dims[2]],
+        };
+        let vort = crate::metrics::vorticity(&self.passes.read_face_velocities()?, &grid);
+        let blocks = self.host.scene().fluid.len();
+        let now = self.host.time as f32;
+        let mut emitted = vec![0usize; self.host.scene().sources.len()];
+        let mut out = crate::frame::PointAttributes::default();
+        for (x, v) in pos.iter().zip(vel) {
+            // Source s's particles take slots in the order they were
+            // emitted: the k-th met is its particle k.
+            let (source, born) = if v[3] > 0.0 {
+                let s = v[3] as usize - 1;
+                let k = emitted[s];
+                emitted[s] += 1;
+                ((blocks + s) as u16, self.host.birth(s, k))
+            } else {
+                (((-v[3]) as usize).saturating_sub(1) as u16, 0.0)
+            };
+            if x[3] != 0.0 {
+                continue;
+            }
+            out.speed
+                .push((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
+            out.vorticity.push(crate::metrics::sample_cells(
+                &vort,
+                &grid,
+                [x[0], x[1], x[2]],
+            ));
+            out.age.push((now - born).max(0.0));
+            out.source.push(source);
+        }
+        Ok(out)
+    }
+
     pub fn read_particles(&self) -> Result<PointFrame, Error> {
         Ok(self.read_particles_tallied()?.0)
     }

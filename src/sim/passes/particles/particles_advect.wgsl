@@ -13,7 +13,7 @@
 // dead (pos.w = 1, common.wgsl), its slot and its last state kept, skipped
 // by every particle pass from then on; one that ends in a sink cell (scene
 // `sinks`, one flag per cell in `sink`) likewise, marked 2 so the tally
-// books it apart. vel.w (the particle's origin: 0 seeded, s + 1 emitted by
+// books it apart. vel.w (the particle's origin: -(block + 1) seeded, s + 1 emitted by
 // source s) is kept.
 
 @group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
