@@ -57,6 +57,10 @@ pub mod diffuse {
     /// Most diffuse particles one cell emits in one substep (the tag's
     /// `cell * EMIT_MAX + k` key stays unique below 2^32 / 8 cells).
     pub const EMIT_MAX: u32 = 8;
+    /// The random draws that round a cell's entrained-air and crest counts
+    /// (whitewater_potential; the placement's draws are 1.. per particle).
+    pub const DRAW_AIR: u32 = 0xffff_fffe;
+    pub const DRAW_CREST: u32 = 0xffff_ffff;
     /// Liquid fraction (trilinear rho / rho0) below which a diffuse
     /// particle is spray, and above which a bubble; foam in between: a
     /// band about one cell thick around the half-density surface.
@@ -123,6 +127,8 @@ pub fn wgsl_prelude() -> String {
         ("WW_DEAD", diffuse::DEAD),
         ("WW_NO_ID", diffuse::NO_ID),
         ("WW_EMIT_MAX", diffuse::EMIT_MAX),
+        ("WW_DRAW_AIR", diffuse::DRAW_AIR),
+        ("WW_DRAW_CREST", diffuse::DRAW_CREST),
     ] {
         s += &u(name, v as u64);
     }

@@ -6,7 +6,8 @@
 
 use super::{potential, random, Diffuse, WhitewaterParams};
 use crate::sim::contract::diffuse::{
-    BUBBLE, BUBBLE_ABOVE, CREST_ALIGN, DEAD, EMIT_MAX, FOAM, NO_ID, SPRAY, SPRAY_BELOW,
+    BUBBLE, BUBBLE_ABOVE, CREST_ALIGN, DEAD, DRAW_AIR, DRAW_CREST, EMIT_MAX, FOAM, NO_ID, SPRAY,
+    SPRAY_BELOW,
 };
 use crate::sim::passes::lattice::{
     add, corner, corner_weight, dot, floor_i32, is_air, length, unit, Lattice, FLUID, I3, MIN_LEN,
@@ -175,10 +176,14 @@ pub fn emission(lat: &Lattice, w: &WhitewaterParams, l: &Liquid, i: usize) -> u3
         }
         crest /= 6.0;
     }
-    let wanted =
-        w.expected * energy * (potential(air, w.trapped_air) + potential(crest, w.wave_crest));
-    let drawn = (wanted.min(EMIT_MAX as f32) + random(i as u32, w.serial, 0)).floor();
-    (drawn as u32).min(EMIT_MAX)
+    let scale = w.expected * energy;
+    let draw = |wanted: f32, d: u32| {
+        let drawn = (wanted.min(EMIT_MAX as f32) + random(i as u32, w.serial, d)).floor();
+        (drawn as u32).min(EMIT_MAX)
+    };
+    let n_crest = draw(scale * potential(crest, w.wave_crest), DRAW_CREST);
+    let n_air = draw(scale * potential(air, w.trapped_air), DRAW_AIR).min(EMIT_MAX - n_crest);
+    n_air | (n_crest << 16)
 }
 
 /// whitewater_potential over every cell: the counts, and their sum.
@@ -194,7 +199,7 @@ pub fn whitewater_potential(
         .enumerate()
         .map(|(i, n)| {
             *n = emission(lat, w, l, i);
-            *n as u64
+            ((*n & 0xffff) + (*n >> 16)) as u64
         })
         .sum()
 }
@@ -217,23 +222,30 @@ pub fn whitewater_emit(
         if asked == 0 {
             continue;
         }
-        let n = if requested > free {
-            (asked as f32 * (free as f32 / requested as f32)).floor() as u32
-        } else {
-            asked
-        };
-        let c = f3(lat.cell_decode(i));
+        let (mut air, mut crest) = (asked & 0xffff, asked >> 16);
+        if requested > free {
+            let share = free as f32 / requested as f32;
+            air = (air as f32 * share).floor() as u32;
+            crest = (crest as f32 * share).floor() as u32;
+        }
+        let n = air + crest;
+        let ci = lat.cell_decode(i);
+        let c = f3(ci);
+        let shift = l.normal(lat, ci).map(|v| 0.5 * h * v);
         for k in 0..n {
             if out.len() >= w.capacity as usize {
                 return;
             }
             let r = |j: u32| random(i as u32, w.serial, 4 * k + j);
             let (r1, r2, r3) = (r(1), r(2), r(3));
-            let x = [
+            let mut x = [
                 o[0] + (c[0] + r1) * h,
                 o[1] + (c[1] + r2) * h,
                 o[2] + (c[2] + r3) * h,
             ];
+            if k < crest {
+                x = [0, 1, 2].map(|a| x[a] + shift[a]);
+            }
             let [l0, l1] = w.lifetime;
             let t = r(4);
             let life = l0 * (1.0 - t) + l1 * t;

@@ -1,7 +1,10 @@
 // Places the diffuse particles whitewater_potential asked for: each cell's
-// count (scaled by free / requested in every cell alike when the substep
+// counts (scaled by free / requested in every cell alike when the substep
 // asks for more than the free slots), in a block of slots taken from the
 // allocator ww_state[0]. Each particle lies at a random point of its cell,
+// a crest's (the block's first) moved half a cell out along the surface
+// normal (thrown off the surface: foam or spray, where entrained air
+// starts inside the liquid: bubbles or foam),
 // moves with the liquid's velocity there, draws its lifetime in
 // W.lifetime and is foam until its first advance classifies it. Its tag
 // is its emission key (substep, cell * WW_EMIT_MAX + draw), no id yet
@@ -18,20 +21,26 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (asked == 0u) { return; }
     let requested = atomicLoad(&ww_state[1]);
     let free = W.capacity - min(W.count, W.capacity);
-    var n = asked;
+    var air = asked & 0xffffu;
+    var crest = asked >> 16u;
     if (requested > free) {
-        n = u32(floor(f32(asked) * (f32(free) / f32(requested))));
+        let share = f32(free) / f32(requested);
+        air = u32(floor(f32(air) * share));
+        crest = u32(floor(f32(crest) * share));
     }
+    let n = air + crest;
     if (n == 0u) { return; }
     let first = atomicAdd(&ww_state[0], n);
     let c = cell_decode(i);
+    let out = 0.5 * P.h * ww_normal(c);
     for (var k = 0u; k < n; k = k + 1u) {
         let slot = first + k;
         if (slot >= W.capacity) { break; }
         let r = vec3<f32>(ww_random(i, W.serial, 4u * k + 1u),
                           ww_random(i, W.serial, 4u * k + 2u),
                           ww_random(i, W.serial, 4u * k + 3u));
-        let x = P.origin.xyz + (vec3<f32>(c) + r) * P.h;
+        var x = P.origin.xyz + (vec3<f32>(c) + r) * P.h;
+        if (k < crest) { x = x + out; }
         let life = mix(W.lifetime.x, W.lifetime.y, ww_random(i, W.serial, 4u * k + 4u));
         diffuse[slot] = Diffuse(vec4<f32>(x, 0.0), vec4<f32>(ww_liquid_velocity(x), life),
                                 vec4<u32>(W.serial, i * WW_EMIT_MAX + k, WW_NO_ID, WW_FOAM));

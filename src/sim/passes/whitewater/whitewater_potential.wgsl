@@ -13,10 +13,13 @@
 //                   (offset . n < 0) of 1 - n_i . n_j, where the liquid
 //                   moves outward (u . n >= WW_CREST_ALIGN |u|): 0 on a
 //                   flat surface, larger on a sharper crest.
-// The cell asks for expected * energy * (trapped air + wave crest)
-// particles, rounded up or down at random (the chance of rounding up is
-// the fraction), at most WW_EMIT_MAX. A resting tank's liquid is slower
-// than the energy's min everywhere, so it emits nothing.
+// The cell asks for expected * energy * trapped air particles of entrained
+// air and expected * energy * wave crest particles thrown off the crest,
+// each rounded up or down at random (the chance of rounding up is the
+// fraction), together at most WW_EMIT_MAX, the crest's first; stored as
+// air | crest << 16 (whitewater_emit places the two apart). A resting
+// tank's liquid is slower than the energy's min everywhere, so it emits
+// nothing.
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -25,7 +28,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (i >= cell_count()) { return; }
     let n = emission(i);
     ww_count[i] = n;
-    if (n > 0u) { atomicAdd(&ww_state[1], n); }
+    let total = (n & 0xffffu) + (n >> 16u);
+    if (total > 0u) { atomicAdd(&ww_state[1], total); }
 }
 
 fn emission(i: u32) -> u32 {
@@ -69,8 +73,15 @@ fn emission(i: u32) -> u32 {
         crest = crest / 6.0;
     }
 
-    let wanted = W.expected * energy
-        * (ww_potential(air, W.trapped_air) + ww_potential(crest, W.wave_crest));
-    let drawn = floor(min(wanted, f32(WW_EMIT_MAX)) + ww_random(i, W.serial, 0u));
+    let scale = W.expected * energy;
+    let n_crest = ww_draw(scale * ww_potential(crest, W.wave_crest), i, WW_DRAW_CREST);
+    let n_air = min(ww_draw(scale * ww_potential(air, W.trapped_air), i, WW_DRAW_AIR),
+                    WW_EMIT_MAX - n_crest);
+    return n_air | (n_crest << 16u);
+}
+
+// `wanted` rounded up with a chance of its fraction, at most WW_EMIT_MAX.
+fn ww_draw(wanted: f32, i: u32, draw: u32) -> u32 {
+    let drawn = floor(min(wanted, f32(WW_EMIT_MAX)) + ww_random(i, W.serial, draw));
     return min(u32(drawn), WW_EMIT_MAX);
 }
