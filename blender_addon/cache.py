@@ -2,7 +2,8 @@
 rewrites them) and the file check.  No object, mesh or node code here:
 
 - ``mesh.py``: a frame's points or surface into a mesh datablock;
-- ``material.py``: the water material;
+- ``material.py``: the water and whitewater materials;
+- ``whitewater.py``: a cache object's spray / foam / bubble children;
 - ``nodes.py``: the Geometry Nodes groups (points display, node loading mode);
 - ``objects.py``: the cache object (creation, modes, update per frame);
 - ``compat.py``: what differs between the Blender versions supported.
@@ -93,20 +94,25 @@ def cache_frame_for(settings, m, scene_frame):
 
 
 def check_files(m, kind="points"):
-    """Header + size check of every listed frame: list of error strings."""
+    """Header + size check of every listed frame (``kind``: points, mesh, whitewater):
+    list of error strings."""
     errors = []
     for n in m.frame_numbers:
         e = m.frames[n]
-        path = m.points_path(n) if kind == "points" else m.mesh_path(n)
+        path = {"points": m.points_path, "mesh": m.mesh_path,
+                "whitewater": m.whitewater_path}[kind](n)
         if path is None:
             continue
+        expected = e.count
+        if kind == "whitewater":
+            expected = None if e.whitewater_count is None else sum(e.whitewater_count)
         try:
             with open(path, "rb") as f:
                 head = f.read(4096)
                 size = os.fstat(f.fileno()).st_size
             h = ply.parse_header(head, path)
             v = h.element("vertex")
-            if kind == "points":
+            if kind in ("points", "whitewater"):
                 if v is None or v.has_lists:
                     raise ply.PlyError("%s: no fixed-size vertex element" % path)
                 need = h.length + v.record_size * v.count
@@ -114,9 +120,12 @@ def check_files(m, kind="points"):
                     raise ply.PlyError("%s: truncated PLY: %d bytes, %d needed" % (path, size, need))
                 if size > need:
                     raise ply.PlyError("%s: PLY vertex count disagrees with the file size" % path)
-                if v.count != e.count:
+                if expected is not None and v.count != expected:
                     raise ply.PlyError("%s: has %d vertices but cache.json lists count %d"
-                                       % (path, v.count, e.count))
+                                       % (path, v.count, expected))
+                if kind == "whitewater" and v.property("type") is None:
+                    raise ply.PlyError("%s: whitewater vertex element has no 'type' property"
+                                       % path)
         except FileNotFoundError:
             errors.append("%s: file not found" % path)
         except (OSError, ply.PlyError) as exc:

@@ -197,3 +197,9 @@ def find_fcurve(id_data, data_path, index=0):
 def has_layout_progress():
     """``UILayout.progress`` (a progress bar widget in a panel) exists in 4.0+."""
     return hasattr(bpy.types.UILayout, "progress")
+
+
+def ply_node_keeps_id():
+    """Blender's PLY reader (the Import PLY node) keeps a vertex property named `id`
+    (as a float attribute) in 5.0+; 4.x drops it."""
+    return version_tuple() >= (5, 0, 0)

@@ -11,7 +11,7 @@ import os
 import bpy
 from bpy.app.handlers import persistent
 
-from . import cache, nodes, objects
+from . import cache, nodes, objects, whitewater
 from . import mesh as mesh_mod
 
 
@@ -172,6 +172,7 @@ def flip_depsgraph_update_post(*args):
         return
     for obj in cache.cache_objects(scene):
         nodes.sync_material(obj)
+        whitewater.sync_materials(obj)
 
 
 @persistent

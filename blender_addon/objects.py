@@ -10,7 +10,7 @@ import os
 
 import bpy
 
-from . import cache, compat, nodes
+from . import cache, compat, nodes, whitewater
 from . import mesh as mesh_mod
 from .cache import CacheError, get_manifest, to_stored_path
 from .material import object_material
@@ -19,7 +19,7 @@ from .material import object_material
 # The import options a cache object keeps in ``obj.flip_cache`` (the import
 # operator's properties of the same names).
 IMPORT_OPTIONS = ("display_mode", "load_mode", "frame_offset", "speed", "hold_start",
-                  "hold_end", "use_preview", "preview_step")
+                  "hold_end", "use_preview", "preview_step", "show_whitewater")
 
 
 @contextlib.contextmanager
@@ -39,6 +39,8 @@ def point_at_cache(obj, directory, m):
     s.cache_dir = to_stored_path(directory)
     s.cache_dir_abs = directory
     s.particle_radius = m.particle_radius
+    if m.whitewater_radius is not None:
+        s.whitewater_radius = m.whitewater_radius
 
 
 def forget_all():
@@ -53,6 +55,7 @@ def update_object(obj, scene, force=False):
     try:
         if s.load_mode == "NODES":
             nodes.sync_node_tree(obj)
+            whitewater.sync_node_trees(obj)
             s.status = ""
             return True
         mesh_mod.load_into(obj, scene.frame_current, force=force)
@@ -67,21 +70,29 @@ def update_object(obj, scene, force=False):
         return False
 
 
-def settings_changed(obj, scene=None):
+def settings_changed(obj, scene=None, create_whitewater=False):
     scene = scene or bpy.context.scene
     if "_flip_building" in obj:
         return
-    configure_object(obj)
+    configure_object(obj, create_whitewater=create_whitewater)
     if scene is not None:
         update_object(obj, scene, force=True)
 
 
-def configure_object(obj):
-    """Set modifiers and materials for the object's display and loading modes."""
+def configure_object(obj, create_whitewater=False, collection=None):
+    """Set modifiers and materials for the object's display and loading modes (and
+    its whitewater children's; ``create_whitewater``: make the missing children first
+    when the cache has whitewater)."""
     s = obj.flip_cache
     mesh = obj.data
+    if create_whitewater:
+        try:
+            whitewater.ensure_children(obj, cache.object_manifest(obj), collection)
+        except CacheError as exc:
+            s.status = str(exc)
     # the artist's material is kept: one is assigned only when the object has none
     object_material(obj)
+    whitewater.configure_children(obj)
     if s.load_mode == "NODES":
         nodes.drop_modifier(obj, nodes.POINTS_MOD)
         mesh_mod.clear(mesh)
@@ -128,7 +139,7 @@ def place_at_world_offset(obj, offset):
 
 def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON", frame_offset=0,
                   speed=1.0, hold_start=True, hold_end=True, use_preview=False, preview_step=10,
-                  set_scene_range=False, name=None):
+                  set_scene_range=False, name=None, show_whitewater=True):
     """Create the cache object (raises CacheError); loads the current frame."""
     directory = os.path.abspath(directory)
     m = get_manifest(directory)
@@ -145,7 +156,8 @@ def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON",
     obj = bpy.data.objects.new(name, mesh)
     options = dict(display_mode=display_mode, load_mode=load_mode, frame_offset=frame_offset,
                    speed=speed, hold_start=hold_start, hold_end=hold_end,
-                   use_preview=use_preview, preview_step=preview_step)
+                   use_preview=use_preview, preview_step=preview_step,
+                   show_whitewater=show_whitewater)
     with building(obj):
         obj.flip_cache.is_cache = True
         point_at_cache(obj, directory, m)
@@ -159,17 +171,26 @@ def create_object(context, directory, display_mode="POINTS", load_mode="PYTHON",
         scene.render.fps_base = scene.render.fps / m.fps
         scene.frame_start = 1 + frame_offset
         scene.frame_end = 1 + frame_offset + int((m.frame_end - 1) / max(speed, 1e-6))
-    configure_object(obj)
+    configure_object(obj, create_whitewater=True, collection=context.collection)
     if load_mode == "PYTHON":
         ensure_render_lock(scene)
     try:
         if load_mode == "NODES":
             nodes.sync_node_tree(obj)
+            whitewater.sync_node_trees(obj)
         else:
             mesh_mod.load_into(obj, scene.frame_current, force=True)
     except CacheError:
-        bpy.data.objects.remove(obj)
-        if mesh.users == 0:
-            bpy.data.meshes.remove(mesh)
+        remove_object(obj)
         raise
     return obj
+
+
+def remove_object(obj):
+    """Delete a cache object made here, with its whitewater children and their meshes."""
+    doomed = [obj] + list(whitewater.children(obj).values())
+    for o in doomed:
+        me = o.data
+        bpy.data.objects.remove(o)
+        if me is not None and me.users == 0:
+            bpy.data.meshes.remove(me)

@@ -6,7 +6,7 @@ import time
 import bpy
 from bpy_extras.io_utils import ImportHelper
 
-from . import cache, compat, engine, jobui, mesh, nodes, objects, properties
+from . import cache, compat, engine, jobui, mesh, nodes, objects, properties, whitewater
 from .io import manifest as mf
 from .preferences import get_flip_binary
 
@@ -38,6 +38,10 @@ class IMPORT_SCENE_OT_flip_cache(bpy.types.Operator, ImportHelper):
     hold_end: bpy.props.BoolProperty(name="Hold last frame", default=True)
     use_preview: bpy.props.BoolProperty(name="Preview (every k-th particle)", default=False)
     preview_step: bpy.props.IntProperty(name="Every k-th", default=10, min=1)
+    show_whitewater: bpy.props.BoolProperty(
+        name="Whitewater", default=True,
+        description="When the cache has whitewater: three child objects show its spray, "
+                    "foam and bubbles")
     set_scene_range: bpy.props.BoolProperty(
         name="Set scene frame range and fps", default=False,
         description="Match the scene's frame range and frame rate to the cache (off: the "
@@ -63,6 +67,8 @@ def import_cache(op, context, directory, display_mode="POINTS", load_mode="PYTHO
         return {"CANCELLED"}
     m = cache.object_manifest(obj)
     bad = cache.check_files(m, "mesh" if display_mode == "SURFACE" else "points")
+    if m.has_whitewater and obj.flip_cache.show_whitewater:
+        bad += cache.check_files(m, "whitewater")
     for o in context.selected_objects:
         o.select_set(False)
     obj.select_set(True)
@@ -97,9 +103,11 @@ class FLIP_OT_reload(bpy.types.Operator):
         obj = _active_cache(context)
         objects.forget_all()
         try:
-            objects.configure_object(obj)
+            objects.configure_object(obj, create_whitewater=obj.flip_cache.show_whitewater,
+                                     collection=context.collection)
             if obj.flip_cache.load_mode == "NODES":
                 nodes.sync_node_tree(obj)
+                whitewater.sync_node_trees(obj)
             else:
                 mesh.load_into(obj, context.scene.frame_current, force=True)
             obj.flip_cache.status = ""
@@ -132,6 +140,8 @@ class FLIP_OT_check(bpy.types.Operator):
         bad = cache.check_files(m, "points")
         if m.has_mesh:
             bad += cache.check_files(m, "mesh")
+        if m.has_whitewater:
+            bad += cache.check_files(m, "whitewater")
         if bad:
             for b in bad[:10]:
                 print("flip:", b)

@@ -50,6 +50,14 @@ class OBJECT_PT_flip_cache(bpy.types.Panel):
             col.label(text="Showing cache frame %s (%d points)" % (
                 s.loaded_frame if s.loaded_frame else "-", s.loaded_count)
                 if s.load_mode == "PYTHON" else "Loaded by Geometry Nodes per frame")
+            if m.has_whitewater:
+                shown = m.whitewater_count(s.loaded_frame) if s.loaded_frame else None
+                col.label(text="Whitewater: radius %.4g m%s" % (
+                    m.whitewater_radius or 0.0,
+                    "; frame %d: spray %d, foam %d, bubbles %d" % ((s.loaded_frame,) + shown)
+                    if shown else ""))
+            else:
+                col.label(text="Whitewater: none in this cache")
         if s.status:
             layout.label(text=s.status, icon="ERROR")
         layout.prop(s, "display_mode", expand=True)
@@ -67,9 +75,48 @@ class OBJECT_PT_flip_cache(bpy.types.Panel):
         sub.enabled = s.use_preview
         sub.prop(s, "preview_step")
         layout.prop(s, "particle_radius")
+        if m is not None and m.has_whitewater:
+            row = layout.row(align=True)
+            row.prop(s, "show_whitewater")
+            sub = row.row()
+            sub.enabled = s.show_whitewater
+            sub.prop(s, "whitewater_radius", text="Radius")
         row = layout.row(align=True)
         row.operator("flip.reload", icon="FILE_REFRESH")
         row.operator("flip.check", icon="VIEWZOOM")
+
+
+class OBJECT_PT_flip_whitewater(bpy.types.Panel):
+    """On a whitewater child: what it shows; its settings live on the cache object."""
+    bl_label = "FLIP Whitewater"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == "MESH" and obj.flip_cache.whitewater_kind != "NONE"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.object
+        s = obj.flip_cache
+        what = {"SPRAY": "Spray", "FOAM": "Foam", "BUBBLE": "Bubbles"}[s.whitewater_kind]
+        parent = obj.parent if obj.parent is not None and obj.parent.flip_cache.is_cache else None
+        if parent is None:
+            layout.label(text="%s: not the child of a FLIP cache object (nothing loads)" % what,
+                         icon="ERROR")
+            return
+        layout.label(text="%s of %s" % (what, parent.name))
+        if parent.flip_cache.load_mode == "PYTHON":
+            layout.label(text="Showing cache frame %s (%d particles)" % (
+                s.loaded_frame if s.loaded_frame else "-", s.loaded_count))
+        else:
+            layout.label(text="Loaded by Geometry Nodes per frame")
+        layout.label(text="Point attributes: velocity, id, life (shaders: Attribute node)")
+        layout.prop(parent.flip_cache, "show_whitewater")
+        layout.prop(parent.flip_cache, "whitewater_radius")
 
 
 class SCENE_PT_flip_bake(bpy.types.Panel):
@@ -220,7 +267,7 @@ class PHYSICS_PT_flip_domain_mesh(_DomainPanel, bpy.types.Panel):
         layout.prop(s, "mesh_smoothing")
 
 
-_classes = (OBJECT_PT_flip_cache, SCENE_PT_flip_bake, PHYSICS_PT_flip,
+_classes = (OBJECT_PT_flip_cache, OBJECT_PT_flip_whitewater, SCENE_PT_flip_bake, PHYSICS_PT_flip,
             PHYSICS_PT_flip_domain_bake, PHYSICS_PT_flip_domain_settings,
             PHYSICS_PT_flip_domain_faces, PHYSICS_PT_flip_domain_mesh)
 

@@ -28,10 +28,26 @@ def _path_options():
 PATH_OPTIONS = _path_options()
 
 
+WHITEWATER_KIND_ITEMS = (
+    ("NONE", "None", "Not a whitewater object"),
+    ("SPRAY", "Spray", "Spray: diffuse particles flying in the air"),
+    ("FOAM", "Foam", "Foam: diffuse particles floating on the liquid surface"),
+    ("BUBBLE", "Bubbles", "Bubbles: diffuse particles under the liquid surface"),
+)
+
+
 def _refresh(self, context):
     obj = self.id_data
     if isinstance(obj, bpy.types.Object) and self.is_cache:
         objects.settings_changed(obj, context.scene if context else None)
+
+
+def _refresh_whitewater(self, context):
+    """Show whitewater turned on: a child missing (none made yet) is created."""
+    obj = self.id_data
+    if isinstance(obj, bpy.types.Object) and self.is_cache:
+        objects.settings_changed(obj, context.scene if context else None,
+                                 create_whitewater=self.show_whitewater)
 
 
 class FlipCacheSettings(bpy.types.PropertyGroup):
@@ -70,6 +86,17 @@ class FlipCacheSettings(bpy.types.PropertyGroup):
         name="Radius", default=0.01, min=0.0, subtype="DISTANCE", precision=5,
         description="Sphere radius of a particle (from the manifest's particle_radius)",
         update=_refresh)
+    show_whitewater: bpy.props.BoolProperty(
+        name="Whitewater", default=True,
+        description="Show the cache's whitewater (spray, foam, bubbles) in the three child "
+                    "objects (off: they are left empty)", update=_refresh_whitewater)
+    whitewater_radius: bpy.props.FloatProperty(
+        name="Whitewater radius", default=0.005, min=0.0, subtype="DISTANCE", precision=5,
+        description="Sphere radius of a whitewater particle (from the manifest's whitewater "
+                    "radius)", update=_refresh)
+    # set on the three whitewater children (NONE on every other object)
+    whitewater_kind: bpy.props.EnumProperty(name="Whitewater type", items=WHITEWATER_KIND_ITEMS,
+                                            default="NONE")
     # runtime information, written by the loader
     loaded_frame: bpy.props.IntProperty(name="Loaded cache frame", default=0,
                                         description="Cache frame in the mesh (0: none)")

@@ -94,7 +94,8 @@ def show_result(context, dom, out_dir):
             fc.display_mode = display
     s.result = obj
     objects.forget_all()
-    objects.configure_object(obj)
+    objects.configure_object(obj, create_whitewater=obj.flip_cache.show_whitewater,
+                             collection=context.collection)
     objects.update_object(obj, context.scene, force=True)
     return obj
 

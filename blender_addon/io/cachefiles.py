@@ -4,7 +4,7 @@ The add-on's Free button deletes exactly these and nothing else (a user's
 notes, renders or .blend files in the same folders survive):
 
 - ``cache.json`` (and its temporary ``.cache.json.tmp``);
-- every frame file the manifest lists (``points``, ``mesh``), and the engine's
+- every frame file the manifest lists (``points``, ``mesh``, ``whitewater``), and the engine's
   standard frame names up to ``frame_end`` (a frame being written when a bake
   died is on disk but not listed yet);
 - the flood products the manifest lists (with the ``.prj`` beside a grid);
@@ -13,7 +13,7 @@ notes, renders or .blend files in the same folders survive):
 - the bake lock file;
 - each of these under its temporary name ``.NAME.tmp``.
 
-Folders the cache made (``points/``, ``mesh/``, ``flood/``, ``checkpoints/``,
+Folders the cache made (``points/``, ``mesh/``, ``whitewater/``, ``flood/``, ``checkpoints/``,
 ``scene/`` and below) are removed only when nothing else is left in them.
 """
 
@@ -22,7 +22,8 @@ import os
 import re
 
 MANIFEST = "cache.json"
-SUBDIRS = ("points", "mesh", "flood", "checkpoints", "scene")
+SUBDIRS = ("points", "mesh", "whitewater", "flood", "checkpoints", "scene")
+FRAME_DIRS = ("points", "mesh", "whitewater")
 # the lock a bake holds on its folder (the engine's src/cache/lock.rs: "pid N", "host H")
 LOCK_FILE = ".flip-bake.lock"
 LOCK_NAMES = (LOCK_FILE,)
@@ -93,7 +94,7 @@ def owned_files(root):
     frame_end = man.get("frame_end") if isinstance(man.get("frame_end"), int) else 0
     for e in man.get("frames") or []:
         if isinstance(e, dict):
-            for k in ("points", "mesh"):
+            for k in FRAME_DIRS:
                 if isinstance(e.get(k), str):
                     rels.append(e[k])
             if isinstance(e.get("frame"), int):
@@ -108,7 +109,7 @@ def owned_files(root):
         if full is not None:
             paths.update(_with_tmp(full))
     # standard frame names not (yet) listed: a frame being written when a bake died
-    for sub in ("points", "mesh"):
+    for sub in FRAME_DIRS:
         d = os.path.join(root, sub)
         for n in _listdir(d):
             m = FRAME_RE.match(n[1:-4] if n.startswith(".") and n.endswith(".tmp") else n)

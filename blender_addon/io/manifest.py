@@ -16,8 +16,13 @@ class ManifestError(ValueError):
     """A cache.json that cannot be used; the message names the file."""
 
 
+# whitewater particle types (the `type` vertex property of whitewater/frame_NNNNNN.ply)
+WHITEWATER_TYPES = ("spray", "foam", "bubble")
+
+
 class FrameEntry:
-    __slots__ = ("frame", "time", "points", "count", "mesh", "triangles", "max_speed", "bbox", "raw")
+    __slots__ = ("frame", "time", "points", "count", "mesh", "triangles", "max_speed", "bbox",
+                 "whitewater", "whitewater_count", "raw")
 
     def __init__(self, d, path):
         try:
@@ -31,6 +36,22 @@ class FrameEntry:
         self.triangles = int(d.get("triangles", 0) or 0)
         self.max_speed = float(d.get("max_speed", 0.0) or 0.0)
         self.bbox = d.get("bbox")
+        # whitewater (absent in caches baked without it): file and [n_spray, n_foam, n_bubble]
+        ww = d.get("whitewater") or None
+        if ww is not None and not isinstance(ww, str):
+            raise ManifestError("%s: frame %d: 'whitewater' is not a path" % (path, self.frame))
+        self.whitewater = ww
+        wc = d.get("whitewater_count")
+        if wc is not None:
+            try:
+                wc = tuple(int(c) for c in wc)
+            except (TypeError, ValueError):
+                wc = None
+            if wc is None or len(wc) != len(WHITEWATER_TYPES) or min(wc) < 0:
+                raise ManifestError("%s: frame %d: 'whitewater_count' must be %d counts "
+                                    "(spray, foam, bubble)" % (path, self.frame,
+                                                               len(WHITEWATER_TYPES)))
+        self.whitewater_count = wc
         self.raw = d
 
 
@@ -89,6 +110,33 @@ class Manifest:
         if self.up_axis != "Z" or self.units != "m":
             raise ManifestError("%s: up_axis/units are %r/%r, expected 'Z'/'m'"
                                 % (path, self.up_axis, self.units))
+        # whitewater (spray, foam, bubbles): {"radius": R, "max_particles": N} when baked with it
+        ww = data.get("whitewater")
+        self.whitewater = None
+        self.whitewater_radius = None
+        self.whitewater_max_particles = None
+        if ww is not None:
+            if not isinstance(ww, dict):
+                raise ManifestError("%s: 'whitewater' is not an object" % path)
+            self.whitewater = ww
+            try:
+                r = ww.get("radius")
+                self.whitewater_radius = None if r is None else float(r)
+                n = ww.get("max_particles")
+                self.whitewater_max_particles = None if n is None else int(n)
+            except (TypeError, ValueError):
+                raise ManifestError("%s: 'whitewater' radius / max_particles must be numbers" % path)
+            if self.whitewater_radius is not None and not (self.whitewater_radius > 0):
+                raise ManifestError("%s: 'whitewater' radius must be positive, got %r"
+                                    % (path, self.whitewater_radius))
+        # names of the liquid points' `source` values (index into this list)
+        ps = data.get("point_sources")
+        if ps is None:
+            self.point_sources = []
+        elif isinstance(ps, list) and all(isinstance(x, str) for x in ps):
+            self.point_sources = list(ps)
+        else:
+            raise ManifestError("%s: 'point_sources' must be a list of names" % path)
         self.raw = data
         self.frames = {}
         last = None
@@ -116,6 +164,28 @@ class Manifest:
     def has_mesh(self):
         return any(e.mesh for e in self.frames.values())
 
+    @property
+    def has_whitewater(self):
+        """True when the bake had whitewater on (the top-level field, or a frame's file)."""
+        return self.whitewater is not None or any(e.whitewater for e in self.frames.values())
+
+    def whitewater_path(self, frame):
+        e = self.frames.get(frame)
+        if e is None or not e.whitewater:
+            return None
+        return os.path.join(self.directory, e.whitewater)
+
+    def whitewater_count(self, frame):
+        """(n_spray, n_foam, n_bubble) of a frame, or None when the manifest has none."""
+        e = self.frames.get(frame)
+        return None if e is None else e.whitewater_count
+
+    def point_source_name(self, index):
+        """Name of a liquid point's `source` value (None when out of the list)."""
+        if 0 <= index < len(self.point_sources):
+            return self.point_sources[index]
+        return None
+
     def entry(self, frame):
         return self.frames.get(frame)
 
@@ -135,7 +205,7 @@ class Manifest:
     def standard_names(self, kind="points"):
         """True when every listed frame uses ``KIND/frame_NNNNNN.ply`` (needed by node mode)."""
         for n, e in self.frames.items():
-            p = e.points if kind == "points" else e.mesh
+            p = {"points": e.points, "mesh": e.mesh, "whitewater": e.whitewater}[kind]
             if p != "%s/frame_%06d.ply" % (kind, n):
                 return False
         return bool(self.frames)

@@ -8,6 +8,7 @@ Every error is a :class:`PlyError` whose message names the file.
 """
 
 import array
+import itertools
 import os
 import sys
 
@@ -259,21 +260,37 @@ def _check_size(path, data, header, body_size, what):
             "the file has %d (%d extra)" % (path, what, body_size, actual, actual - body_size))
 
 
+# vertex properties read into co / velocity / ids; every other scalar one is an "extra"
+CORE_PROPERTIES = ("x", "y", "z", "vx", "vy", "vz", "id")
+_FLOAT_CODES = ("f", "d")
+
+
 class PointFrame:
     """Particles of one frame as flat arrays ready for ``foreach_set``.
 
     ``co`` and ``velocity``: float32, 3 values per point (x y z interleaved);
     ``ids``: int32; ``count``: number of points returned (after ``step``);
-    ``file_count``: number of vertices in the file.
+    ``file_count``: number of vertices in the file; ``extras``: every other
+    scalar vertex property, in file order, as ``(name, kind, values)`` with kind
+    ``"FLOAT"`` (float32 values, from float or double) or ``"INT"`` (int32, from
+    any integer type; a uint above 2**31 keeps its bits).
     """
 
-    __slots__ = ("co", "velocity", "ids", "count", "file_count", "path", "comments")
+    __slots__ = ("co", "velocity", "ids", "count", "file_count", "path", "comments", "extras")
 
     def __init__(self):
         self.co = self.velocity = self.ids = None
         self.count = self.file_count = 0
         self.path = ""
         self.comments = []
+        self.extras = []
+
+    def extra(self, name):
+        """Values of the extra property ``name`` (None when the file has none)."""
+        for n, _kind, values in self.extras:
+            if n == name:
+                return values
+        return None
 
 
 def _vertex_element(path, header):
@@ -328,8 +345,9 @@ def read_points(path, step=1, data=None, use_numpy=None, expected_count=None):
     has_id = vert.property("id") is not None
     if use_numpy is None:
         use_numpy = HAVE_NUMPY
+    extras = [p for p in vert.properties if p.name not in CORE_PROPERTIES]
     if use_numpy and _np is not None:
-        _read_points_numpy(frame, body, vert, header, step, has_vel, has_id)
+        _read_points_numpy(frame, body, vert, header, step, has_vel, has_id, extras)
         return frame
     rec = vert.record_size
     n = vert.count
@@ -338,17 +356,25 @@ def read_points(path, step=1, data=None, use_numpy=None, expected_count=None):
         frame.velocity = _vector(body, rec, n, [vert.property(c) for c in ("vx", "vy", "vz")],
                                  swap, step)
     if has_id:
-        ids = _column(body, rec, n, vert.property("id"), swap, step)
-        if ids.typecode != "i":
-            if ids.typecode in ("I", "i") and ids.itemsize == 4:
-                # same bits; ids run from 0 to count-1 so they fit in int32
-                conv = array.array("i")
-                conv.frombytes(ids.tobytes())
-                ids = conv
-            else:
-                ids = array.array("i", ids)
-        frame.ids = ids
+        frame.ids = _as_int32(_column(body, rec, n, vert.property("id"), swap, step))
+    for p in extras:
+        col = _column(body, rec, n, p, swap, step)
+        if p.code in _FLOAT_CODES:
+            frame.extras.append((p.name, "FLOAT", col if col.typecode == "f" else array.array("f", col)))
+        else:
+            frame.extras.append((p.name, "INT", _as_int32(col)))
     return frame
+
+
+def _as_int32(col):
+    """An integer column as int32 (a 4-byte unsigned one keeps its bits: ids fit)."""
+    if col.typecode == "i" and col.itemsize == 4:
+        return col
+    if col.typecode in ("I", "i") and col.itemsize == 4:
+        conv = array.array("i")
+        conv.frombytes(col.tobytes())
+        return conv
+    return array.array("i", col)
 
 
 def _np_dtype(element, header):
@@ -359,7 +385,7 @@ def _np_dtype(element, header):
     return _np.dtype(fields)
 
 
-def _read_points_numpy(frame, body, vert, header, step, has_vel, has_id):
+def _read_points_numpy(frame, body, vert, header, step, has_vel, has_id, extras=()):
     dt = _np_dtype(vert, header)
     rec = _np.frombuffer(body, dtype=dt, count=vert.count)[::step]
     co = _np.empty((len(rec), 3), dtype=_np.float32)
@@ -371,6 +397,118 @@ def _read_points_numpy(frame, body, vert, header, step, has_vel, has_id):
         frame.velocity = v.reshape(-1)
     if has_id:
         frame.ids = _np.ascontiguousarray(rec["id"]).astype(_np.int32)
+    for p in extras:
+        if p.code in _FLOAT_CODES:
+            frame.extras.append((p.name, "FLOAT", _np.ascontiguousarray(rec[p.name], _np.float32)))
+        else:
+            frame.extras.append((p.name, "INT", _np.ascontiguousarray(rec[p.name]).astype(_np.int32)))
+
+
+# -- whitewater ------------------------------------------------------------
+
+WHITEWATER_TYPES = ("spray", "foam", "bubble")  # the `type` values 0, 1, 2
+
+
+class WhitewaterFrame(PointFrame):
+    """Diffuse particles of one frame (whitewater/frame_NNNNNN.ply): ``co``,
+    ``velocity``, ``ids`` as in :class:`PointFrame`, ``types`` (uint8, one per
+    particle: 0 spray, 1 foam, 2 bubble), ``life`` (float32 seconds left, None
+    when the file has none); ``extras`` holds ``life`` and any other scalar
+    property except ``type``."""
+
+    __slots__ = ("types", "life")
+
+    def __init__(self):
+        PointFrame.__init__(self)
+        self.types = None
+        self.life = None
+
+    def counts(self):
+        """[n_spray, n_foam, n_bubble] of the particles read."""
+        if _np is not None and not isinstance(self.types, array.array):
+            return [int(c) for c in _np.bincount(self.types, minlength=3)[:3]]
+        raw = bytes(self.types)
+        return [raw.count(bytes((t,))) for t in range(len(WHITEWATER_TYPES))]
+
+    def subset(self, t):
+        """A :class:`PointFrame` of the particles of type ``t`` (0, 1, 2) only: co,
+        velocity, ids and the extras (``life`` among them), no Python loop per particle
+        (a slice when the type's particles are stored together, as flip writes them;
+        else numpy's boolean indexing, or ``itertools.compress`` without numpy)."""
+        out = PointFrame()
+        out.path = self.path
+        out.comments = self.comments
+        out.file_count = self.file_count
+        if _np is not None and not isinstance(self.types, array.array):
+            sel = self.types == t
+            n = int(sel.sum())
+
+            def pick(a, w):
+                return a.reshape(-1, w)[sel].reshape(-1) if w > 1 else a[sel]
+        else:
+            raw = bytes(self.types)
+            key = bytes((t,))
+            n = raw.count(key)
+            first = raw.find(key)
+            if n == 0:
+                def pick(a, w):
+                    return a[:0]
+            elif raw.rfind(key) - first + 1 == n:  # stored together: one slice
+                def pick(a, w, a0=first, a1=first + n):
+                    return a[a0 * w:a1 * w]
+            else:
+                table = bytearray(256)
+                table[t] = 1
+                mask = raw.translate(bytes(table))
+                masks = {1: mask}
+
+                def pick(a, w):
+                    m = masks.get(w)
+                    if m is None:
+                        m = bytearray(w * len(mask))
+                        for k in range(w):  # the row mask repeated for each component
+                            m[k::w] = mask
+                        masks[w] = m
+                    return array.array(a.typecode, itertools.compress(a, m))
+        out.count = n
+        out.co = pick(self.co, 3)
+        if self.velocity is not None:
+            out.velocity = pick(self.velocity, 3)
+        if self.ids is not None:
+            out.ids = pick(self.ids, 1)
+        out.extras = [(name, kind, pick(v, 1)) for name, kind, v in self.extras]
+        return out
+
+
+def read_whitewater(path, step=1, data=None, use_numpy=None, expected_count=None):
+    """Read a whitewater PLY (x y z vx vy vz id type life, found by name).
+
+    Returns a :class:`WhitewaterFrame`; ``expected_count`` (the sum of the
+    manifest's ``whitewater_count``) is checked when given."""
+    fr = read_points(path, step=step, data=data, use_numpy=use_numpy,
+                     expected_count=expected_count)
+    types = fr.extra("type")
+    if types is None:
+        raise PlyError("%s: whitewater vertex element has no 'type' property" % path)
+    out = WhitewaterFrame()
+    for k in PointFrame.__slots__:
+        setattr(out, k, getattr(fr, k))
+    out.extras = [e for e in fr.extras if e[0] != "type"]
+    if isinstance(types, array.array):
+        b = array.array("B")
+        b.frombytes(_low_bytes(types))
+        out.types = b
+    else:
+        out.types = types.astype(_np.uint8)
+    out.life = out.extra("life")
+    return out
+
+
+def _low_bytes(values):
+    """int32 array -> the low byte of each value (type codes 0..255), strided copy."""
+    raw = memoryview(values.tobytes())
+    lo = 0 if sys.byteorder == "little" else 3
+    return bytes(raw[lo::4])
 
 
 class MeshFrame:

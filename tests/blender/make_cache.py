@@ -4,6 +4,11 @@
 Independent of the add-on's reader (uses struct), so tests compare the add-on
 against values computed here.  Usage:
     python3 make_cache.py OUT_DIR [--frames 4] [--count 500] [--mesh] [--incomplete]
+                          [--whitewater] [--extras]
+
+--whitewater writes whitewater/frame_NNNNNN.ply (x y z vx vy vz id type life, 33 bytes
+a particle) and the manifest's "whitewater" fields; --extras gives the liquid points
+the extra properties speed vorticity age source and the manifest "point_sources".
 """
 
 import argparse
@@ -15,6 +20,9 @@ import sys
 
 RADIUS = 0.0078125
 CELL = 0.03125
+WW_RADIUS = 0.004
+WW_MAX = 5000
+POINT_SOURCES = ["fluid[0]", "sources[0]"]
 
 
 def point_count(frame, count):
@@ -34,6 +42,61 @@ def particle(frame, i):
     return (x, y, z, vx, vy, vz, i)
 
 
+def point_extras(frame, i):
+    """(speed, vorticity, age, source) of liquid particle i at frame (--extras)."""
+    p = particle(frame, i)
+    speed = math.sqrt(p[3] ** 2 + p[4] ** 2 + p[5] ** 2)
+    return (speed, 0.5 * (i % 11), 0.01 * i + (frame - 1) / 30.0, i % len(POINT_SOURCES))
+
+
+def whitewater_counts(frame):
+    """(n_spray, n_foam, n_bubble) of a frame: none at frame 1, then growing."""
+    if frame == 1:
+        return (0, 0, 0)
+    return (40 + 7 * frame, 25 + 5 * frame, 12 + 3 * frame)
+
+
+def whitewater_particles(frame, order="mixed"):
+    """Rows (x, y, z, vx, vy, vz, id, type, life) of a frame.  Spray flies above the
+    liquid (z about 0.45), foam lies on it (0.3), bubbles are inside (0.1), each type
+    in its own x band.  ``order`` "mixed" interleaves the types (round robin), "grouped"
+    stores spray, then foam, then bubbles."""
+    per_type = []
+    next_id = 0
+    for t, n in enumerate(whitewater_counts(frame)):
+        rows = []
+        for k in range(n):
+            x = 0.1 + 0.15 * t + 0.1 * ((k * 7) % 10) / 10.0
+            y = 0.1 + 0.3 * ((k * 3) % 10) / 10.0
+            z = (0.45, 0.3, 0.1)[t] + 0.002 * (k % 5) + 0.001 * frame
+            rows.append([x, y, z, 0.1 * t, -0.2, 1.0 - t + 0.01 * k, 0, t,
+                         0.5 + 0.25 * t + 0.01 * k])
+        per_type.append(rows)
+    if order == "grouped":
+        rows = [r for g in per_type for r in g]
+    else:
+        rows = []
+        for k in range(max(len(g) for g in per_type)):
+            rows.extend(g[k] for g in per_type if k < len(g))
+    for r in rows:
+        r[6] = next_id + 1000 * frame
+        next_id += 1
+    return [tuple(r) for r in rows]
+
+
+def write_whitewater(path, frame, order="mixed"):
+    rows = whitewater_particles(frame, order)
+    head = ("ply\nformat binary_little_endian 1.0\ncomment flip-cache whitewater frame %d time %g\n"
+            "element vertex %d\nproperty float x\nproperty float y\nproperty float z\n"
+            "property float vx\nproperty float vy\nproperty float vz\nproperty uint id\n"
+            "property uchar type\nproperty float life\nend_header\n"
+            % (frame, (frame - 1) / 30.0, len(rows))).encode("ascii")
+    rec = struct.Struct("<6fIBf")
+    assert rec.size == 33
+    _atomic_write(path, head + b"".join(rec.pack(*r) for r in rows))
+    return rows
+
+
 def _atomic_write(path, data):
     d = os.path.dirname(path)
     tmp = os.path.join(d, "." + os.path.basename(path) + ".tmp")
@@ -42,13 +105,20 @@ def _atomic_write(path, data):
     os.replace(tmp, path)
 
 
-def write_points(path, frame, n):
+def write_points(path, frame, n, extras=False):
     head = ("ply\nformat binary_little_endian 1.0\ncomment flip-cache frame %d time %g\n"
             "element vertex %d\nproperty float x\nproperty float y\nproperty float z\n"
             "property float vx\nproperty float vy\nproperty float vz\nproperty uint id\n"
-            "end_header\n" % (frame, (frame - 1) / 30.0, n)).encode("ascii")
-    rec = struct.Struct("<6fI")
-    body = b"".join(rec.pack(*particle(frame, i)) for i in range(n))
+            % (frame, (frame - 1) / 30.0, n))
+    if extras:
+        head += ("property float speed\nproperty float vorticity\nproperty float age\n"
+                 "property ushort source\n")
+        rec = struct.Struct("<6fI3fH")
+        body = b"".join(rec.pack(*(particle(frame, i) + point_extras(frame, i))) for i in range(n))
+    else:
+        rec = struct.Struct("<6fI")
+        body = b"".join(rec.pack(*particle(frame, i)) for i in range(n))
+    head = (head + "end_header\n").encode("ascii")
     _atomic_write(path, head + body)
     return [particle(frame, i) for i in range(n)]
 
@@ -81,8 +151,11 @@ def write_mesh(path, frame):
 
 
 def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=None,
-               scene=None, progress=None, delay=0.0, world_offset=None):
+               scene=None, progress=None, delay=0.0, world_offset=None, whitewater=False,
+               extras=False, ww_order="mixed"):
     os.makedirs(os.path.join(out, "points"), exist_ok=True)
+    if whitewater:
+        os.makedirs(os.path.join(out, "whitewater"), exist_ok=True)
     if mesh:
         os.makedirs(os.path.join(out, "mesh"), exist_ok=True)
     manifest = {
@@ -105,10 +178,14 @@ def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=No
     }
     if world_offset is not None:
         manifest["world_offset"] = list(world_offset)
+    if whitewater:
+        manifest["whitewater"] = {"radius": WW_RADIUS, "max_particles": WW_MAX}
+    if extras:
+        manifest["point_sources"] = list(POINT_SOURCES)
     for f in range(1, frames + 1):
         n = point_count(f, count)
         rel = "points/frame_%06d.ply" % f
-        pts = write_points(os.path.join(out, rel), f, n)
+        pts = write_points(os.path.join(out, rel), f, n, extras)
         xs = [p[0] for p in pts]; ys = [p[1] for p in pts]; zs = [p[2] for p in pts]
         entry = {
             "frame": f, "time": (f - 1) / 30.0, "points": rel, "count": n,
@@ -121,6 +198,11 @@ def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=No
             _v, t = write_mesh(os.path.join(out, mrel), f)
             entry["mesh"] = mrel
             entry["triangles"] = len(t)
+        if whitewater:
+            wrel = "whitewater/frame_%06d.ply" % f
+            write_whitewater(os.path.join(out, wrel), f, ww_order)
+            entry["whitewater"] = wrel
+            entry["whitewater_count"] = list(whitewater_counts(f))
         manifest["frames"].append(entry)
         manifest["complete"] = complete and f == frames
         _atomic_write(os.path.join(out, "cache.json"), json.dumps(manifest, indent=1).encode())
@@ -139,9 +221,12 @@ def main(argv=None):
     ap.add_argument("--count", type=int, default=500)
     ap.add_argument("--mesh", action="store_true")
     ap.add_argument("--incomplete", action="store_true")
+    ap.add_argument("--whitewater", action="store_true")
+    ap.add_argument("--extras", action="store_true")
     a = ap.parse_args(argv)
     make_cache(a.out, a.frames, a.count, a.mesh, complete=not a.incomplete,
-               frame_end=a.frames + (2 if a.incomplete else 0))
+               frame_end=a.frames + (2 if a.incomplete else 0), whitewater=a.whitewater,
+               extras=a.extras)
     print("wrote", a.out)
 
 

@@ -251,6 +251,198 @@ class PointTests(Tmp):
                 self.assertEqual(fr.ids[i], exp[i][6])
 
 
+class LiquidExtrasTests(Tmp):
+    """points/ PLYs with the extra properties after id (speed vorticity age source):
+    x..id still read by name, every extra scalar property comes back by name."""
+
+    def modes(self):
+        return [False, True] if ply.HAVE_NUMPY else [False]
+
+    def test_extras_read_by_name(self):
+        d = self.p("cache")
+        make_cache.make_cache(d, frames=2, count=120, extras=True)
+        m = mf.load(d)
+        self.assertEqual(m.point_sources, make_cache.POINT_SOURCES)
+        self.assertEqual(m.point_source_name(1), "sources[0]")
+        self.assertIsNone(m.point_source_name(7))
+        path = m.points_path(2)
+        v = ply.parse_header(open(path, "rb").read(), path).element("vertex")
+        self.assertEqual(v.record_size, 42)
+        n = make_cache.point_count(2, 120)
+        for np in self.modes():
+            fr = ply.read_points(path, use_numpy=np, expected_count=n)
+            self.assertEqual([e[:2] for e in fr.extras], [("speed", "FLOAT"), ("vorticity", "FLOAT"),
+                                                         ("age", "FLOAT"), ("source", "INT")])
+            for i in (0, 1, 57, n - 1):
+                p = make_cache.particle(2, i)
+                x = make_cache.point_extras(2, i)
+                for k in range(3):
+                    self.assertAlmostEqual(fr.co[3 * i + k], p[k], places=6)
+                    self.assertAlmostEqual(fr.velocity[3 * i + k], p[3 + k], places=6)
+                self.assertEqual(fr.ids[i], p[6])
+                self.assertAlmostEqual(fr.extra("speed")[i], x[0], places=5)
+                self.assertAlmostEqual(fr.extra("vorticity")[i], x[1], places=6)
+                self.assertAlmostEqual(fr.extra("age")[i], x[2], places=6)
+                self.assertEqual(fr.extra("source")[i], x[3])
+            st = ply.read_points(path, step=5, use_numpy=np)
+            self.assertEqual(list(st.extra("source")), [make_cache.point_extras(2, i)[3]
+                                                        for i in range(0, n, 5)])
+            self.assertEqual(list(st.ids), list(range(0, n, 5)))
+
+    def test_without_extras_nothing_extra(self):
+        d = self.p("plain")
+        make_cache.make_cache(d, frames=1, count=30)
+        m = mf.load(d)
+        self.assertEqual(m.point_sources, [])
+        for np in self.modes():
+            self.assertEqual(ply.read_points(m.points_path(1), use_numpy=np).extras, [])
+
+    def test_integer_and_double_extras(self):
+        path = self.p("types.ply")
+        rows = shuffled_points(path, 9, extra=[("flag", "uchar", "B"), ("density", "double", "d"),
+                                               ("big", "uint", "I"), ("neg", "short", "h")])
+        for np in self.modes():
+            fr = ply.read_points(path, use_numpy=np)
+            self.assertEqual([e[:2] for e in fr.extras], [("flag", "INT"), ("density", "FLOAT"),
+                                                         ("big", "INT"), ("neg", "INT")])
+            self.assertEqual(list(fr.extra("flag")), [7] * 9)
+            self.assertEqual(list(fr.extra("density")), [7.0] * 9)
+            self.assertEqual(list(fr.ids), [r["id"] for r in rows])
+
+
+class WhitewaterTests(Tmp):
+    """whitewater/frame_NNNNNN.ply: x y z vx vy vz id type life (33 bytes a particle)."""
+
+    def modes(self):
+        return [False, True] if ply.HAVE_NUMPY else [False]
+
+    def check_subsets(self, fr, rows):
+        for t in range(3):
+            exp = [r for r in rows if r[7] == t]
+            sub = fr.subset(t)
+            self.assertEqual(sub.count, len(exp))
+            self.assertEqual(len(sub.co), 3 * len(exp))
+            self.assertEqual(list(sub.ids), [r[6] for r in exp])
+            self.assertEqual([e[0] for e in sub.extras], ["life"])
+            for i, r in enumerate(exp):
+                for k in range(3):
+                    self.assertAlmostEqual(sub.co[3 * i + k], r[k], places=6)
+                    self.assertAlmostEqual(sub.velocity[3 * i + k], r[3 + k], places=6)
+                self.assertAlmostEqual(sub.extra("life")[i], r[8], places=6)
+
+    def test_read_and_split_by_type(self):
+        for order in ("mixed", "grouped"):
+            d = self.p("cache_" + order)
+            make_cache.make_cache(d, frames=3, count=40, whitewater=True, ww_order=order)
+            m = mf.load(d)
+            self.assertTrue(m.has_whitewater)
+            self.assertEqual(m.whitewater_radius, make_cache.WW_RADIUS)
+            self.assertEqual(m.whitewater_max_particles, make_cache.WW_MAX)
+            self.assertTrue(m.standard_names("whitewater"))
+            for f in (1, 2, 3):
+                counts = m.whitewater_count(f)
+                self.assertEqual(counts, make_cache.whitewater_counts(f))
+                path = m.whitewater_path(f)
+                self.assertEqual(path, os.path.join(d, "whitewater", "frame_%06d.ply" % f))
+                h = ply.parse_header(open(path, "rb").read(), path)
+                self.assertEqual(h.element("vertex").record_size, 33)
+                self.assertIn("flip-cache whitewater frame %d time %g" % (f, (f - 1) / 30.0),
+                              h.comments)
+                rows = make_cache.whitewater_particles(f, order)
+                for np in self.modes():
+                    fr = ply.read_whitewater(path, use_numpy=np, expected_count=sum(counts))
+                    self.assertEqual(fr.count, sum(counts))
+                    self.assertEqual(fr.counts(), list(counts))
+                    self.assertEqual(list(fr.types), [r[7] for r in rows])
+                    self.assertEqual(list(fr.ids), [r[6] for r in rows])
+                    for i in (0, len(rows) - 1) if rows else ():
+                        self.assertAlmostEqual(fr.life[i], rows[i][8], places=6)
+                    self.check_subsets(fr, rows)
+
+    def test_preview_step_and_count_check(self):
+        d = self.p("c")
+        make_cache.make_cache(d, frames=4, count=20, whitewater=True)
+        m = mf.load(d)
+        rows = make_cache.whitewater_particles(4)[::3]
+        for np in self.modes():
+            fr = ply.read_whitewater(m.whitewater_path(4), step=3, use_numpy=np)
+            self.assertEqual(fr.file_count, sum(m.whitewater_count(4)))
+            self.assertEqual(fr.count, len(rows))
+            self.check_subsets(fr, rows)
+            with self.assertRaises(ply.PlyError) as cm:
+                ply.read_whitewater(m.whitewater_path(4), use_numpy=np, expected_count=3)
+            self.assertIn("count 3", str(cm.exception))
+
+    def test_by_name_other_order_unknown_type_and_errors(self):
+        # properties in another order, an extra one, a type the reader does not know (7)
+        path = self.p("ww.ply")
+        rows = [(0.1 * i, 0.2, 0.3, 1.0, 2.0, 3.0 * i, 100 + i, (0, 1, 2, 7)[i % 4], 0.5 * i, i)
+                for i in range(10)]
+        lines = ["element vertex 10", "property uchar type", "property float life",
+                 "property uint id", "property float z", "property float y", "property float x",
+                 "property float vz", "property float vy", "property float vx",
+                 "property short tag"]
+        body = b"".join(struct.pack("<BfI6fh", r[7], r[8], r[6], r[2], r[1], r[0], r[5], r[4],
+                                    r[3], r[9]) for r in rows)
+        write_ply(path, lines, body)
+        for np in self.modes():
+            fr = ply.read_whitewater(path, use_numpy=np)
+            self.assertEqual(fr.counts(), [3, 3, 2])
+            self.assertEqual([e[0] for e in fr.extras], ["life", "tag"])
+            for t in range(3):
+                sub = fr.subset(t)
+                exp = [r for r in rows if r[7] == t]
+                self.assertEqual(list(sub.ids), [r[6] for r in exp])
+                self.assertEqual(list(sub.extra("tag")), [r[9] for r in exp])
+                self.assertEqual(list(sub.co[0::3]), [array.array("f", [r[0]])[0] for r in exp])
+        # no type: refused, naming the file
+        write_ply(path, ["element vertex 1", "property float x", "property float y",
+                         "property float z"], struct.pack("<3f", 1, 2, 3))
+        with self.assertRaises(ply.PlyError) as cm:
+            ply.read_whitewater(path)
+        self.assertIn(path, str(cm.exception))
+        self.assertIn("'type'", str(cm.exception))
+
+    def test_empty_frame(self):
+        d = self.p("c")
+        make_cache.make_cache(d, frames=1, count=20, whitewater=True)
+        m = mf.load(d)
+        self.assertEqual(m.whitewater_count(1), (0, 0, 0))
+        for np in self.modes():
+            fr = ply.read_whitewater(m.whitewater_path(1), use_numpy=np, expected_count=0)
+            self.assertEqual((fr.count, fr.counts()), (0, [0, 0, 0]))
+            for t in range(3):
+                self.assertEqual(fr.subset(t).count, 0)
+                self.assertEqual(len(fr.subset(t).co), 0)
+
+    def test_manifest_fields(self):
+        d = self.p("old")
+        make_cache.make_cache(d, frames=2, count=20)
+        m = mf.load(d)  # a cache without whitewater: nothing, as before
+        self.assertFalse(m.has_whitewater)
+        self.assertIsNone(m.whitewater_radius)
+        self.assertIsNone(m.whitewater_path(1))
+        self.assertIsNone(m.whitewater_count(1))
+        self.assertFalse(m.standard_names("whitewater"))
+        man = json.load(open(os.path.join(d, "cache.json")))
+        for bad, word in (({"whitewater": 3}, "'whitewater'"),
+                          ({"whitewater": {"radius": -1}}, "radius"),
+                          ({"whitewater": {"radius": "x"}}, "radius"),
+                          ({"point_sources": "fluid"}, "point_sources")):
+            json.dump(dict(man, **bad), open(os.path.join(d, "cache.json"), "w"))
+            with self.assertRaises(mf.ManifestError) as cm:
+                mf.load(d)
+            self.assertIn(word, str(cm.exception))
+            self.assertIn("cache.json", str(cm.exception))
+        for bad in ([1, 2], [1, 2, -3], "abc", [1, "x", 2]):
+            frames = [dict(man["frames"][0], whitewater="whitewater/frame_000001.ply",
+                           whitewater_count=bad)]
+            json.dump(dict(man, frames=frames), open(os.path.join(d, "cache.json"), "w"))
+            with self.assertRaises(mf.ManifestError) as cm:
+                mf.load(d)
+            self.assertIn("whitewater_count", str(cm.exception))
+
+
 class MeshTests(Tmp):
     def test_triangles(self):
         d = self.p("cache")
@@ -704,15 +896,17 @@ class MotionTests(unittest.TestCase):
 class CacheFilesTests(Tmp):
     def make(self):
         d = self.p("c")
-        make_cache.make_cache(d, frames=3, count=20, mesh=True)
+        make_cache.make_cache(d, frames=3, count=20, mesh=True, whitewater=True)
         os.makedirs(os.path.join(d, "checkpoints"))
         os.makedirs(os.path.join(d, "scene", "meshes"))
         os.makedirs(os.path.join(d, "flood"))
         own = ["checkpoints/ckpt_000002.bin", "checkpoints/.ckpt_000003.bin.tmp",
                "scene/scene.json", "scene/meshes/rock.stl", "scene/rock_motion.json",
-               "points/frame_000004.ply",
+               "points/frame_000004.ply", "whitewater/frame_000004.ply",
+               "whitewater/.frame_000005.ply.tmp",
                ".flip-bake.lock", "flood/max_depth.asc", "flood/max_depth.prj"]
         user = ["notes.txt", "points/notes.txt", "mesh/render.blend", "flood/mine.asc",
+                "whitewater/notes.txt", "whitewater/frame_1.ply",
                 "checkpoints/keep.bin", "scene/other.stl", "points/frame_1.ply"]
         for r in own + user:
             with open(os.path.join(d, r), "w") as f:
@@ -730,7 +924,8 @@ class CacheFilesTests(Tmp):
         d, own, user = self.make()
         owned = cachefiles.owned_files(d)
         rel = sorted(os.path.relpath(p, d) for p in owned)
-        for r in own + ["cache.json", "points/frame_000001.ply", "mesh/frame_000003.ply"]:
+        for r in own + ["cache.json", "points/frame_000001.ply", "mesh/frame_000003.ply",
+                        "whitewater/frame_000002.ply"]:
             self.assertIn(r, rel)
         for r in user:
             self.assertNotIn(r, rel)
