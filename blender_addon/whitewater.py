@@ -69,7 +69,7 @@ def configure_children(obj):
             mesh_mod.forget(child)
             child.flip_cache.loaded_count = 0
             try:
-                nodes.sync_whitewater_tree(child, obj)
+                nodes.sync_material(child, nodes.sync_whitewater_tree(child, obj))
             except CacheError as exc:
                 s.status = str(exc)
         else:

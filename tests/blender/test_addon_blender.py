@@ -80,11 +80,25 @@ def close(a, b, tol=1e-6, msg=""):
         raise AssertionError("%s: %r != %r" % (msg or "values differ", a, b))
 
 
+_STRUCT = {"float": "f", "uint": "I", "int": "i", "ushort": "H", "short": "h", "uchar": "B",
+           "char": "b", "double": "d"}
+
+
 def read_ply_points(path):
-    """Independent reader (struct) of the documented x y z vx vy vz id layout."""
+    """Independent reader (struct) of the documented layout: rows (x y z vx vy vz id),
+    the properties found by name in the header (a file may carry extras after id)."""
     data = open(path, "rb").read()
     end = data.index(b"end_header\n") + len(b"end_header\n")
-    return list(struct.iter_unpack("<6fI", data[end:]))
+    names, codes = [], ""
+    for line in data[:end].decode("ascii").splitlines():
+        w = line.split()
+        if len(w) == 3 and w[0] == "property":
+            names.append(w[2])
+            codes += _STRUCT[w[1]]
+    if codes == "6fI":
+        return list(struct.iter_unpack("<6fI", data[end:]))
+    cols = [names.index(n) for n in ("x", "y", "z", "vx", "vy", "vz", "id")]
+    return [tuple(r[c] for c in cols) for r in struct.iter_unpack("<" + codes, data[end:])]
 
 
 def mesh_values(me):
@@ -1163,6 +1177,360 @@ class NodeModeTest(unittest.TestCase):
         finally:
             for h in handlers:
                 bpy.app.handlers.frame_change_pre.append(h)
+
+
+def read_ply_whitewater(path):
+    """Independent reader (struct) of the documented whitewater layout:
+    x y z vx vy vz id type life, 33 bytes a particle."""
+    data = open(path, "rb").read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    return list(struct.iter_unpack("<6fIBf", data[end:]))
+
+
+WW_KINDS = ("SPRAY", "FOAM", "BUBBLE")
+WW_MATERIALS = ("FLIP Spray", "FLIP Foam", "FLIP Bubbles")
+
+
+def ww_children(obj):
+    kids = {c.flip_cache.whitewater_kind: c for c in obj.children}
+    eq(sorted(kids), sorted(WW_KINDS), "whitewater children of %s" % obj.name)
+    return [kids[k] for k in WW_KINDS]
+
+
+def attr_values(me, name, kind):
+    a = me.attributes.get(name)
+    check(a is not None, "%s: no %r attribute" % (me.name, name))
+    eq((a.data_type, a.domain), (kind, "POINT"), "%r attribute type" % name)
+    out = array.array("f" if kind == "FLOAT" else "i", bytes(4 * len(me.vertices)))
+    a.data.foreach_get("value", out)
+    return out
+
+
+def compare_whitewater(kids, path, counts, step=1):
+    """Each child holds exactly its type's particles of the file, in file order, with
+    velocity, id and life; counts as the manifest's whitewater_count."""
+    rows = read_ply_whitewater(path)[::step]
+    for t, child in enumerate(kids):
+        exp = [r for r in rows if r[7] == t]
+        me = child.data
+        eq(len(me.vertices), len(exp), "%s count in %s" % (child.name, path))
+        if step == 1:
+            eq(len(exp), counts[t], "%s: whitewater_count[%d]" % (path, t))
+        if not exp:
+            continue
+        co, vel, ids = mesh_values(me)
+        life = attr_values(me, "life", "FLOAT")
+        eq(list(ids), [r[6] for r in exp], "%s ids" % child.name)
+        for i, r in enumerate(exp):
+            if tuple(co[3 * i:3 * i + 3]) != tuple(array.array("f", r[:3])) \
+                    or tuple(vel[3 * i:3 * i + 3]) != tuple(array.array("f", r[3:6])) \
+                    or life[i] != array.array("f", [r[8]])[0]:
+                raise AssertionError("%s particle %d differs from %s: %r vs %r"
+                                     % (child.name, i, path, (co[3 * i:3 * i + 3], life[i]), r))
+
+
+class WhitewaterTest(unittest.TestCase):
+    """A cache with whitewater (make_cache.py --whitewater --extras): three children
+    (spray, foam, bubbles) following the cache object on the timeline; the liquid's
+    extra properties as point attributes."""
+
+    def test_import_creates_children(self):
+        d = os.path.join(TMP, "cache_ww")
+        make_cache.make_cache(d, frames=4, count=300, whitewater=True, extras=True,
+                              world_offset=(1.5, -2.0, 0.25))
+        STATE["cache_ww"] = d
+        scene = new_scene()
+        scene.frame_set(3)
+        r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+        eq(r, {"FINISHED"}, "import")
+        obj = bpy.context.object
+        STATE["ww_obj"] = obj.name
+        kids = ww_children(obj)
+        m = json.load(open(os.path.join(d, "cache.json")))
+        for kind, child, mat in zip(WW_KINDS, kids, WW_MATERIALS):
+            eq(child.parent, obj, "%s parent" % kind)
+            check(not child.flip_cache.is_cache, "a child is not a cache object of its own")
+            eq(child.name, "%s %s" % (obj.name, {"SPRAY": "Spray", "FOAM": "Foam",
+                                                  "BUBBLE": "Bubbles"}[kind]), "child name")
+            eq([mm.name for mm in child.data.materials], [mat], "%s default material" % kind)
+            mod = child.modifiers.get("FLIP Points")
+            check(mod is not None and mod.type == "NODES", "%s points modifier" % kind)
+            m2p = [n for n in mod.node_group.nodes if n.bl_idname == "GeometryNodeMeshToPoints"]
+            close(m2p[0].inputs["Radius"].default_value, m["whitewater"]["radius"], 1e-9,
+                  "%s radius from the manifest" % kind)
+            eq(mod.node_group.nodes["Set Material"].inputs["Material"].default_value.name, mat,
+               "%s Set Material" % kind)
+            check(child.name in scene.objects, "%s in the scene" % kind)
+            for a in range(3):  # grid-local particles: the cache object's offset applies
+                close(child.matrix_world.translation[a], (1.5, -2.0, 0.25)[a], 1e-6,
+                      "%s world position" % kind)
+        close(obj.flip_cache.whitewater_radius, m["whitewater"]["radius"], 1e-9, "radius setting")
+        check(obj.flip_cache.show_whitewater, "whitewater shown by default")
+        mat = bpy.data.materials["FLIP Foam"]
+        check(mat.node_tree is not None and any(n.type == "BSDF_PRINCIPLED"
+                                                for n in mat.node_tree.nodes), "foam shader")
+        for f in (3, 1, 4, 2):
+            scene.frame_set(f)
+            eq(obj.flip_cache.loaded_frame, f, "cache object frame")
+            eq([c.flip_cache.loaded_frame for c in kids], [f] * 3, "children follow frame %d" % f)
+            e = m["frames"][f - 1]
+            compare_whitewater(kids, os.path.join(d, e["whitewater"]), e["whitewater_count"])
+        compare_to_ply(obj, os.path.join(d, "points/frame_000002.ply"))
+
+    def test_liquid_extra_attributes(self):
+        obj = bpy.data.objects[STATE["ww_obj"]]
+        scene = bpy.context.scene
+        scene.frame_set(2)
+        me = obj.data
+        n = make_cache.point_count(2, 300)
+        eq(len(me.vertices), n, "liquid count")
+        got = {name: attr_values(me, name, kind) for name, kind in
+               (("speed", "FLOAT"), ("vorticity", "FLOAT"), ("age", "FLOAT"), ("source", "INT"))}
+        for i in (0, 1, 150, n - 1):
+            x = make_cache.point_extras(2, i)
+            for k, name in enumerate(("speed", "vorticity", "age")):
+                close(got[name][i], x[k], 1e-5, "%s of particle %d" % (name, i))
+            eq(got["source"][i], x[3], "source of particle %d" % i)
+        sources = STATE["cache"].object_manifest(obj).point_sources
+        eq(sources, make_cache.POINT_SOURCES, "point_sources names")
+
+    def test_follows_offset_speed_hold(self):
+        obj = bpy.data.objects[STATE["ww_obj"]]
+        kids = ww_children(obj)
+        s = obj.flip_cache
+        scene = bpy.context.scene
+        s.frame_offset = 2
+        scene.frame_set(5)
+        eq([c.flip_cache.loaded_frame for c in kids], [3] * 3, "offset 2: scene 5 -> cache 3")
+        eq([len(c.data.vertices) for c in kids], list(make_cache.whitewater_counts(3)), "counts")
+        s.hold_start = False
+        scene.frame_set(2)
+        eq([len(c.data.vertices) for c in kids], [0, 0, 0], "nothing before the cache")
+        s.hold_end = False
+        scene.frame_set(40)
+        eq([len(c.data.vertices) for c in kids], [0, 0, 0], "nothing after the cache")
+        s.hold_end = True
+        eq([c.flip_cache.loaded_frame for c in kids], [4] * 3, "last frame held")
+        s.frame_offset = 0
+        s.speed = 0.5
+        scene.frame_set(5)
+        eq([c.flip_cache.loaded_frame for c in kids], [3] * 3, "speed 0.5: scene 5 -> cache 3")
+        s.speed = 1.0
+        s.hold_start = True
+        scene.frame_set(4)
+        eq([len(c.data.vertices) for c in kids], list(make_cache.whitewater_counts(4)), "back")
+
+    def test_toggle_radius_and_user_material(self):
+        obj = bpy.data.objects[STATE["ww_obj"]]
+        spray, foam, bubble = ww_children(obj)
+        s = obj.flip_cache
+        scene = bpy.context.scene
+        scene.frame_set(4)
+        mine = bpy.data.materials.new("artist foam")
+        foam.data.materials[0] = mine
+        s.frame_offset = 1  # a settings change reconfigures every child
+        s.whitewater_radius = 0.02
+        s.frame_offset = 0
+        eq([mm.name for mm in foam.data.materials], ["artist foam"], "user material kept")
+        ng = foam.modifiers["FLIP Points"].node_group
+        eq(ng.nodes["Set Material"].inputs["Material"].default_value, mine,
+           "points group renders the user's material")
+        eq(spray.data.materials[0].name, "FLIP Spray", "other child's default untouched")
+        for c in (spray, foam, bubble):
+            m2p = [n for n in c.modifiers["FLIP Points"].node_group.nodes
+                   if n.bl_idname == "GeometryNodeMeshToPoints"][0]
+            close(m2p.inputs["Radius"].default_value, 0.02, 1e-7, "radius follows the setting")
+        s.show_whitewater = False
+        eq([len(c.data.vertices) for c in (spray, foam, bubble)], [0, 0, 0], "hidden: empty")
+        scene.frame_set(3)
+        eq([len(c.data.vertices) for c in (spray, foam, bubble)], [0, 0, 0], "stays empty")
+        s.show_whitewater = True
+        eq([len(c.data.vertices) for c in (spray, foam, bubble)],
+           list(make_cache.whitewater_counts(3)), "shown again")
+        # a child the artist deleted is not made again by a settings change ...
+        name = bubble.name
+        bpy.data.objects.remove(bubble)
+        s.frame_offset = 0
+        eq(len(obj.children), 2, "deleted child not recreated by a settings change")
+        # ... but turning Whitewater on makes the missing one
+        s.show_whitewater = False
+        s.show_whitewater = True
+        eq(len(obj.children), 3, "Whitewater on makes the missing child")
+        check(name in bpy.data.objects or any(c.flip_cache.whitewater_kind == "BUBBLE"
+                                              for c in obj.children), "bubble child back")
+        eq(foam.data.materials[0], mine, "user material survives the toggle")
+        s.whitewater_radius = STATE["cache"].object_manifest(obj).whitewater_radius
+
+    def test_cache_without_whitewater(self):
+        d = os.path.join(TMP, "cache_no_ww")
+        make_cache.make_cache(d, frames=2, count=50)
+        new_scene()
+        n = len(bpy.data.objects)
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json")),
+           {"FINISHED"}, "import")
+        obj = bpy.context.object
+        eq(len(obj.children), 0, "no whitewater children")
+        eq(len(bpy.data.objects), n + 1, "one object")
+        obj.flip_cache.show_whitewater = False
+        obj.flip_cache.show_whitewater = True
+        eq(len(obj.children), 0, "still none after the toggle")
+        check(obj.data.attributes.get("speed") is None, "no extra attributes")
+        bpy.data.objects.remove(obj)
+
+    def test_import_without_whitewater_option(self):
+        new_scene()
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(STATE["cache_ww"], "cache.json"),
+                                           show_whitewater=False), {"FINISHED"}, "import")
+        obj = bpy.context.object
+        eq(len(obj.children), 0, "show_whitewater=False: no children")
+        obj.flip_cache.show_whitewater = True
+        kids = ww_children(obj)
+        bpy.context.scene.frame_set(2)
+        eq([len(c.data.vertices) for c in kids], list(make_cache.whitewater_counts(2)),
+           "made and filled when turned on")
+
+    def test_damaged_whitewater_frame(self):
+        d = os.path.join(TMP, "cache_ww_bad")
+        make_cache.make_cache(d, frames=3, count=60, whitewater=True)
+        f3 = os.path.join(d, "whitewater", "frame_000003.ply")
+        data = open(f3, "rb").read()
+        open(f3, "wb").write(data[:-7])
+        scene = new_scene()
+        r = bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"))
+        eq(r, {"FINISHED"}, "import with a damaged whitewater frame (warning)")
+        obj = bpy.context.object
+        kids = ww_children(obj)
+        scene.frame_set(3)
+        check(f3 in obj.flip_cache.status, "status names the file: " + obj.flip_cache.status)
+        eq(len(obj.data.vertices), make_cache.point_count(3, 60), "the liquid still loads")
+        eq([len(c.data.vertices) for c in kids], [0, 0, 0], "bad whitewater frame shows nothing")
+        msg = op_error(bpy.ops.flip.check)
+        check(f3 in msg, msg)
+        scene.frame_set(2)
+        eq(obj.flip_cache.status, "", "status cleared on a good frame")
+        eq([len(c.data.vertices) for c in kids], list(make_cache.whitewater_counts(2)), "good")
+
+    @full_tier
+    def test_preview_panel_save_reopen(self):
+        scene = new_scene()
+        d = STATE["cache_ww"]
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json")), {"FINISHED"},
+           "import")
+        obj = bpy.context.object
+        kids = ww_children(obj)
+        scene.frame_set(4)
+        obj.flip_cache.preview_step = 4
+        obj.flip_cache.use_preview = True
+        compare_whitewater(kids, os.path.join(d, "whitewater/frame_000004.ply"), None, step=4)
+        obj.flip_cache.use_preview = False
+        mods = sys.modules[addon_module() + ".panels"]
+        log = []
+        mods.OBJECT_PT_flip_cache.draw(FakeContext(layout=FakeLayout(log)), FakeContext(object=obj))
+        labels = " ".join(t for k, t in log if k == "label")
+        check("Whitewater: radius 0.004 m; frame 4: spray 68, foam 45, bubbles 24" in labels, labels)
+        check(("prop", "show_whitewater") in log, "whitewater toggle drawn")
+        log = []
+        check(mods.OBJECT_PT_flip_whitewater.poll(FakeContext(object=kids[1])), "child panel poll")
+        mods.OBJECT_PT_flip_whitewater.draw(FakeContext(layout=FakeLayout(log)),
+                                            FakeContext(object=kids[1]))
+        labels = " ".join(t for k, t in log if k == "label")
+        check("Foam of %s" % obj.name in labels and "45 particles" in labels, labels)
+        name = obj.name
+        path = os.path.join(TMP, "blend", "ww.blend")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.read_homefile(use_empty=True)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        obj = bpy.data.objects[name]
+        kids = ww_children(obj)
+        bpy.context.scene.frame_set(3)
+        compare_whitewater(kids, os.path.join(d, "whitewater/frame_000003.ply"),
+                           make_cache.whitewater_counts(3))
+
+    def test_node_mode(self):
+        if not STATE["compat"].has_import_ply_node():
+            raise unittest.SkipTest("no Geometry Nodes Import PLY node in this Blender: node "
+                                    "mode not offered")
+        scene = new_scene()
+        d = STATE["cache_ww"]
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"),
+                                           load_mode="NODES"), {"FINISHED"}, "node-mode import")
+        obj = bpy.context.object
+        kids = ww_children(obj)
+        for c in kids:
+            check(c.modifiers.get("FLIP Nodes") is not None, "%s node modifier" % c.name)
+            check(c.modifiers.get("FLIP Points") is None, "no points modifier in node mode")
+            eq(len(c.data.vertices), 0, "%s mesh stays empty" % c.name)
+        mine = bpy.data.materials.new("artist spray")
+        kids[0].data.materials[0] = mine
+        obj.flip_cache.frame_offset = 0  # any change re-syncs the trees
+        handlers = list(bpy.app.handlers.frame_change_pre)
+        for h in handlers:  # no Python per frame
+            bpy.app.handlers.frame_change_pre.remove(h)
+        try:
+            for f in (4, 2, 3):
+                scene.frame_set(f)
+                dg = bpy.context.evaluated_depsgraph_get()
+                rows = read_ply_whitewater(os.path.join(d, "whitewater/frame_%06d.ply" % f))
+                for t, c in enumerate(kids):
+                    geo = c.evaluated_get(dg).evaluated_geometry()
+                    pc = geo.pointcloud
+                    exp = [r for r in rows if r[7] == t]
+                    check(pc is not None, "%s: no point cloud at frame %d" % (c.name, f))
+                    n = len(pc.points)
+                    eq(n, make_cache.whitewater_counts(f)[t], "%s node count, frame %d" % (c.name, f))
+                    pos = array.array("f", bytes(12 * n))
+                    pc.attributes["position"].data.foreach_get("vector", pos)
+                    eq([tuple(pos[3 * i:3 * i + 3]) for i in range(n)],
+                       [tuple(array.array("f", r[:3])) for r in exp], "%s positions" % c.name)
+                    vel = array.array("f", bytes(12 * n))
+                    pc.attributes["velocity"].data.foreach_get("vector", vel)
+                    eq(tuple(vel[:3]), tuple(array.array("f", exp[0][3:6])), "velocity")
+                    life = array.array("f", bytes(4 * n))
+                    pc.attributes["life"].data.foreach_get("value", life)
+                    eq(list(life), [array.array("f", [r[8]])[0] for r in exp], "life")
+                    close(pc.attributes["radius"].data[0].value, make_cache.WW_RADIUS, 1e-7,
+                          "node-mode radius")
+                    ida = pc.attributes.get("id")
+                    if STATE["compat"].ply_node_keeps_id():
+                        check(ida is not None and ida.data_type == "INT", "node-mode id (5.0+)")
+                        ids = array.array("i", bytes(4 * n))
+                        ida.data.foreach_get("value", ids)
+                        eq(list(ids), [r[6] for r in exp], "node-mode ids")
+                    else:
+                        check(ida is None, "4.x: Blender's importer drops id")
+                    check("type" not in pc.attributes, "type removed")
+                # the liquid's extras: float attributes, source as INT
+                geo = obj.evaluated_get(dg).evaluated_geometry()
+                pc = geo.pointcloud
+                for name, kind in (("speed", "FLOAT"), ("vorticity", "FLOAT"), ("age", "FLOAT"),
+                                   ("source", "INT")):
+                    a = pc.attributes.get(name)
+                    check(a is not None and a.data_type == kind, "node-mode liquid %s" % name)
+                src = array.array("i", bytes(4 * len(pc.points)))
+                pc.attributes["source"].data.foreach_get("value", src)
+                eq(list(src[:4]), [make_cache.point_extras(f, i)[3] for i in range(4)], "source")
+            # the user's material in the spray tree; nothing at frame 1 (no whitewater yet)
+            ng = kids[0].modifiers["FLIP Nodes"].node_group
+            eq(ng.nodes["Set Material"].inputs["Material"].default_value, mine, "user material")
+            scene.frame_set(1)
+            dg = bpy.context.evaluated_depsgraph_get()
+            geo = kids[1].evaluated_get(dg).evaluated_geometry()
+            check(geo.pointcloud is None or len(geo.pointcloud.points) == 0, "frame 1: none")
+            obj.flip_cache.show_whitewater = False
+            scene.frame_set(3)
+            dg = bpy.context.evaluated_depsgraph_get()
+            geo = kids[1].evaluated_get(dg).evaluated_geometry()
+            check(geo.pointcloud is None or len(geo.pointcloud.points) == 0, "hidden: none")
+            obj.flip_cache.show_whitewater = True
+            obj.flip_cache.load_mode = "PYTHON"
+        finally:
+            for h in handlers:
+                bpy.app.handlers.frame_change_pre.append(h)
+        scene.frame_set(4)
+        compare_whitewater(kids, os.path.join(d, "whitewater/frame_000004.ply"),
+                           make_cache.whitewater_counts(4))
+        check(all(c.modifiers.get("FLIP Nodes") is None for c in kids), "back to handler mode")
 
 
 def engine_cache():
