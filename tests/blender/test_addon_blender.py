@@ -1807,6 +1807,116 @@ def render_liquid_check(surface):
           "(%d of %d liquid pixels near particles moved 0.6 m)" % (inside_moved, n_liquid))
 
 
+def _projection(scene, mw, points, W, H, offset, grow):
+    """Pixels where ``points`` (local coordinates, matrix ``mw``) project, and those
+    pixels dilated by ``grow``."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+    cam = scene.camera
+    off = Vector(offset)
+    hit = bytearray(W * H)
+    for r in points:
+        p = world_to_camera_view(scene, cam, mw @ Vector(r[:3]) + off)
+        x, y = int(p.x * W), int(p.y * H)
+        if 0 <= x < W and 0 <= y < H and p.z > 0:
+            hit[y * W + x] = 1
+    near = bytearray(W * H)
+    for i in range(W * H):
+        if hit[i]:
+            x, y = i % W, i // W
+            for yy in range(max(0, y - grow), min(H, y + grow + 1)):
+                for xx in range(max(0, x - grow), min(W, x + grow + 1)):
+                    near[yy * W + xx] = 1
+    return hit, near
+
+
+def render_whitewater_check(d, frame, what):
+    """Render the whitewater of cache ``d`` at ``frame`` in the scene headless.py
+    --cache builds, with the children's default materials, the liquid and floor
+    hidden over a black world: the bright pixels must be where the diffuse particles
+    project, for all three children together and for each alone."""
+    W, H = 192, 108
+    obj = build_headless_scene(d, False, (W, H))
+    scene = bpy.context.scene
+    scene.frame_set(frame)
+    kids = ww_children(obj)
+    obj.hide_render = True
+    bpy.data.objects["FLIP Floor"].hide_render = True
+    scene.world.color = (0.0, 0.0, 0.0)
+    if scene.world.node_tree is not None:
+        for n in scene.world.node_tree.nodes:
+            if n.type == "BACKGROUND":
+                n.inputs["Strength"].default_value = 0.0
+    scene.view_settings.view_transform = "Standard"
+    for c, name in zip(kids, WW_MATERIALS):
+        eq(c.data.materials[0].name, name, "default whitewater material rendered")
+    # particles at least a pixel across: the manifest radius, or the size of a pixel at
+    # the domain's distance when that is larger (a dam break's 4 mm spray is 0.2 px here)
+    m = json.load(open(os.path.join(d, "cache.json")))
+    from mathutils import Vector
+    lo, hi = Vector(m["domain"]["min"]), Vector(m["domain"]["max"])
+    centre = obj.matrix_world @ ((lo + hi) / 2)
+    import math
+    dist = (scene.camera.matrix_world.translation - centre).length
+    pixel = 2.0 * dist * math.tan(scene.camera.data.angle / 2.0) / W
+    radius = max(m["whitewater"]["radius"], 1.2 * pixel)
+    obj.flip_cache.whitewater_radius = radius
+    rows = read_ply_whitewater(os.path.join(d, m["frames"][frame - 1]["whitewater"]))
+    mw = kids[0].matrix_world
+    results = []
+    for shown in (None, 0, 1, 2):
+        for t, c in enumerate(kids):
+            c.hide_render = shown is not None and t != shown
+        pts = [r for r in rows if shown is None or r[7] == shown]
+        if len(pts) < 5:
+            continue
+        tag = "all" if shown is None else WW_KINDS[shown].lower()
+        path = os.path.join(TMP, "render_check", "whitewater_%s_%s.png" % (what, tag))
+        t0 = time.perf_counter()
+        px = render_pixels(scene, path)
+        dt = time.perf_counter() - t0
+        bright = [max(px[4 * i], px[4 * i + 1], px[4 * i + 2]) > 0.08 for i in range(W * H)]
+        hit, near = _projection(scene, mw, pts, W, H, (0, 0, 0), 3)
+        _h, near_moved = _projection(scene, mw, pts, W, H, (0.6, 0, 0), 3)
+        n_b = sum(bright)
+        n_hit = sum(hit)
+        inside = sum(1 for i in range(W * H) if bright[i] and near[i])
+        covered = sum(1 for i in range(W * H) if hit[i] and bright[i])
+        moved = sum(1 for i in range(W * H) if bright[i] and near_moved[i])
+        print("  render check whitewater %s %s (frame %d, %d particles, radius %.4g m): %d bright "
+              "pixels, %.1f%% where particles project, %.1f%% of projected pixels bright; "
+              "control, moved 0.6 m: %.1f%% (%.2f s)"
+              % (what, tag, frame, len(pts), radius, n_b, 100.0 * inside / max(n_b, 1),
+                 100.0 * covered / max(n_hit, 1), 100.0 * moved / max(n_b, 1), dt))
+        TIMINGS.append("whitewater render check %s %s, %dx%d, %d samples: %.2f s"
+                       % (what, tag, W, H, scene.cycles.samples, dt))
+        check(n_hit >= 5, "%s: particles project into the camera (%d pixels)" % (tag, n_hit))
+        check(n_b >= 0.5 * n_hit, "%s: too few bright pixels (%d for %d projected)"
+              % (tag, n_b, n_hit))
+        check(inside >= 0.97 * n_b, "%s: bright pixels away from the particles: %d of %d"
+              % (tag, n_b - inside, n_b))
+        check(covered >= 0.9 * n_hit, "%s: projected pixels not bright: %d of %d"
+              % (tag, n_hit - covered, n_hit))
+        check(moved < 0.7 * n_b, "%s: the check does not tell moved particles apart (%d of %d)"
+              % (tag, moved, n_b))
+        results.append(tag)
+    for c in kids:
+        c.hide_render = False
+    check("all" in results, "whitewater rendered")
+    return results
+
+
+class WhitewaterRenderTest(unittest.TestCase):
+    """Cycles renders of the whitewater children, checked pixel by pixel against the
+    diffuse particles' projection (headless.py's camera), with their default materials."""
+
+    def test_whitewater_render(self):
+        d = os.path.join(TMP, "cache_ww_render")
+        make_cache.make_cache(d, frames=4, count=100, whitewater=True)
+        eq(render_whitewater_check(d, 4, "generated"), ["all", "spray", "foam", "bubble"],
+           "renders checked")
+
+
 class RenderCheckTest(unittest.TestCase):
     """Cycles renders of the engine cache, checked pixel by pixel against the
     particles' projection (headless.py's camera)."""
