@@ -283,6 +283,36 @@ class CompatTest(unittest.TestCase):
         finally:
             bpy.data.node_groups.remove(ng)
 
+    def test_ply_node_keeps_id(self):
+        """compat.ply_node_keeps_id (Blender's PLY reader keeps a property named `id`,
+        as a float, in 5.0+; 4.x drops it) agrees with what the Import PLY node does
+        here: a behaviour with no RNA trace, so the answer goes by the version and this
+        case probes it."""
+        if not self.c.has_import_ply_node():
+            raise unittest.SkipTest("no Import PLY geometry node before Blender 4.3")
+        d = os.path.join(TMP, "probe_id")
+        make_cache.make_cache(d, frames=1, count=20)
+        ng = self.c.new_geometry_group("probe id")
+        me = bpy.data.meshes.new("probe id")
+        ob = bpy.data.objects.new("probe id", me)
+        bpy.context.scene.collection.objects.link(ob)
+        try:
+            go = [n for n in ng.nodes if n.bl_idname == "NodeGroupOutput"]
+            go = go[0] if go else ng.nodes.new("NodeGroupOutput")
+            imp = ng.nodes.new("GeometryNodeImportPLY")
+            imp.inputs["Path"].default_value = os.path.join(d, "points", "frame_000001.ply")
+            ng.links.new(imp.outputs[0], go.inputs[0])
+            ob.modifiers.new("probe", "NODES").node_group = ng
+            geo = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).evaluated_geometry()
+            eq(len(geo.mesh.vertices), 20, "probe PLY imported")
+            kept = geo.mesh.attributes.get("id") is not None
+            eq(self.c.ply_node_keeps_id(), kept, "Import PLY keeps `id`")
+            eq(kept, V >= (5, 0, 0), "kept from 5.0 on")
+        finally:
+            bpy.data.objects.remove(ob)
+            bpy.data.meshes.remove(me)
+            bpy.data.node_groups.remove(ng)
+
     def test_mesh_data_paths(self):
         me = bpy.data.meshes.new("compat probe")
         try:
