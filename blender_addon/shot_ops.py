@@ -399,10 +399,11 @@ class FLIP_OT_free_shot(bpy.types.Operator, _DomainOp):
         obj = dom.flip_physics.result
         if obj is not None and obj.name in bpy.data.objects and obj.type == "MESH":
             from . import mesh as mesh_mod
-            mesh_mod.clear(obj.data)
-            mesh_mod.forget(obj)
-            obj.flip_cache.loaded_frame = 0
-            obj.flip_cache.loaded_count = 0
+            for o in [obj] + list(mesh_mod.whitewater_children(obj).values()):
+                mesh_mod.clear(o.data)
+                mesh_mod.forget(o)
+                o.flip_cache.loaded_frame = 0
+                o.flip_cache.loaded_count = 0
         cache.forget_manifests()
         dom.flip_physics.bake_status = "cache freed"
         self.report({"INFO"}, "freed %d cache file(s) in %s; %d other file(s) kept"
