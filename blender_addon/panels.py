@@ -267,8 +267,25 @@ class PHYSICS_PT_flip_domain_mesh(_DomainPanel, bpy.types.Panel):
         layout.prop(s, "mesh_smoothing")
 
 
+class PHYSICS_PT_flip_domain_whitewater(_DomainPanel, bpy.types.Panel):
+    bl_label = "Whitewater"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context):
+        self.layout.prop(context.object.flip_physics, "use_whitewater", text="")
+
+    def draw(self, context):
+        s = context.object.flip_physics
+        layout = self.layout
+        layout.use_property_split = True
+        layout.active = s.use_whitewater
+        layout.prop(s, "whitewater_max_particles")
+        layout.label(text="Spray, foam and bubbles: three children of the result object")
+
+
 _classes = (OBJECT_PT_flip_cache, OBJECT_PT_flip_whitewater, SCENE_PT_flip_bake, PHYSICS_PT_flip,
             PHYSICS_PT_flip_domain_bake, PHYSICS_PT_flip_domain_settings,
-            PHYSICS_PT_flip_domain_faces, PHYSICS_PT_flip_domain_mesh)
+            PHYSICS_PT_flip_domain_faces, PHYSICS_PT_flip_domain_mesh,
+            PHYSICS_PT_flip_domain_whitewater)
 
 register, unregister = bpy.utils.register_classes_factory(_classes)

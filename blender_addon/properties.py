@@ -199,6 +199,13 @@ class FlipPhysicsSettings(bpy.types.PropertyGroup):
         description="Surface samples per simulation cell along each axis")
     mesh_smoothing: bpy.props.IntProperty(name="Smoothing", default=2, min=0, max=100,
                                           description="Smoothing passes of the surface")
+    use_whitewater: bpy.props.BoolProperty(
+        name="Whitewater", default=False,
+        description="Simulate whitewater: spray, foam and bubbles made by the liquid's own "
+                    "flow (the result gets three child objects showing them)")
+    whitewater_max_particles: bpy.props.IntProperty(
+        name="Max particles", default=1000000, min=1, max=50000000, soft_max=10000000,
+        description="Whitewater particles alive at once (emission is scaled down beyond it)")
     frames: bpy.props.IntProperty(
         name="Frames", default=0, min=0,
         description="Frames to bake from the scene's start frame (0: the scene's frame range)")

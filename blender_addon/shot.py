@@ -166,7 +166,8 @@ def domain_settings(context, dom, bbox):
         flip_ratio=s.flip_ratio, cfl=s.cfl, gravity=gravity,
         open_faces=open_faces, use_mesh=s.use_mesh, mesh_resolution=s.mesh_resolution,
         mesh_smoothing=s.mesh_smoothing, fps=fps, frames=frames,
-        checkpoint_every=s.checkpoint_every)
+        checkpoint_every=s.checkpoint_every, use_whitewater=s.use_whitewater,
+        whitewater_max_particles=s.whitewater_max_particles)
 
 
 def gather(context, dom):

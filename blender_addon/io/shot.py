@@ -7,7 +7,7 @@ names, so the mapping is testable without Blender.
 
 | role      | scene entry                                                          |
 |-----------|----------------------------------------------------------------------|
-| DOMAIN    | ``domain`` (its world bounding box, ``resolution`` cells on the longest side), ``physics``, ``output``, ``mesh``, ``boundaries`` |
+| DOMAIN    | ``domain`` (its world bounding box, ``resolution`` cells on the longest side), ``physics``, ``output``, ``mesh``, ``boundaries``, ``whitewater`` (when on) |
 | LIQUID    | ``fluid[]``: ``{"stl": ..., "velocity": ...}`` (``box`` for an axis-aligned box) |
 | OBSTACLE  | ``obstacles[]``: ``{"stl": ..., "fill": "solid", "manning_n": ...}`` (or ``box``); a moving one in its own frame with ``"motion_file"`` |
 | INFLOW    | ``sources[]``: ``{"stl"|"box", "hydrograph": [[t, Q], ...], "velocity": ...}`` |
@@ -58,7 +58,8 @@ class DomainSettings:
 
     def __init__(self, bbox, resolution=64, particles_per_cell=8, flip_ratio=0.97, cfl=1.0,
                  gravity=(0.0, 0.0, -9.81), open_faces=(), use_mesh=False, mesh_resolution=2.0,
-                 mesh_smoothing=2, fps=30.0, frames=60, checkpoint_every=10):
+                 mesh_smoothing=2, fps=30.0, frames=60, checkpoint_every=10,
+                 use_whitewater=False, whitewater_max_particles=1000000):
         self.bbox = bbox
         self.resolution = int(resolution)
         self.particles_per_cell = int(particles_per_cell)
@@ -72,6 +73,8 @@ class DomainSettings:
         self.fps = _g(fps)
         self.frames = int(frames)
         self.checkpoint_every = int(checkpoint_every)
+        self.use_whitewater = bool(use_whitewater)
+        self.whitewater_max_particles = int(whitewater_max_particles)
 
 
 def _r(x):
@@ -247,6 +250,8 @@ def build_scene(domain, objects):
         scene["sources"] = sources
     if sinks:
         scene["sinks"] = sinks
+    if domain.use_whitewater:  # written only when on: a shot without it is as before
+        scene["whitewater"] = {"enabled": True, "max_particles": domain.whitewater_max_particles}
     return scene, files, warnings, names
 
 

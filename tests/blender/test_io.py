@@ -730,7 +730,11 @@ class ShotTests(unittest.TestCase):
         self.assertEqual(scene["boundaries"]["x_max"], "open")
         self.assertEqual(scene["boundaries"]["x_min"], "wall")
         self.assertEqual(scene["output"]["frames"], 13)
+        self.assertNotIn("whitewater", scene)  # off: the scene is as before
         self.assertTrue(any("Far" in w for w in warnings), warnings)
+        ww, _f, _w, _n = shot_io.build_scene(
+            shot_domain(use_whitewater=True, whitewater_max_particles=25000), objs)
+        self.assertEqual(ww["whitewater"], {"enabled": True, "max_particles": 25000})
         text = shot_io.dumps(scene)
         self.assertEqual(json.loads(text), scene)
         self.assertEqual(text, shot_io.dumps(json.loads(text)))
