@@ -195,8 +195,13 @@ class RoleTest(unittest.TestCase):
         ctx = FakeContext(object=dom)
         log = []
         for p in (panels.PHYSICS_PT_flip_domain_bake, panels.PHYSICS_PT_flip_domain_settings,
-                  panels.PHYSICS_PT_flip_domain_faces, panels.PHYSICS_PT_flip_domain_mesh):
+                  panels.PHYSICS_PT_flip_domain_faces, panels.PHYSICS_PT_flip_domain_mesh,
+                  panels.PHYSICS_PT_flip_domain_whitewater):
             p.draw(FakeContext(layout=FakeLayout(log)), ctx)
+        panels.PHYSICS_PT_flip_domain_whitewater.draw_header(FakeContext(layout=FakeLayout(log)),
+                                                             ctx)
+        self.assertIn(("prop", "use_whitewater"), log)
+        self.assertIn(("prop", "whitewater_max_particles"), log)
         ops = [n for k, n in log if k == "operator"]
         for op in ("flip.bake_shot", "flip.resume_shot", "flip.remesh_shot", "flip.free_shot",
                    "flip.export_shot"):
