@@ -23,6 +23,8 @@
 # 2D engine; without it, samples/breach_valley/scene_shallow.json is baked (4 frames).
 # FLIP_TEST_COUPLED_CACHE=/path/to/cache (a `"model": "coupled"` bake) likewise; without it,
 # tests/data/coupled_channel.json is baked (16 frames, seconds).
+# FLIP_TEST_WW_CACHE=/path/to/cache (a bake with whitewater on) likewise; without it, the
+# dam break with `"whitewater": {"enabled": true}` is baked (24 frames, past the impact).
 # FLIP_TEST_CACHE=/path/to/cache (made by `flip bake`) imports an engine cache; without
 # it, a 4-frame cache is baked when a flip binary is found (FLIP_TEST_BIN, else
 # target/release/flip or target/debug/flip).
@@ -99,6 +101,28 @@ if [ -z "${FLIP_TEST_CACHE:-}" ]; then
   else
     grep -v XDG_RUNTIME_DIR "$LOG_DIR/bake.log" | tail -n 5
     fail_setup "engine cache" "$bin could not bake samples/dam_break (the engine cases skip)"
+  fi
+fi
+
+# -- a whitewater cache (issue 29): the dam break with whitewater on, past its impact
+# on the far wall (frame 17 of 30 fps), so the spray of the run-up is in it
+if [ -z "${FLIP_TEST_WW_CACHE:-}" ]; then
+  bin="$(flip_binary)"
+  if [ -z "$bin" ]; then
+    echo "== no whitewater cache (no flip binary found): its cases skip"
+  else
+    python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); s["whitewater"] = {"enabled": True}
+json.dump(s, open(sys.argv[2], "w"), indent=1)' samples/dam_break/scene.json "$LOG_DIR/ww_scene.json"
+    if "$bin" bake "$LOG_DIR/ww_scene.json" -o "$LOG_DIR/ww-cache" --frames 24 --quiet \
+         >"$LOG_DIR/bake-ww.log" 2>&1; then
+      export FLIP_TEST_WW_CACHE="$LOG_DIR/ww-cache"
+      note "whitewater cache baked with $bin"
+    elif grep -q "unknown field .whitewater" "$LOG_DIR/bake-ww.log"; then
+      echo "== $bin has no whitewater (an engine before issue 29): the whitewater engine cases skip"
+    else
+      grep -v XDG_RUNTIME_DIR "$LOG_DIR/bake-ww.log" | tail -n 5
+      fail_setup "whitewater cache" "$bin could not bake the dam break with whitewater on"
+    fi
   fi
 fi
 

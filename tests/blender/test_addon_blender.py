@@ -1958,6 +1958,82 @@ class RenderCheckTest(unittest.TestCase):
         render_liquid_check(surface=True)
 
 
+def engine_ww_cache():
+    d = os.environ.get("FLIP_TEST_WW_CACHE")
+    if not d:
+        raise unittest.SkipTest("FLIP_TEST_WW_CACHE not set: no engine cache with whitewater "
+                                "(scripts/test-blender.sh bakes the dam break with whitewater "
+                                "on when its flip binary has it)")
+    return d
+
+
+def ww_busiest_frame(m):
+    """The frame with the most whitewater particles (the run-up after the impact)."""
+    return max(m["frames"], key=lambda e: sum(e.get("whitewater_count") or (0,)))
+
+
+class EngineWhitewaterTest(unittest.TestCase):
+    """A dam break baked by the real engine with whitewater on (FLIP_TEST_WW_CACHE): the
+    three children hold the engine's files' particles per type on the timeline, the
+    liquid carries the engine's extra properties, and Cycles renders the whitewater where
+    the diffuse particles project."""
+
+    def test_children_follow_timeline(self):
+        d = engine_ww_cache()
+        scene = new_scene()
+        m = json.load(open(os.path.join(d, "cache.json")))
+        check(isinstance(m.get("whitewater"), dict), "the manifest's whitewater section")
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json")), {"FINISHED"},
+           "import of the engine's whitewater cache")
+        obj = bpy.context.object
+        kids = ww_children(obj)
+        busy = ww_busiest_frame(m)
+        check(sum(busy["whitewater_count"]) > 0, "the bake made whitewater: %r"
+              % [e.get("whitewater_count") for e in m["frames"]])
+        for e in (busy, m["frames"][0], m["frames"][-1]):
+            scene.frame_set(e["frame"])
+            eq([c.flip_cache.loaded_frame for c in kids], [e["frame"]] * 3, "children's frame")
+            compare_whitewater(kids, os.path.join(d, e["whitewater"]), e["whitewater_count"])
+            compare_to_ply(obj, os.path.join(d, e["points"]))
+        print("  engine whitewater: frame %d holds spray %d, foam %d, bubbles %d (radius %g m)"
+              % ((busy["frame"],) + tuple(busy["whitewater_count"]) + (m["whitewater"]["radius"],)))
+        # the liquid: every extra property of the engine's points file is an attribute
+        scene.frame_set(busy["frame"])
+        ply_mod = sys.modules[addon_module() + ".io.ply"]
+        fr = ply_mod.read_points(os.path.join(d, busy["points"]), use_numpy=False)
+        for name, kind, values in fr.extras:
+            got = attr_values(obj.data, name, kind)
+            n = len(values)
+            for i in (0, n // 2, n - 1):
+                eq(got[i], values[i], "liquid %s of particle %d" % (name, i))
+        print("  engine liquid extras: %s; point_sources %r"
+              % ([e[0] for e in fr.extras], m.get("point_sources")))
+
+    def test_node_mode(self):
+        if not STATE["compat"].has_import_ply_node():
+            raise unittest.SkipTest("no Import PLY geometry node before Blender 4.3")
+        d = engine_ww_cache()
+        scene = new_scene()
+        m = json.load(open(os.path.join(d, "cache.json")))
+        eq(bpy.ops.import_scene.flip_cache(filepath=os.path.join(d, "cache.json"),
+                                           load_mode="NODES"), {"FINISHED"}, "node-mode import")
+        obj = bpy.context.object
+        kids = ww_children(obj)
+        e = ww_busiest_frame(m)
+        scene.frame_set(e["frame"])
+        dg = bpy.context.evaluated_depsgraph_get()
+        for t, c in enumerate(kids):
+            geo = c.evaluated_get(dg).evaluated_geometry()
+            n = len(geo.pointcloud.points) if geo.pointcloud is not None else 0
+            eq(n, e["whitewater_count"][t], "%s node-mode count, frame %d" % (c.name, e["frame"]))
+
+    def test_render_at_impact(self):
+        d = engine_ww_cache()
+        m = json.load(open(os.path.join(d, "cache.json")))
+        done = render_whitewater_check(d, ww_busiest_frame(m)["frame"], "engine")
+        check("all" in done, "rendered")
+
+
 class EngineBakeTest(unittest.TestCase):
     """The bake operator running the real engine (FLIP_TEST_BIN)."""
 
