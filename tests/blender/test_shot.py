@@ -71,7 +71,8 @@ def need_engine():
         raise unittest.SkipTest("no flip binary (FLIP_TEST_BIN unset): the engine cases skip")
 
 
-LACKS = ("unknown field `stl`", "unknown field `sinks`", "unknown field `hydrograph`")
+LACKS = ("unknown field `stl`", "unknown field `sinks`", "unknown field `hydrograph`",
+         "unknown field `whitewater`")
 
 
 def run_op(op, **kw):
@@ -89,7 +90,7 @@ def bake_or_skip(test, op=None, **kw):
     r, msg = run_op(op or bpy.ops.flip.bake_shot, **kw)
     for pat in LACKS:
         if pat in msg:
-            test.skipTest("engine lacks a feature of issue 25: " + msg.split("error: ")[-1][:200])
+            test.skipTest("engine lacks a feature: " + msg.split("error: ")[-1][:200])
     check(r == {"FINISHED"}, "bake_shot: %r %s" % (r, msg))
 
 
@@ -645,6 +646,48 @@ class MaterialTest(unittest.TestCase):
                                         set_scene_range=True)
         self.assertEqual((scene.render.fps, scene.frame_start, scene.frame_end), (25, 1, 6),
                          "the cache's (baked at the scene's 25 fps, 6 frames)")
+
+
+class WhitewaterShotTest(unittest.TestCase):
+    """The domain's Whitewater option: the scene asks for it, the bake's result gets
+    spray / foam / bubble children following the cache, a child's own material survives
+    a re-bake, Free empties them."""
+
+    def test_whitewater_bake(self):
+        need_engine()
+        d = os.path.join(TMP, "ww_cache")
+        shot = make_shot.build(d, kind="boxes", frames=13)
+        s = shot["DOMAIN"].flip_physics
+        s.use_whitewater = True
+        s.whitewater_max_particles = 200000
+        bake_or_skip(self)
+        scene_json = json.load(open(os.path.join(d, "scene", "scene.json")))
+        self.assertEqual(scene_json["whitewater"]["enabled"], True)
+        self.assertEqual(scene_json["whitewater"]["max_particles"], 200000)
+        m = manifest(d)
+        self.assertIn("whitewater", m)
+        res = s.result
+        kids = {c.flip_cache.whitewater_kind: c for c in res.children}
+        self.assertEqual(sorted(kids), ["BUBBLE", "FOAM", "SPRAY"])
+        scene = bpy.context.scene
+        total = 0
+        for e in m["frames"]:
+            scene.frame_set(e["frame"] + res.flip_cache.frame_offset)
+            got = [len(kids[k].data.vertices) for k in ("SPRAY", "FOAM", "BUBBLE")]
+            self.assertEqual(got, e["whitewater_count"], "frame %d" % e["frame"])
+            total += sum(got)
+        self.assertGreater(total, 0, "the collapse made whitewater")
+        art = bpy.data.materials.new("Artist foam")
+        kids["FOAM"].data.materials[0] = art
+        self.assertEqual(bpy.ops.flip.bake_shot(), {"FINISHED"})
+        self.assertIs(s.result, res, "re-bake reuses the result")
+        self.assertEqual(sorted(c.flip_cache.whitewater_kind for c in res.children),
+                         ["BUBBLE", "FOAM", "SPRAY"], "no extra children after a re-bake")
+        self.assertEqual(kids["FOAM"].data.materials[0], art, "child material kept")
+        self.assertEqual(kids["SPRAY"].data.materials[0].name, "FLIP Spray")
+        self.assertEqual(bpy.ops.flip.free_shot(), {"FINISHED"})
+        self.assertFalse(os.path.exists(os.path.join(d, "whitewater")), "Free deletes whitewater/")
+        self.assertEqual([len(c.data.vertices) for c in res.children], [0, 0, 0], "emptied")
 
 
 class RemeshTest(unittest.TestCase):
