@@ -1,12 +1,16 @@
 """Blender side of scripts/make-images.sh: renders README pictures of baked caches.
 
     python make_images.py -- render CACHE FRAME OUT.png [--surface] [--samples N]
+                             [--whitewater] [--ww-radius R] [--camera X,Y,Z --target X,Y,Z]
     python make_images.py -- resize IN.png OUT.png WIDTH
 
 (or `blender -b --factory-startup --python scripts/make_images.py -- ...`). The scene
 is the one `blender_addon/headless.py --cache` builds (camera framing the domain,
 sun, floor, Cycles, the add-on's water material): the pictures show what an artist
-gets from a plain import.
+gets from a plain import.  With --whitewater the cache's spray / foam / bubble children
+render with their default materials (without it they are hidden); --ww-radius
+overrides the manifest's whitewater radius (metres); --camera / --target move the
+camera (world metres) and point it at a spot, for a closer view.
 """
 
 import os
@@ -21,7 +25,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 W, H = 480, 270
 
 
-def render(cache, frame, out, surface=False, samples=32, denoise=True):
+def render(cache, frame, out, surface=False, samples=32, denoise=True, whitewater=False,
+           ww_radius=None, camera=None, target=None):
     g = runpy.run_path(os.path.join(ROOT, "blender_addon", "headless.py"), run_name="flip_headless")
     argv = ["--cache", cache, "--resolution", "%dx%d" % (W, H), "--samples", str(samples),
             "--frames", "%d-%d" % (frame, frame)]
@@ -34,8 +39,16 @@ def render(cache, frame, out, surface=False, samples=32, denoise=True):
     except ImportError:
         pass
     args = g["_parse"](argv)
-    g["build_scene"](args)
+    obj = g["build_scene"](args)
     scene = bpy.context.scene
+    obj.flip_cache.show_whitewater = whitewater
+    if ww_radius:
+        obj.flip_cache.whitewater_radius = ww_radius
+    if camera and target:
+        from mathutils import Vector
+        cam = scene.camera
+        cam.location = Vector(camera)
+        cam.rotation_euler = (Vector(target) - cam.location).to_track_quat("-Z", "Y").to_euler()
     # The add-on's clear water, through thousands of spheres or onto the floor with no
     # caustics, renders as dark noise at these sizes: the pictures make it an opaque,
     # glossy blue so the liquid's shape reads (the only change to the imported scene).
@@ -73,7 +86,13 @@ def main(argv):
     if cmd == "render":
         cache, frame, out = argv[1], int(argv[2]), argv[3]
         samples = int(argv[argv.index("--samples") + 1]) if "--samples" in argv else 32
-        render(cache, frame, out, "--surface" in argv, samples, "--no-denoise" not in argv)
+        ww_radius = float(argv[argv.index("--ww-radius") + 1]) if "--ww-radius" in argv else None
+        def vec(flag):
+            if flag not in argv:
+                return None
+            return tuple(float(v) for v in argv[argv.index(flag) + 1].split(","))
+        render(cache, frame, out, "--surface" in argv, samples, "--no-denoise" not in argv,
+               "--whitewater" in argv, ww_radius, vec("--camera"), vec("--target"))
     elif cmd == "resize":
         resize(argv[1], argv[2], int(argv[3]))
     else:
