@@ -60,7 +60,8 @@ def fill_points(mesh, frame):
 
 
 def fill_surface(mesh, frame):
-    """Put a MeshFrame into a mesh (triangles, smooth shading, velocity)."""
+    """Put a MeshFrame into a mesh (triangles, smooth shading, velocity, and the extra
+    scalar vertex properties such as ``speed`` as POINT attributes)."""
     mesh.clear_geometry()
     if frame.vertex_count:
         mesh.vertices.add(frame.vertex_count)
@@ -74,6 +75,10 @@ def fill_surface(mesh, frame):
                 mesh.polygons.foreach_set("loop_total", frame.loop_total)
         if frame.velocity is not None:
             compat.set_point_attribute(mesh, "velocity", "FLOAT_VECTOR", "vector", frame.velocity)
+        keep = set(extra_attribute_names(frame))
+        for name, kind, values in frame.extras:
+            if name in keep:
+                compat.set_point_attribute(mesh, name, kind, "value", values)
     mesh.update(calc_edges=True)
     if frame.triangle_count:
         compat.shade_smooth(mesh, frame.triangle_count)

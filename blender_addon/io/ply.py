@@ -511,18 +511,24 @@ def _low_bytes(values):
     return bytes(raw[lo::4])
 
 
+MESH_CORE_PROPERTIES = ("x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz")
+
+
 class MeshFrame:
     """Surface mesh of one frame: ``co``/``normals``/``velocity`` float32 x3,
-    ``indices`` int32 (3 per triangle), ``vertex_count``, ``triangle_count``."""
+    ``indices`` int32 (3 per triangle), ``vertex_count``, ``triangle_count``;
+    ``extras``: every other scalar vertex property (the engine's ``speed``), as in
+    :class:`PointFrame`."""
 
     __slots__ = ("co", "normals", "velocity", "indices", "loop_start", "loop_total",
-                 "vertex_count", "triangle_count", "path")
+                 "vertex_count", "triangle_count", "path", "extras")
 
     def __init__(self):
         self.co = self.normals = self.velocity = self.indices = None
         self.loop_start = self.loop_total = None
         self.vertex_count = self.triangle_count = 0
         self.path = ""
+        self.extras = []
 
 
 def read_mesh(path, data=None):
@@ -552,6 +558,14 @@ def read_mesh(path, data=None):
         out.normals = _vector(vbody, rec, n, [vert.property(c) for c in ("nx", "ny", "nz")], swap, 1)
     if all(vert.property(c) is not None for c in ("vx", "vy", "vz")):
         out.velocity = _vector(vbody, rec, n, [vert.property(c) for c in ("vx", "vy", "vz")], swap, 1)
+    for p in vert.properties:
+        if p.name in MESH_CORE_PROPERTIES:
+            continue
+        col = _column(vbody, rec, n, p, swap, 1)
+        if p.code in _FLOAT_CODES:
+            out.extras.append((p.name, "FLOAT", col if col.typecode == "f" else array.array("f", col)))
+        else:
+            out.extras.append((p.name, "INT", _as_int32(col)))
     fstart = header.length + vbytes
     if face is None or face.count == 0:
         _check_size(path, data, header, vbytes, "%d vertices and no faces" % n)

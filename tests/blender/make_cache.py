@@ -136,15 +136,23 @@ def mesh_data(frame):
     return verts, tris
 
 
-def write_mesh(path, frame):
+def mesh_speed(v):
+    """The `speed` a surface vertex carries (--extras): |velocity|."""
+    return math.sqrt(v[6] ** 2 + v[7] ** 2 + v[8] ** 2)
+
+
+def write_mesh(path, frame, extras=False):
     verts, tris = mesh_data(frame)
     head = ("ply\nformat binary_little_endian 1.0\nelement vertex %d\n"
             "property float x\nproperty float y\nproperty float z\n"
             "property float nx\nproperty float ny\nproperty float nz\n"
-            "property float vx\nproperty float vy\nproperty float vz\n"
+            "property float vx\nproperty float vy\nproperty float vz\n%s"
             "element face %d\nproperty list uchar uint vertex_indices\nend_header\n"
-            % (len(verts), len(tris))).encode("ascii")
-    body = b"".join(struct.pack("<9f", *v) for v in verts)
+            % (len(verts), "property float speed\n" if extras else "", len(tris))).encode("ascii")
+    if extras:
+        body = b"".join(struct.pack("<10f", *(tuple(v) + (mesh_speed(v),))) for v in verts)
+    else:
+        body = b"".join(struct.pack("<9f", *v) for v in verts)
     body += b"".join(struct.pack("<B3I", 3, *t) for t in tris)
     _atomic_write(path, head + body)
     return verts, tris
@@ -195,7 +203,7 @@ def make_cache(out, frames=4, count=500, mesh=False, complete=True, frame_end=No
         }
         if mesh:
             mrel = "mesh/frame_%06d.ply" % f
-            _v, t = write_mesh(os.path.join(out, mrel), f)
+            _v, t = write_mesh(os.path.join(out, mrel), f, extras)
             entry["mesh"] = mrel
             entry["triangles"] = len(t)
         if whitewater:

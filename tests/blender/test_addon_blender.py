@@ -1267,7 +1267,7 @@ class WhitewaterTest(unittest.TestCase):
     def test_import_creates_children(self):
         d = os.path.join(TMP, "cache_ww")
         make_cache.make_cache(d, frames=4, count=300, whitewater=True, extras=True,
-                              world_offset=(1.5, -2.0, 0.25))
+                              world_offset=(1.5, -2.0, 0.25), mesh=True)
         STATE["cache_ww"] = d
         scene = new_scene()
         scene.frame_set(3)
@@ -1323,6 +1323,24 @@ class WhitewaterTest(unittest.TestCase):
             eq(got["source"][i], x[3], "source of particle %d" % i)
         sources = STATE["cache"].object_manifest(obj).point_sources
         eq(sources, make_cache.POINT_SOURCES, "point_sources names")
+
+    def test_surface_extra_attribute(self):
+        """The surface's extra vertex property (the engine's `speed`) is an attribute;
+        the whitewater children keep showing in surface display."""
+        obj = bpy.data.objects[STATE["ww_obj"]]
+        scene = bpy.context.scene
+        scene.frame_set(3)
+        obj.flip_cache.display_mode = "SURFACE"
+        try:
+            verts, _tris = make_cache.mesh_data(3)
+            eq(len(obj.data.vertices), len(verts), "surface vertices")
+            sp = attr_values(obj.data, "speed", "FLOAT")
+            for i, v in enumerate(verts):
+                close(sp[i], make_cache.mesh_speed(v), 1e-5, "surface speed %d" % i)
+            eq([len(c.data.vertices) for c in ww_children(obj)],
+               list(make_cache.whitewater_counts(3)), "whitewater in surface display")
+        finally:
+            obj.flip_cache.display_mode = "POINTS"
 
     def test_follows_offset_speed_hold(self):
         obj = bpy.data.objects[STATE["ww_obj"]]
@@ -1616,6 +1634,14 @@ def check_surface_frames(obj, d, m, what):
         check(nf > 100, "a real surface")
         a = me.attributes.get("velocity")
         check(a is not None and a.data_type == "FLOAT_VECTOR", "surface velocity attribute")
+        # the file's extra vertex properties (the engine's `speed`) as attributes
+        path = os.path.join(d, fr["mesh"])
+        ply_mod = sys.modules[addon_module() + ".io.ply"]
+        vert = ply_mod.parse_header(open(path, "rb").read(8192), path).element("vertex")
+        for p in vert.properties:
+            if p.name not in ply_mod.MESH_CORE_PROPERTIES:
+                check(me.attributes.get(p.name) is not None,
+                      "surface attribute %r (a vertex property of %s)" % (p.name, path))
 
 
 class EngineCacheTest(unittest.TestCase):

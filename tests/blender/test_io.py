@@ -461,6 +461,21 @@ class MeshTests(Tmp):
                 self.assertAlmostEqual(mesh.normals[3 * i + k], v[3 + k], places=6)
                 self.assertAlmostEqual(mesh.velocity[3 * i + k], v[6 + k], places=6)
 
+    def test_surface_extras(self):
+        d = self.p("cache_x")
+        make_cache.make_cache(d, frames=2, count=50, mesh=True, extras=True)
+        m = mf.load(d)
+        mesh = ply.read_mesh(m.mesh_path(2))
+        verts, tris = make_cache.mesh_data(2)
+        self.assertEqual([e[:2] for e in mesh.extras], [("speed", "FLOAT")])
+        for i, v in enumerate(verts):
+            self.assertAlmostEqual(mesh.extras[0][2][i], make_cache.mesh_speed(v), places=5)
+            self.assertAlmostEqual(mesh.velocity[3 * i + 2], v[8], places=6)
+        self.assertEqual(list(mesh.indices), [i for t in tris for i in t])
+        d0 = self.p("cache_plain")
+        make_cache.make_cache(d0, frames=1, count=20, mesh=True)
+        self.assertEqual(ply.read_mesh(mf.load(d0).mesh_path(1)).extras, [])
+
     def _mesh(self, faces, nverts=4, cut=0):
         lines = ["element vertex %d" % nverts, "property float x", "property float y",
                  "property float z", "element face %d" % len(faces),
