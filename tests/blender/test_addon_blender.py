@@ -84,20 +84,24 @@ _STRUCT = {"float": "f", "uint": "I", "int": "i", "ushort": "H", "short": "h", "
            "char": "b", "double": "d"}
 
 
-def read_ply_points(path):
-    """Independent reader (struct) of the documented layout: rows (x y z vx vy vz id),
-    the properties found by name in the header (a file may carry extras after id)."""
+POINT_NAMES = ("x", "y", "z", "vx", "vy", "vz", "id")
+
+
+def read_ply_points(path, names=POINT_NAMES):
+    """Independent reader (struct) of the documented layout: rows of ``names``
+    (x y z vx vy vz id), the properties found by name in the header (a file may carry
+    extras after id)."""
     data = open(path, "rb").read()
     end = data.index(b"end_header\n") + len(b"end_header\n")
-    names, codes = [], ""
+    names_in, codes = [], ""
     for line in data[:end].decode("ascii").splitlines():
         w = line.split()
         if len(w) == 3 and w[0] == "property":
-            names.append(w[2])
+            names_in.append(w[2])
             codes += _STRUCT[w[1]]
-    if codes == "6fI":
+    if codes == "6fI" and tuple(names) == POINT_NAMES:
         return list(struct.iter_unpack("<6fI", data[end:]))
-    cols = [names.index(n) for n in ("x", "y", "z", "vx", "vy", "vz", "id")]
+    cols = [names_in.index(n) for n in names]
     return [tuple(r[c] for c in cols) for r in struct.iter_unpack("<" + codes, data[end:])]
 
 
@@ -1210,11 +1214,9 @@ class NodeModeTest(unittest.TestCase):
 
 
 def read_ply_whitewater(path):
-    """Independent reader (struct) of the documented whitewater layout:
-    x y z vx vy vz id type life, 33 bytes a particle."""
-    data = open(path, "rb").read()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    return list(struct.iter_unpack("<6fIBf", data[end:]))
+    """Independent reader (struct) of the documented whitewater layout: rows
+    (x y z vx vy vz id type life), found by name (33 bytes a particle today)."""
+    return read_ply_points(path, POINT_NAMES + ("type", "life"))
 
 
 WW_KINDS = ("SPRAY", "FOAM", "BUBBLE")
