@@ -71,7 +71,8 @@ def need_engine():
         raise unittest.SkipTest("no flip binary (FLIP_TEST_BIN unset): the engine cases skip")
 
 
-LACKS = ("unknown field `stl`", "unknown field `sinks`", "unknown field `hydrograph`")
+LACKS = ("unknown field `stl`", "unknown field `sinks`", "unknown field `hydrograph`",
+         "unknown field `whitewater`")
 
 
 def run_op(op, **kw):
@@ -89,19 +90,39 @@ def bake_or_skip(test, op=None, **kw):
     r, msg = run_op(op or bpy.ops.flip.bake_shot, **kw)
     for pat in LACKS:
         if pat in msg:
-            test.skipTest("engine lacks a feature of issue 25: " + msg.split("error: ")[-1][:200])
+            test.skipTest("engine lacks a feature: " + msg.split("error: ")[-1][:200])
     check(r == {"FINISHED"}, "bake_shot: %r %s" % (r, msg))
 
 
-def points(path):
-    """Particles of a PLY frame: flat float array x y z vx vy vz per particle, count."""
-    data = open(path, "rb").read()
+_PLY_SIZES = {"float": 4, "uint": 4, "int": 4, "ushort": 2, "short": 2, "uchar": 1,
+              "char": 1, "double": 8}
+
+
+def ply_layout(data):
+    """(body offset, record size, vertex count, {name: offset}) of a particle PLY,
+    from its header: records may carry extra properties after id (42 bytes with the
+    engine's speed vorticity age source), so nothing assumes 28 bytes."""
     end = data.index(b"end_header\n") + len(b"end_header\n")
-    n = (len(data) - end) // 28
+    offs, size, count = {}, 0, 0
+    for line in data[:end].decode("ascii").splitlines():
+        w = line.split()
+        if len(w) == 3 and w[0] == "element" and w[1] == "vertex":
+            count = int(w[2])
+        elif len(w) == 3 and w[0] == "property":
+            offs[w[2]] = size
+            size += _PLY_SIZES[w[1]]
+    return end, size, count, offs
+
+
+def points(path):
+    """Particles of a PLY frame: flat float array x y z per particle, count."""
+    data = open(path, "rb").read()
+    end, size, n, offs = ply_layout(data)
     xyz = array.array("f")
-    rec = struct.Struct("<3f")
+    f = struct.Struct("<f")
     for i in range(n):
-        xyz.extend(rec.unpack_from(data, end + 28 * i))
+        base = end + size * i
+        xyz.extend(f.unpack_from(data, base + offs[c])[0] for c in "xyz")
     return xyz, n
 
 
@@ -195,8 +216,13 @@ class RoleTest(unittest.TestCase):
         ctx = FakeContext(object=dom)
         log = []
         for p in (panels.PHYSICS_PT_flip_domain_bake, panels.PHYSICS_PT_flip_domain_settings,
-                  panels.PHYSICS_PT_flip_domain_faces, panels.PHYSICS_PT_flip_domain_mesh):
+                  panels.PHYSICS_PT_flip_domain_faces, panels.PHYSICS_PT_flip_domain_mesh,
+                  panels.PHYSICS_PT_flip_domain_whitewater):
             p.draw(FakeContext(layout=FakeLayout(log)), ctx)
+        panels.PHYSICS_PT_flip_domain_whitewater.draw_header(FakeContext(layout=FakeLayout(log)),
+                                                             ctx)
+        self.assertIn(("prop", "use_whitewater"), log)
+        self.assertIn(("prop", "whitewater_max_particles"), log)
         ops = [n for k, n in log if k == "operator"]
         for op in ("flip.bake_shot", "flip.resume_shot", "flip.remesh_shot", "flip.free_shot",
                    "flip.export_shot"):
@@ -640,6 +666,48 @@ class MaterialTest(unittest.TestCase):
                                         set_scene_range=True)
         self.assertEqual((scene.render.fps, scene.frame_start, scene.frame_end), (25, 1, 6),
                          "the cache's (baked at the scene's 25 fps, 6 frames)")
+
+
+class WhitewaterShotTest(unittest.TestCase):
+    """The domain's Whitewater option: the scene asks for it, the bake's result gets
+    spray / foam / bubble children following the cache, a child's own material survives
+    a re-bake, Free empties them."""
+
+    def test_whitewater_bake(self):
+        need_engine()
+        d = os.path.join(TMP, "ww_cache")
+        shot = make_shot.build(d, kind="boxes", frames=13)
+        s = shot["DOMAIN"].flip_physics
+        s.use_whitewater = True
+        s.whitewater_max_particles = 200000
+        bake_or_skip(self)
+        scene_json = json.load(open(os.path.join(d, "scene", "scene.json")))
+        self.assertEqual(scene_json["whitewater"]["enabled"], True)
+        self.assertEqual(scene_json["whitewater"]["max_particles"], 200000)
+        m = manifest(d)
+        self.assertIn("whitewater", m)
+        res = s.result
+        kids = {c.flip_cache.whitewater_kind: c for c in res.children}
+        self.assertEqual(sorted(kids), ["BUBBLE", "FOAM", "SPRAY"])
+        scene = bpy.context.scene
+        total = 0
+        for e in m["frames"]:
+            scene.frame_set(e["frame"] + res.flip_cache.frame_offset)
+            got = [len(kids[k].data.vertices) for k in ("SPRAY", "FOAM", "BUBBLE")]
+            self.assertEqual(got, e["whitewater_count"], "frame %d" % e["frame"])
+            total += sum(got)
+        self.assertGreater(total, 0, "the collapse made whitewater")
+        art = bpy.data.materials.new("Artist foam")
+        kids["FOAM"].data.materials[0] = art
+        self.assertEqual(bpy.ops.flip.bake_shot(), {"FINISHED"})
+        self.assertIs(s.result, res, "re-bake reuses the result")
+        self.assertEqual(sorted(c.flip_cache.whitewater_kind for c in res.children),
+                         ["BUBBLE", "FOAM", "SPRAY"], "no extra children after a re-bake")
+        self.assertEqual(kids["FOAM"].data.materials[0], art, "child material kept")
+        self.assertEqual(kids["SPRAY"].data.materials[0].name, "FLIP Spray")
+        self.assertEqual(bpy.ops.flip.free_shot(), {"FINISHED"})
+        self.assertFalse(os.path.exists(os.path.join(d, "whitewater")), "Free deletes whitewater/")
+        self.assertEqual([len(c.data.vertices) for c in res.children], [0, 0, 0], "emptied")
 
 
 class RemeshTest(unittest.TestCase):
