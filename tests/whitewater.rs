@@ -303,8 +303,10 @@ fn foam_stays_within_one_cell_of_the_surface() {
         100.0 * share
     );
     assert!(total > 500, "only {total} foam particles seen");
+    // 98.4% measured; foam left where it was emitted, not carried by the
+    // liquid, reads 95.0%.
     assert!(
-        share > 0.95,
+        share > 0.97,
         "{:.1}% of the foam near the surface",
         100.0 * share
     );
