@@ -357,6 +357,22 @@ mod tests {
         Scene::parse(&text, Path::new("t.json")).unwrap()
     }
 
+    #[test]
+    fn the_whitewater_counts_its_slots_and_cells() {
+        let off = estimate(&scene(0.0625, 8));
+        let mut s = scene(0.0625, 8);
+        s.whitewater.enabled = true;
+        s.whitewater.max_particles = 2_000_000;
+        let on = estimate(&s);
+        assert_eq!(
+            on.total_bytes - off.total_bytes,
+            2_000_000 * 48 + off.cells * 4 + 64
+        );
+        // 96 MB of slots is the largest buffer here.
+        assert_eq!(on.largest, "whitewater particles");
+        assert_eq!(on.largest_bytes, 96_000_000);
+    }
+
     fn lavapipe() -> wgpu::Limits {
         wgpu::Limits {
             max_storage_buffer_binding_size: 128 << 20,
