@@ -1083,3 +1083,39 @@ fn water_leaves_through_an_open_floor_and_an_open_top() {
         );
     }
 }
+
+/// Manning brakes water on its bed, not a jet flying over a rough floor: a
+/// block thrown horizontally 0.5 m above a bed of n = 0.05 keeps its
+/// horizontal momentum (as over a smooth one) until it lands, while the
+/// same block resting on that bed and moving is slowed.
+#[test]
+fn manning_brakes_water_on_the_bed_not_a_jet_above_it() {
+    let run = |n: f64, z0: f64| {
+        let json = format!(
+            r#"{{"domain": {{"min": [0,0,0], "max": [4,0.25,1.5], "cell_size": 0.0625}},
+                "fluid": [{{"box": {{"min": [0.25,0,{z0}], "max": [0.75,0.25,{z1}]}}, "velocity": [2,0,0]}}],
+                "physics": {{"manning_n": {n}}},
+                "pressure": {{"backend": "cpu"}}}}"#,
+            z1 = z0 + 0.25
+        );
+        let s = scene(&json);
+        let solids = flip::collision::build(&s, Path::new(".")).unwrap();
+        let mut w = flip::sim::NativeWorld::new(&s, &solids).unwrap();
+        for _ in 0..48 {
+            w.step(1.0 / 240.0).unwrap();
+        }
+        let p = w.read_particles().unwrap();
+        p.velocities.iter().map(|v| v[0] as f64).sum::<f64>() / p.len() as f64
+    };
+    // In the air for 0.2 s (it falls 0.2 m of its 0.5 m).
+    let (smooth, rough) = (run(0.0, 0.5), run(0.05, 0.5));
+    println!("jet: mean u {smooth:.4} m/s over a smooth bed, {rough:.4} over n = 0.05");
+    assert!(
+        (rough - smooth).abs() < 1e-3 * smooth,
+        "{rough} vs {smooth}"
+    );
+    // On the bed, the same block is braked.
+    let (smooth, rough) = (run(0.0, 0.0), run(0.05, 0.0));
+    println!("on the bed: mean u {smooth:.4} m/s smooth, {rough:.4} rough");
+    assert!(rough < 0.97 * smooth, "{rough} vs {smooth}");
+}

@@ -10,10 +10,13 @@
 // |u| the horizontal speed at the face at the start of the substep
 // (faces_old: the linearised implicit form, and no face reads another that
 // this pass writes, so the result does not depend on thread order), H the column's water depth above
-// its bed (h times the sum of rho/rho0 over the non-solid cells from the bed
-// up to the next solid), n the bed's Manning coefficient: `bed_n` of the
-// solid cell under the column, or P.manning_n on the domain floor. A face
-// takes the mean of the (one or two) fluid-side columns it joins.
+// its bed (h times the sum of rho/rho0 over the wet cells, fluid or spray,
+// from the bed up to the first empty or solid one), n the bed's Manning
+// coefficient: `bed_n` of the solid cell under the column, or P.manning_n on
+// the domain floor. Only water that touches the bed is braked: a column
+// with an empty (AIR) cell between the face's cell and the bed (a jet, a
+// fall, a sheet flying over a rough floor) has no bed stress. A face takes
+// the mean of the (one or two) fluid-side columns it joins.
 // (With H = dz, one cell of water, this is the bed-layer form
 // u / (1 + dt g n^2 |u| / (H^(1/3) dz)).)
 
@@ -28,6 +31,8 @@ struct Column {
     n: f32,
 };
 
+// The column of cell c: its depth and its bed's n (depth 0 where an empty
+// cell lies between c and the bed).
 fn column(c: vec3<i32>) -> Column {
     var kb = c.z - 1;
     var n = P.manning_n;
@@ -38,12 +43,13 @@ fn column(c: vec3<i32>) -> Column {
             n = bed_n[j];
             break;
         }
+        if (cell_type[j] == AIR) { return Column(0.0, 0.0); }
         kb = kb - 1;
     }
     var s = 0.0;
     for (var k = kb + 1; k < i32(P.dims.z); k = k + 1) {
         let j = cell_index(vec3<i32>(c.x, c.y, k));
-        if (cell_type[j] == SOLID) { break; }
+        if (cell_type[j] == SOLID || cell_type[j] == AIR) { break; }
         s = s + max(density_ratio(density[j]), 0.0);
     }
     return Column(s * P.h, n);

@@ -2,7 +2,9 @@
 //! of this folder) in native code, written in the same operations and
 //! order; faces_extrapolate's schedule is `spans`.
 
-use crate::sim::passes::lattice::{add, dot, length, sub, unit, Lattice, FLUID, MIN_LEN, SOLID};
+use crate::sim::passes::lattice::{
+    add, dot, length, sub, unit, Lattice, AIR, FLUID, MIN_LEN, SOLID,
+};
 use rayon::prelude::*;
 
 /// boundary_enforce.wgsl: closed faces on the domain's walls hold 0 (valid),
@@ -107,12 +109,15 @@ pub fn bed_friction(
                 n = bed_n[j];
                 break;
             }
+            if cell_type[j] == AIR {
+                return (0.0, 0.0);
+            }
             kb -= 1;
         }
         let mut s = 0.0f32;
         for k in kb + 1..nz {
             let j = lat.cell_index([c[0], c[1], k]);
-            if cell_type[j] == SOLID {
+            if cell_type[j] == SOLID || cell_type[j] == AIR {
                 break;
             }
             s += lat.density_ratio(density[j]).max(0.0);
