@@ -73,9 +73,10 @@ impl<'a> GpuPasses<'a> {
         let (scene, params) = (host.scene(), &host.params);
         let d = &gpu.device;
         let state = SimState::new(d, &gpu.limits, params, pos, vel, solids)?;
+        // The reduce slots, then the whitewater's allocator.
         let staging = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("step readback"),
-            size: slot::COUNT * 4,
+            size: slot::COUNT * 4 + WhitewaterGpu::READBACK,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -345,14 +346,19 @@ impl Passes for GpuPasses<'_> {
                 f.copy_out(enc);
             }
             if let Some(w) = &self.whitewater {
-                w.copy_out(enc);
+                w.copy_out(enc, staging, slot::COUNT * 4);
             }
         }
         self.submit();
         let dev = &self.gpu.device;
-        let bytes = map_staging(dev, &self.staging, slot::COUNT * 4)?;
+        let n = slot::COUNT * 4
+            + self
+                .whitewater
+                .as_ref()
+                .map_or(0, |_| WhitewaterGpu::READBACK);
+        let bytes = map_staging(dev, &self.staging, n)?;
         let diffuse = match &self.whitewater {
-            Some(w) => w.slots_in_use(&map_staging(dev, &w.staging, 16)?),
+            Some(w) => w.slots_in_use(&bytes[slot::COUNT as usize * 4..]),
             None => 0,
         };
         let columns = match &self.flood {

@@ -1,7 +1,8 @@
 //! The whitewater on the adapter: its three kernels over one binding list
 //! (diffuse.wgsl), its buffers (the parameters, the diffuse particles'
-//! slots, the allocator and the cells' counts) and the 16 bytes a substep
-//! reads back (the slots in use, which bound the next advance).
+//! slots, the allocator and the cells' counts); a substep reads its
+//! allocator back with the step's other figures (the slots in use bound the
+//! next advance).
 
 use super::{Diffuse, WhitewaterParams, DIFFUSE_BYTES};
 use crate::error::GpuError;
@@ -17,7 +18,6 @@ pub struct WhitewaterGpu {
     params: wgpu::Buffer,
     pub diffuse: wgpu::Buffer,
     state: wgpu::Buffer,
-    pub staging: wgpu::Buffer,
     pub capacity: u32,
     /// Slots in use at the substep's start (the advance's threads).
     count: u32,
@@ -47,11 +47,6 @@ impl WhitewaterGpu {
         let diffuse = buf("diffuse", capacity as u64 * DIFFUSE_BYTES, rw);
         let state = buf("whitewater allocator", 16, rw);
         let count = buf("whitewater counts", s.cells_n as u64 * 4, rw);
-        let staging = buf(
-            "whitewater readback",
-            16,
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        );
         let buffers = [
             &params,
             &diffuse,
@@ -80,7 +75,6 @@ impl WhitewaterGpu {
             params,
             diffuse,
             state,
-            staging,
             capacity,
             count: 0,
         }
@@ -105,16 +99,19 @@ impl WhitewaterGpu {
         self.emit.dispatch(pass, &self.groups[1], s.cells_n);
     }
 
-    /// Copies the allocator for the substep's readback (`slots_in_use`).
-    pub fn copy_out(&self, enc: &mut wgpu::CommandEncoder) {
-        enc.copy_buffer_to_buffer(&self.state, 0, &self.staging, 0, 16);
+    /// Bytes of the allocator the substep's readback carries.
+    pub const READBACK: u64 = 16;
+
+    /// Copies the allocator into the substep's readback `staging` at `at`
+    /// (`slots_in_use` reads it there).
+    pub fn copy_out(&self, enc: &mut wgpu::CommandEncoder, staging: &wgpu::Buffer, at: u64) {
+        enc.copy_buffer_to_buffer(&self.state, 0, staging, at, Self::READBACK);
     }
 
-    /// The slots in use from the staging copy's bytes (never past the
+    /// The slots in use from the allocator's copied bytes (never past the
     /// capacity: a block that did not fit was cut at it).
-    pub fn slots_in_use(&self, staging: &[u8]) -> u32 {
-        let words: &[u32] = bytemuck::cast_slice(&staging[..16]);
-        words[0].min(self.capacity)
+    pub fn slots_in_use(&self, bytes: &[u8]) -> u32 {
+        u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]).min(self.capacity)
     }
 
     /// The first `n` slots.
