@@ -370,3 +370,130 @@ fn a_tank_filled_to_a_row_of_cell_centres_stays_at_rest() {
         "a solve stopped at 1e-2 should stir the tank ({loose} vs {at_default} m/s): the figure does not see the solver"
     );
 }
+
+/// The liquid under z = f(x) over [0, lx] x [0, ly], down to z = 0, as a
+/// closed mesh (faces out): the height field on top, a flat bottom, four
+/// sides following its edges.
+fn liquid_under(f: impl Fn(f64) -> f64, lx: f64, ly: f64, n: usize) -> Vec<shapes::Triangle> {
+    let x = |i: usize| lx * i as f64 / n as f64;
+    let mut t = shapes::heightfield(|xx, _| f(xx), [0.0, lx], [0.0, ly], n, 1);
+    t.push([[0.0, 0.0, 0.0], [lx, ly, 0.0], [lx, 0.0, 0.0]]);
+    t.push([[0.0, 0.0, 0.0], [0.0, ly, 0.0], [lx, ly, 0.0]]);
+    for i in 0..n {
+        let (a, b) = (x(i), x(i + 1));
+        // y = 0 side (faces -y) and y = ly side (faces +y).
+        t.push([[a, 0.0, 0.0], [b, 0.0, 0.0], [b, 0.0, f(b)]]);
+        t.push([[a, 0.0, 0.0], [b, 0.0, f(b)], [a, 0.0, f(a)]]);
+        t.push([[a, ly, 0.0], [b, ly, f(b)], [b, ly, 0.0]]);
+        t.push([[a, ly, 0.0], [a, ly, f(a)], [b, ly, f(b)]]);
+    }
+    // x = 0 side (faces -x) and x = lx side (faces +x).
+    t.push([[0.0, 0.0, 0.0], [0.0, ly, f(0.0)], [0.0, ly, 0.0]]);
+    t.push([[0.0, 0.0, 0.0], [0.0, 0.0, f(0.0)], [0.0, ly, f(0.0)]]);
+    t.push([[lx, 0.0, 0.0], [lx, ly, 0.0], [lx, ly, f(lx)]]);
+    t.push([[lx, 0.0, 0.0], [lx, ly, f(lx)], [lx, 0.0, f(lx)]]);
+    t
+}
+
+/// The first standing wave of a closed tank, L = 1 m long, water d = 0.3 m
+/// deep (1/32 m cells), released from a cosine surface of amplitude 0.03 m,
+/// baked for 3 s at 60 fps: per frame (time, the share of the particles in
+/// the left half minus the right's, kinetic + potential energy).
+fn slosh() -> Vec<(f64, f64, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    let (l, d, a) = (1.0f64, 0.3f64, 0.03f64);
+    let k = std::f64::consts::PI / l;
+    let tris = liquid_under(|x| d + a * (k * x).cos(), l, 0.0625, 64);
+    std::fs::write(
+        dir.path().join("wave.stl"),
+        flip::collision::stl::to_binary_stl(&tris),
+    )
+    .unwrap();
+    let json = r#"{ "domain": { "min": [0,0,0], "max": [1,0.0625,0.5], "cell_size": 0.03125 },
+         "fluid": [ { "stl": "wave.stl" } ],
+         "pressure": { "backend": "cpu" },
+         "output": { "fps": 60, "frames": 181, "checkpoint_every": 0 } }"#;
+    let path = dir.path().join("scene.json");
+    std::fs::write(&path, json).unwrap();
+    let prep = flip::bake::prepare(&path).unwrap();
+    let out = dir.path().join("out");
+    let opts = flip::bake::BakeOptions {
+        out: out.clone(),
+        force: true,
+        ..Default::default()
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    flip::bake::bake(gpu(), &prep, &opts, &stop, |_| {}).unwrap();
+    let c = Cache::open(&out).unwrap();
+    c.manifest
+        .frames
+        .iter()
+        .map(|f| {
+            let p = c.points(f.frame).unwrap();
+            let left = p
+                .positions
+                .iter()
+                .filter(|x| (x[0] as f64) < 0.5 * l)
+                .count();
+            let s = (2.0 * left as f64 - p.len() as f64) / p.len() as f64;
+            (f.time, s, f.kinetic_energy + f.potential_energy)
+        })
+        .collect()
+}
+
+/// Sloshing (issue 28): the tank of `slosh` swings with the linear theory's
+/// period T = 2 pi / sqrt(g k tanh(k d)), k = pi / L (1.319 s), within 3%
+/// (measured -0.12%), from the zero crossings of the left-right signal.
+#[test]
+fn a_tank_sloshes_with_the_linear_period() {
+    let signal = slosh();
+    let crossings: Vec<f64> = signal
+        .windows(2)
+        .filter(|w| w[0].1 * w[1].1 < 0.0)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1))
+        .collect();
+    let period = 2.0 * (crossings.last().unwrap() - crossings[0]) / (crossings.len() - 1) as f64;
+    let k = std::f64::consts::PI;
+    let exact = 2.0 * std::f64::consts::PI / (G * k * (k * 0.3).tanh()).sqrt();
+    let peaks: Vec<f64> = crossings
+        .windows(2)
+        .map(|w| {
+            signal
+                .iter()
+                .filter(|s| s.0 > w[0] && s.0 < w[1])
+                .map(|s| s.1.abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    println!(
+        "sloshing: crossings {crossings:.3?}, period {period:.4} s vs linear theory {exact:.4} s ({:+.2}%); |signal| peaks {peaks:.4?}",
+        100.0 * (period / exact - 1.0)
+    );
+    assert!(crossings.len() >= 4, "{crossings:?}");
+    assert!(
+        (period / exact - 1.0).abs() < 0.03,
+        "period {period} vs {exact}"
+    );
+}
+
+/// Energy in the sloshing tank may only fall (a closed tank, no moving
+/// solid). It does not yet: over 3 s the total rises by 0.087 J, 63% of
+/// the wave's 0.138 J (kinetic peaks 0.159 -> 0.225 J); at cfl 0.5 by 0.011 J;
+/// with the FLIP ratio 0 (PIC) it falls by 0.023 J, without the density
+/// projection by 0.096 J (with a 1.5% volume loss). Advecting in the
+/// projected field alone (both RK2 stages in `faces`) makes it fall (0.030
+/// J) but moves the measured period by +32%, unexplained yet: the issue's
+/// open item on the advection. Ignored until it is fixed; the bound is the
+/// dam break's, 1% of the wave's energy.
+#[test]
+#[ignore = "the sloshing tank gains energy at cfl 1 (issue 28, open)"]
+fn a_sloshing_tank_never_gains_energy() {
+    let signal = slosh();
+    let e0 = signal[0].2;
+    let gain = signal.iter().map(|s| s.2 - e0).fold(f64::MIN, f64::max);
+    // The wave's energy: the potential the cosine surface releases when it
+    // is flat, rho g W a^2 L / 4 (1000 * 9.81 * 0.0625 * 0.03^2 / 4 = 0.138 J).
+    let wave = 1000.0 * G * 0.0625 * 0.03f64.powi(2) / 4.0;
+    println!("sloshing: largest gain {gain:.4} J, the wave's energy {wave:.4} J");
+    assert!(gain < 0.01 * wave, "gained {gain} J of {wave} J");
+}
