@@ -278,9 +278,39 @@ class PHYSICS_PT_flip_domain_whitewater(_DomainPanel, bpy.types.Panel):
         s = context.object.flip_physics
         layout = self.layout
         layout.use_property_split = True
-        layout.active = s.use_whitewater
-        layout.prop(s, "whitewater_max_particles")
+        if not s.use_whitewater:
+            layout.label(text="Off: tick Whitewater in the header for spray, foam and bubbles")
+            return
+        col = layout.column()
+        col.prop(s, "whitewater_max_particles")
+        col.prop(s, "whitewater_emission_rate")
+        # the potentials: below min nothing is emitted for it, from max it counts fully
+        for field, label in (("trapped_air", "Trapped air"), ("wave_crest", "Wave crest"),
+                             ("kinetic_energy", "Kinetic energy"), ("lifetime", "Lifetime")):
+            _range_row(layout, s, field, label, strict=field != "lifetime")
+        col = layout.column()
+        col.prop(s, "whitewater_drag")
+        col.prop(s, "whitewater_bubble_drag")
+        col.prop(s, "whitewater_buoyancy")
+        col.prop(s, "whitewater_radius")
+        if s.whitewater_radius == 0:
+            col.label(text="Radius 0: the engine's, half the particle radius")
         layout.label(text="Spray, foam and bubbles: three children of the result object")
+
+
+def _range_row(layout, s, field, label, strict):
+    """A [min, max] setting as one row: its label, then Min and Max side by side (red
+    when the order is wrong: the export then swaps or separates them, with a warning)."""
+    lo, hi = "whitewater_%s_min" % field, "whitewater_%s_max" % field
+    split = layout.split(factor=0.4, align=True)
+    split.alignment = "RIGHT"
+    split.label(text=label)
+    row = split.row(align=True)
+    row.use_property_split = False
+    a, b = getattr(s, lo), getattr(s, hi)
+    row.alert = a >= b if strict else a > b
+    row.prop(s, lo, text="Min")
+    row.prop(s, hi, text="Max")
 
 
 _classes = (OBJECT_PT_flip_cache, OBJECT_PT_flip_whitewater, SCENE_PT_flip_bake, PHYSICS_PT_flip,

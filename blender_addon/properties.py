@@ -3,6 +3,10 @@
 import bpy
 
 from . import objects
+from .io import shot as shot_io
+
+# the engine's whitewater defaults, defined once (io/shot.py: the export omits them)
+_WW = shot_io.WHITEWATER_DEFAULTS
 
 DISPLAY_ITEMS = (
     ("POINTS", "Points", "Particles as spheres (Geometry Nodes Mesh to Points)"),
@@ -204,8 +208,82 @@ class FlipPhysicsSettings(bpy.types.PropertyGroup):
         description="Simulate whitewater: spray, foam and bubbles made by the liquid's own "
                     "flow (the result gets three child objects showing them)")
     whitewater_max_particles: bpy.props.IntProperty(
-        name="Max particles", default=1000000, min=1, max=50000000, soft_max=10000000,
-        description="Whitewater particles alive at once (emission is scaled down beyond it)")
+        name="Max particles", default=_WW["max_particles"], min=1,
+        max=shot_io.WHITEWATER_MAX_PARTICLES, soft_max=10000000,
+        description="Whitewater particles alive at once, 48 bytes each (emission is thinned "
+                    "evenly in every cell beyond it). Raise it when a violent shot reaches it")
+    whitewater_emission_rate: bpy.props.FloatProperty(
+        name="Emission rate", default=_WW["emission_rate"], min=0.0, soft_max=1.0e10,
+        precision=0,
+        description="Particles emitted per m^3 of surface cells per second where every "
+                    "potential is at its maximum (at most 8 per cell per substep). Raise it "
+                    "for more whitewater wherever the flow is violent: the look scales with "
+                    "it, not the physics")
+    whitewater_trapped_air_min: bpy.props.FloatProperty(
+        name="Trapped air min", default=_WW["trapped_air"][0], min=0.0, soft_max=10.0,
+        precision=3, unit="VELOCITY",
+        description="Trapped air, m/s: the relative velocity of neighbouring cells closing "
+                    "in on or shearing past each other. Below this nothing is emitted for "
+                    "it. Lower it for more bubbles and foam in a churning flow")
+    whitewater_trapped_air_max: bpy.props.FloatProperty(
+        name="Trapped air max", default=_WW["trapped_air"][1], min=0.0, soft_max=10.0,
+        precision=3, unit="VELOCITY",
+        description="Trapped air, m/s: from this relative velocity up it counts fully "
+                    "(above the min). Lower it for more bubbles and foam in a churning flow")
+    whitewater_wave_crest_min: bpy.props.FloatProperty(
+        name="Wave crest min", default=_WW["wave_crest"][0], min=0.0, soft_max=5.0,
+        precision=3,
+        description="Wave crest: the surface's convexity where the liquid moves outward "
+                    "(0 on a flat surface). Below this nothing is emitted for it. Lower it "
+                    "for more spray and foam off crests and jets")
+    whitewater_wave_crest_max: bpy.props.FloatProperty(
+        name="Wave crest max", default=_WW["wave_crest"][1], min=0.0, soft_max=5.0,
+        precision=3,
+        description="Wave crest: from this convexity up it counts fully (above the min). "
+                    "Lower it for more spray and foam off crests and jets")
+    whitewater_kinetic_energy_min: bpy.props.FloatProperty(
+        name="Kinetic energy min", default=_WW["kinetic_energy"][0], min=0.0, soft_max=50.0,
+        precision=3,
+        description="Kinetic energy, J/kg (speed^2 / 2): liquid below it (slower than "
+                    "sqrt(2 min) m/s, 1 m/s by default) emits nothing whatever its shape, "
+                    "which keeps a resting or slowly sloshing tank clean. Lower it to let "
+                    "slow flows foam")
+    whitewater_kinetic_energy_max: bpy.props.FloatProperty(
+        name="Kinetic energy max", default=_WW["kinetic_energy"][1], min=0.0, soft_max=50.0,
+        precision=3,
+        description="Kinetic energy, J/kg (speed^2 / 2): from this up it counts fully "
+                    "(above the min). Lower it for more whitewater from moderate flows")
+    whitewater_lifetime_min: bpy.props.FloatProperty(
+        name="Lifetime min", default=_WW["lifetime"][0], min=shot_io.WHITEWATER_MIN_LIFETIME,
+        soft_max=10.0, precision=2,
+        description="Shortest lifetime, seconds: each particle draws one uniformly between "
+                    "min and max and is removed when it runs out. Longer leaves more foam "
+                    "lying on the water")
+    whitewater_lifetime_max: bpy.props.FloatProperty(
+        name="Lifetime max", default=_WW["lifetime"][1], min=shot_io.WHITEWATER_MIN_LIFETIME,
+        soft_max=10.0, precision=2,
+        description="Longest lifetime, seconds (at least the min). Longer leaves more foam "
+                    "lying on the water")
+    whitewater_drag: bpy.props.FloatProperty(
+        name="Spray drag", default=_WW["drag"], min=0.0, soft_max=10.0, precision=3,
+        description="Air drag on spray, 1/s: dv/dt = g - drag v (terminal speed g / drag); "
+                    "0 is ballistic. Raise it for spray that slows down and falls sooner")
+    whitewater_bubble_drag: bpy.props.FloatProperty(
+        name="Bubble drag", default=_WW["bubble_drag"], min=0.0, soft_max=100.0, precision=3,
+        description="How fast a bubble takes the liquid's velocity, 1/s. Raise it for "
+                    "bubbles carried more tightly by the liquid (rising slower relative to "
+                    "it: buoyancy g / bubble drag)")
+    whitewater_buoyancy: bpy.props.FloatProperty(
+        name="Buoyancy", default=_WW["buoyancy"], min=0.0, soft_max=5.0, precision=3,
+        description="A bubble's buoyancy, as a multiple of -gravity: it rises relative to "
+                    "the liquid at buoyancy g / bubble drag (0.25 m/s by default). Raise it "
+                    "for bubbles that rise faster")
+    whitewater_radius: bpy.props.FloatProperty(
+        name="Radius", default=_WW["radius"], min=0.0, soft_max=0.05, precision=5,
+        subtype="DISTANCE",
+        description="Display radius of a whitewater particle, written to the cache "
+                    "(0: the engine's default, half the liquid's particle radius). Raise it "
+                    "for larger spheres; the simulation is unchanged")
     frames: bpy.props.IntProperty(
         name="Frames", default=0, min=0,
         description="Frames to bake from the scene's start frame (0: the scene's frame range)")

@@ -167,7 +167,22 @@ def domain_settings(context, dom, bbox):
         open_faces=open_faces, use_mesh=s.use_mesh, mesh_resolution=s.mesh_resolution,
         mesh_smoothing=s.mesh_smoothing, fps=fps, frames=frames,
         checkpoint_every=s.checkpoint_every, use_whitewater=s.use_whitewater,
-        whitewater_max_particles=s.whitewater_max_particles)
+        whitewater_max_particles=s.whitewater_max_particles, whitewater=whitewater_settings(s))
+
+
+def whitewater_settings(s):
+    """The domain's whitewater settings other than max particles, as io/shot.py takes
+    them ({name: value}, a (min, max) pair for a range)."""
+    out = {}
+    for field, default in shot_io.WHITEWATER_DEFAULTS.items():
+        if field == "max_particles":
+            continue
+        if isinstance(default, tuple):
+            out[field] = (getattr(s, "whitewater_%s_min" % field),
+                          getattr(s, "whitewater_%s_max" % field))
+        else:
+            out[field] = getattr(s, "whitewater_" + field)
+    return out
 
 
 def gather(context, dom):

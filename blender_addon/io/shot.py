@@ -7,7 +7,7 @@ names, so the mapping is testable without Blender.
 
 | role      | scene entry                                                          |
 |-----------|----------------------------------------------------------------------|
-| DOMAIN    | ``domain`` (its world bounding box, ``resolution`` cells on the longest side), ``physics``, ``output``, ``mesh``, ``boundaries``, ``whitewater`` (when on) |
+| DOMAIN    | ``domain`` (its world bounding box, ``resolution`` cells on the longest side), ``physics``, ``output``, ``mesh``, ``boundaries``, ``whitewater`` (when on: ``enabled``, ``max_particles`` and the settings that differ from ``WHITEWATER_DEFAULTS``) |
 | LIQUID    | ``fluid[]``: ``{"stl": ..., "velocity": ...}`` (``box`` for an axis-aligned box) |
 | OBSTACLE  | ``obstacles[]``: ``{"stl": ..., "fill": "solid", "manning_n": ...}`` (or ``box``); a moving one in its own frame with ``"motion_file"`` |
 | INFLOW    | ``sources[]``: ``{"stl"|"box", "hydrograph": [[t, Q], ...], "velocity": ...}`` |
@@ -23,6 +23,34 @@ ROLES = ("NONE", "DOMAIN", "LIQUID", "OBSTACLE", "INFLOW", "OUTFLOW")
 FACES = ("x_min", "x_max", "y_min", "y_max", "z_min", "z_max")
 PARTICLES_PER_CELL = (1, 8, 27, 64)
 MAX_CELLS = 512 ** 3
+
+# The engine's whitewater settings and their defaults (src/scene/whitewater.rs,
+# docs/scene-format.md "whitewater"), in the scene file's order. The domain's
+# properties (properties.py) take their defaults from here, and the export writes a
+# setting only when it differs from its default, so a shot with every setting left
+# as it is writes the scene it wrote before these settings existed (the same bytes:
+# the engine names a scene by its hash). Pairs are [min, max]. ``radius`` 0 stands
+# for the engine's default (half the liquid's particle radius) and is never written.
+WHITEWATER_DEFAULTS = {
+    "max_particles": 1000000,
+    "emission_rate": 1.0e8,
+    "trapped_air": (0.1, 0.8),
+    "wave_crest": (0.05, 0.5),
+    "kinetic_energy": (0.5, 5.0),
+    "lifetime": (1.0, 3.0),
+    "drag": 1.0,
+    "bubble_drag": 10.0,
+    "buoyancy": 0.25,
+    "radius": 0.0,
+}
+WHITEWATER_MAX_PARTICLES = 50000000  # the engine's bound
+WHITEWATER_POTENTIALS = ("trapped_air", "wave_crest", "kinetic_energy")  # 0 <= min < max
+WHITEWATER_MIN_LIFETIME = 0.01  # seconds: the engine asks 0 < min <= max
+WHITEWATER_LABELS = {"max_particles": "max particles", "emission_rate": "emission rate",
+                     "trapped_air": "trapped air", "wave_crest": "wave crest",
+                     "kinetic_energy": "kinetic energy", "lifetime": "lifetime",
+                     "drag": "drag", "bubble_drag": "bubble drag", "buoyancy": "buoyancy",
+                     "radius": "radius"}
 
 
 class ShotError(Exception):
@@ -59,7 +87,7 @@ class DomainSettings:
     def __init__(self, bbox, resolution=64, particles_per_cell=8, flip_ratio=0.97, cfl=1.0,
                  gravity=(0.0, 0.0, -9.81), open_faces=(), use_mesh=False, mesh_resolution=2.0,
                  mesh_smoothing=2, fps=30.0, frames=60, checkpoint_every=10,
-                 use_whitewater=False, whitewater_max_particles=1000000):
+                 use_whitewater=False, whitewater_max_particles=1000000, whitewater=None):
         self.bbox = bbox
         self.resolution = int(resolution)
         self.particles_per_cell = int(particles_per_cell)
@@ -75,6 +103,13 @@ class DomainSettings:
         self.checkpoint_every = int(checkpoint_every)
         self.use_whitewater = bool(use_whitewater)
         self.whitewater_max_particles = int(whitewater_max_particles)
+        # the other whitewater settings: {name: value} of WHITEWATER_DEFAULTS (a pair for
+        # a range); those not given keep the engine's defaults
+        ww = dict(whitewater or {})
+        bad = set(ww) - (set(WHITEWATER_DEFAULTS) - {"max_particles"})
+        if bad:
+            raise ValueError("unknown whitewater settings %s" % sorted(bad))
+        self.whitewater = ww
 
 
 def _r(x):
@@ -251,8 +286,95 @@ def build_scene(domain, objects):
     if sinks:
         scene["sinks"] = sinks
     if domain.use_whitewater:  # written only when on: a shot without it is as before
-        scene["whitewater"] = {"enabled": True, "max_particles": domain.whitewater_max_particles}
+        ww, ww_warnings = whitewater_section(domain.whitewater_max_particles, domain.whitewater)
+        scene["whitewater"] = ww
+        warnings.extend(ww_warnings)
     return scene, files, warnings, names
+
+
+def _finite(v):
+    return v == v and v not in (float("inf"), float("-inf"))
+
+
+def whitewater_section(max_particles, settings):
+    """(the scene's ``whitewater`` section, warnings) for whitewater on:
+    ``enabled`` and ``max_particles`` (always, as before the other settings existed),
+    then each setting of ``settings`` ({name: value}, see WHITEWATER_DEFAULTS) that
+    differs from the engine's default, in the engine's units.
+
+    What is written always passes the engine's checks: ``max_particles`` clamped to
+    [1, 50 000 000]; rates, drags and buoyancy at least 0; a potential's range
+    ordered (a reversed one swapped) with 0 <= min < max (equal ends, a hard
+    threshold, get a max one part in 10^5 above the min); lifetime ordered with
+    min >= WHITEWATER_MIN_LIFETIME; a value that is not a finite number keeps its
+    default. Each change is a warning naming the setting."""
+    warnings = []
+
+    def warn(field, text):
+        warnings.append("whitewater %s: %s" % (WHITEWATER_LABELS[field], text))
+
+    n = int(max_particles)
+    if not 1 <= n <= WHITEWATER_MAX_PARTICLES:
+        clamped = min(max(n, 1), WHITEWATER_MAX_PARTICLES)
+        warn("max_particles", "%d is outside [1, %d]: written as %d" % (
+            n, WHITEWATER_MAX_PARTICLES, clamped))
+        n = clamped
+    ww = {"enabled": True, "max_particles": n}
+    for field, default in WHITEWATER_DEFAULTS.items():
+        if field == "max_particles":
+            continue
+        value = settings.get(field, default)
+        if isinstance(default, tuple):
+            try:
+                lo, hi = (float(v) for v in value)
+            except (TypeError, ValueError):
+                lo = hi = float("nan")
+            if not (_finite(lo) and _finite(hi)):
+                warn(field, "%r is not a [min, max] pair of numbers: the default %s kept"
+                     % (value, list(default)))
+                continue
+            lo, hi = _g(lo), _g(hi)
+            if lo > hi:
+                warn(field, "min %g is above max %g: written swapped" % (lo, hi))
+                lo, hi = hi, lo
+            if field == "lifetime":
+                if lo < WHITEWATER_MIN_LIFETIME:
+                    warn(field, "min %g s is below %g s: written as %g s" % (
+                        lo, WHITEWATER_MIN_LIFETIME, WHITEWATER_MIN_LIFETIME))
+                    lo = WHITEWATER_MIN_LIFETIME
+                    hi = max(hi, lo)
+            else:
+                if lo < 0:
+                    warn(field, "min %g is below 0: written as 0" % lo)
+                    lo = 0.0
+                    hi = max(hi, lo)
+                if hi <= lo:
+                    bumped = _g(lo * (1.0 + 1e-5)) if lo > 0 else 1e-6
+                    warn(field, "min and max are both %g (the engine needs min < max): max "
+                         "written as %g" % (lo, bumped))
+                    hi = bumped
+            v = [lo, hi]
+            if v == list(default):
+                continue
+        else:
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                v = float("nan")
+            if not _finite(v):
+                warn(field, "%r is not a finite number: the default kept" % (value,))
+                continue
+            v = _g(v)
+            if v < 0:
+                warn(field, "%g is below 0: written as %s" % (
+                    v, "the engine's default" if field == "radius" else "0"))
+                v = 0.0
+            if field == "radius" and v == 0:
+                continue  # the engine's default: half the particle radius
+            if v == default:
+                continue
+        ww[field] = v
+    return ww, warnings
 
 
 def name_objects(message, names):

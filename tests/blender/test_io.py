@@ -8,6 +8,7 @@ import array
 import json
 import math
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -765,6 +766,145 @@ class ShotTests(unittest.TestCase):
                 "W", "LIQUID", ((5, 5, 5), (6, 6, 6)), box=((5, 5, 5), (6, 6, 6)))])
         names = [shot_io.safe_name(n) for n in ("Suzanne.001", "a b/c", "...")]
         self.assertEqual(names, ["Suzanne.001", "a_b_c", "object"])
+
+
+def f32(x):
+    """x as Blender stores a FloatProperty (float32)."""
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+class WhitewaterExportTests(unittest.TestCase):
+    """The domain's whitewater settings into the scene's ``whitewater`` section: only
+    what differs from the engine's defaults, always valid for the engine."""
+
+    OBJS = [shot_io.ShotObject("Block", "LIQUID", ((0, 0, 0), (0.5, 1, 1)),
+                               box=((0, 0, 0), (0.5, 1, 1)))]
+
+    def scene(self, **ww):
+        mp = ww.pop("max_particles", 1000000)
+        scene, _f, warnings, _n = shot_io.build_scene(
+            shot_domain(use_whitewater=True, whitewater_max_particles=mp, whitewater=ww),
+            self.OBJS)
+        return scene["whitewater"], warnings
+
+    def test_defaults_are_the_engines(self):
+        """WHITEWATER_DEFAULTS against the engine's Default (src/scene/whitewater.rs)
+        and docs/scene-format.md's table."""
+        src = open(os.path.join(ROOT, "src", "scene", "whitewater.rs")).read()
+        body = src[src.index("impl Default for Whitewater"):]
+        body = body[:body.index("\n}\n")]
+        engine = {}
+        for m in re.finditer(r"^\s*(\w+): (.+),$", body, re.M):
+            v = m.group(2).replace("_", "")
+            engine[m.group(1)] = (None if v == "None" else v == "true" if v in ("true", "false")
+                                  else json.loads(v) if v.startswith("[") else float(v))
+        doc = open(os.path.join(ROOT, "docs", "scene-format.md")).read()
+        table = {}
+        for m in re.finditer(r"^\| `(\w+)` \| ([^|]+) \|", doc[doc.index("## `whitewater`"):],
+                             re.M):
+            table.setdefault(m.group(1), m.group(2).strip())
+        self.assertEqual(set(engine) - {"enabled"}, set(shot_io.WHITEWATER_DEFAULTS))
+        for field, default in shot_io.WHITEWATER_DEFAULTS.items():
+            if field == "radius":
+                self.assertIsNone(engine[field])  # None: 0 in the add-on, never written
+                self.assertEqual(default, 0.0)
+                continue
+            want = list(default) if isinstance(default, tuple) else default
+            self.assertEqual(engine[field], want, field)
+            self.assertEqual(json.loads(table[field]), want, field)
+
+    def test_defaults_omitted(self):
+        ww, warnings = self.scene()
+        self.assertEqual(ww, {"enabled": True, "max_particles": 1000000})  # as before
+        self.assertEqual(warnings, [])
+        # every default given explicitly, as Blender's float32 properties hold them
+        given = {f: (tuple(f32(v) for v in d) if isinstance(d, tuple) else f32(d))
+                 for f, d in shot_io.WHITEWATER_DEFAULTS.items() if f != "max_particles"}
+        ww2, warnings = self.scene(**given)
+        self.assertEqual((ww2, warnings), (ww, []))
+        # off: no section at all, whatever the settings
+        scene, _f, _w, _n = shot_io.build_scene(
+            shot_domain(whitewater=dict(given, drag=3.0)), self.OBJS)
+        self.assertNotIn("whitewater", scene)
+        with self.assertRaises(ValueError):
+            shot_domain(whitewater={"emmision_rate": 1.0})
+
+    def test_changed_fields_written(self):
+        ww, warnings = self.scene(max_particles=25000, emission_rate=f32(2.5e8),
+                                  trapped_air=(f32(0.05), f32(0.8)), lifetime=(2.0, 6.0),
+                                  drag=0.0, buoyancy=f32(0.4), radius=f32(0.004),
+                                  wave_crest=(0.05, 0.5))
+        self.assertEqual(warnings, [])
+        self.assertEqual(ww, {"enabled": True, "max_particles": 25000, "emission_rate": 2.5e8,
+                              "trapped_air": [0.05, 0.8], "lifetime": [2.0, 6.0], "drag": 0.0,
+                              "buoyancy": 0.4, "radius": 0.004})
+        # the engine's order, whatever the order given
+        self.assertEqual(list(ww), ["enabled", "max_particles", "emission_rate", "trapped_air",
+                                    "lifetime", "drag", "buoyancy", "radius"])
+        scene, _f, _w, _n = shot_io.build_scene(
+            shot_domain(use_whitewater=True, whitewater={"bubble_drag": 20.0}), self.OBJS)
+        text = shot_io.dumps(scene)
+        self.assertIn('"whitewater": {"enabled": true, "max_particles": 1000000, '
+                      '"bubble_drag": 20.0}', text)
+        self.assertEqual(json.loads(text), scene)
+
+    def test_radius_zero_omitted(self):
+        ww, warnings = self.scene(radius=0.0)
+        self.assertNotIn("radius", ww)
+        ww, warnings = self.scene(radius=-0.01)  # not from the UI (min 0): the default
+        self.assertNotIn("radius", ww)
+        self.assertTrue(any("radius" in w for w in warnings), warnings)
+        ww, _w = self.scene(radius=f32(0.0125))
+        self.assertEqual(ww["radius"], 0.0125)
+
+    def test_ranges_ordered(self):
+        ww, warnings = self.scene(trapped_air=(f32(0.9), f32(0.2)), lifetime=(4.0, 1.5),
+                                  kinetic_energy=(f32(0.5), f32(0.5)), wave_crest=(0.0, 0.0))
+        self.assertEqual(ww["trapped_air"], [0.2, 0.9])
+        self.assertEqual(ww["lifetime"], [1.5, 4.0])
+        lo, hi = ww["kinetic_energy"]  # equal ends: a hard threshold, max just above
+        self.assertEqual(lo, 0.5)
+        self.assertTrue(0.5 < hi < 0.50001, hi)
+        self.assertEqual(ww["wave_crest"][0], 0.0)
+        self.assertGreater(ww["wave_crest"][1], 0.0)
+        text = " / ".join(warnings)
+        for word in ("trapped air", "lifetime", "kinetic energy", "wave crest"):
+            self.assertIn("whitewater " + word, text)
+        self.assertEqual(len(warnings), 4, warnings)
+        # a lifetime with equal ends is valid (min <= max): written as it is
+        ww, warnings = self.scene(lifetime=(2.0, 2.0))
+        self.assertEqual((ww["lifetime"], warnings), ([2.0, 2.0], []))
+
+    def test_always_valid_for_the_engine(self):
+        """Whatever the settings (values a script can set), the section passes the
+        engine's checks (src/scene/whitewater.rs validate), restated here."""
+        nan, inf = float("nan"), float("inf")
+        cases = [
+            dict(max_particles=0, emission_rate=-5.0, drag=-1.0, bubble_drag=-0.1,
+                 buoyancy=-2.0),
+            dict(max_particles=10 ** 9, trapped_air=(-1.0, -0.5), lifetime=(0.0, 0.0)),
+            dict(lifetime=(-3.0, 0.001), kinetic_energy=(7.0, -7.0), wave_crest=(nan, 1.0)),
+            dict(emission_rate=inf, drag=nan, radius=inf, trapped_air="x", lifetime=(1.0,)),
+            dict(trapped_air=(1e-30, 1e-30), kinetic_energy=(1e6, 1e6)),
+        ]
+        for c in cases:
+            ww, warnings = self.scene(**dict(c))
+            self.assertTrue(warnings, c)
+            full = dict((f, list(d) if isinstance(d, tuple) else d)
+                        for f, d in shot_io.WHITEWATER_DEFAULTS.items())
+            full.update(ww)
+            self.assertTrue(1 <= full["max_particles"] <= 50000000, (c, ww))
+            for f in ("emission_rate", "drag", "bubble_drag", "buoyancy"):
+                self.assertTrue(math.isfinite(full[f]) and full[f] >= 0, (c, f, ww))
+            for f in shot_io.WHITEWATER_POTENTIALS:
+                lo, hi = full[f]
+                self.assertTrue(math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi,
+                                (c, f, ww))
+            lo, hi = full["lifetime"]
+            self.assertTrue(math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi, (c, ww))
+            if "radius" in ww:
+                self.assertTrue(math.isfinite(ww["radius"]) and ww["radius"] > 0, (c, ww))
+            self.assertEqual(json.loads(json.dumps(ww, allow_nan=False)), ww)
 
 
 def rot_xyz(rx, ry, rz):
