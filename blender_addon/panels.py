@@ -278,6 +278,7 @@ class PHYSICS_PT_flip_domain_whitewater(_DomainPanel, bpy.types.Panel):
         s = context.object.flip_physics
         layout = self.layout
         layout.use_property_split = True
+        layout.use_property_decorate = False  # the range rows have none: all fields aligned
         if not s.use_whitewater:
             layout.label(text="Off: tick Whitewater in the header for spray, foam and bubbles")
             return

@@ -222,7 +222,17 @@ class RoleTest(unittest.TestCase):
         panels.PHYSICS_PT_flip_domain_whitewater.draw_header(FakeContext(layout=FakeLayout(log)),
                                                              ctx)
         self.assertIn(("prop", "use_whitewater"), log)
-        self.assertIn(("prop", "whitewater_max_particles"), log)
+        # whitewater off: its settings are not shown; on: every one of them
+        self.assertNotIn(("prop", "whitewater_max_particles"), log)
+        dom.flip_physics.use_whitewater = True
+        ww_log = []
+        panels.PHYSICS_PT_flip_domain_whitewater.draw(FakeContext(layout=FakeLayout(ww_log)), ctx)
+        dom.flip_physics.use_whitewater = False
+        shown = {n for k, n in ww_log if k == "prop"}
+        want = {n for n in dom.flip_physics.bl_rna.properties.keys()
+                if n.startswith("whitewater_")}
+        self.assertEqual(shown, want)
+        self.assertEqual(len(want), 14)  # max particles, emission, 4 ranges, 3 drags, radius
         ops = [n for k, n in log if k == "operator"]
         for op in ("flip.bake_shot", "flip.resume_shot", "flip.remesh_shot", "flip.free_shot",
                    "flip.export_shot"):
@@ -710,6 +720,60 @@ class WhitewaterShotTest(unittest.TestCase):
         self.assertEqual([len(c.data.vertices) for c in res.children], [0, 0, 0], "emptied")
 
 
+class WhitewaterSettingsTest(unittest.TestCase):
+    """The domain's whitewater settings: their defaults are the engine's (io/shot.py
+    WHITEWATER_DEFAULTS), the export writes only those changed (ranges ordered, radius 0
+    left out), and the engine bakes the scene written."""
+
+    def test_settings_export_and_bake(self):
+        shot_io = mod("io.shot")
+        d = os.path.join(TMP, "ww_settings_cache")
+        shot = make_shot.build(d, kind="boxes", frames=4)
+        s = shot["DOMAIN"].flip_physics
+        for field, default in shot_io.WHITEWATER_DEFAULTS.items():
+            pairs = ((field + "_min", default[0]), (field + "_max", default[1])) \
+                if isinstance(default, tuple) else ((field, default),)
+            for name, want in pairs:
+                prop = s.bl_rna.properties["whitewater_" + name]
+                self.assertAlmostEqual(prop.default, want, delta=1e-6 * max(1.0, want))
+        path = os.path.join(TMP, "ww_settings", "scene.json")
+        s.use_whitewater = True
+        self.assertEqual(bpy.ops.flip.export_shot(filepath=path), {"FINISHED"})
+        self.assertEqual(json.load(open(path))["whitewater"],
+                         {"enabled": True, "max_particles": 1000000}, "defaults left out")
+        s.whitewater_max_particles = 300000
+        s.whitewater_emission_rate = 3.0e8
+        s.whitewater_trapped_air_min = 0.05
+        s.whitewater_wave_crest_min, s.whitewater_wave_crest_max = 0.6, 0.2  # reversed
+        s.whitewater_lifetime_max = 5.0
+        s.whitewater_drag = 0.5
+        s.whitewater_radius = 0.004
+        self.assertEqual(bpy.ops.flip.export_shot(filepath=path), {"FINISHED"})
+        ww = json.load(open(path))["whitewater"]
+        self.assertEqual(ww, {"enabled": True, "max_particles": 300000, "emission_rate": 3.0e8,
+                              "trapped_air": [0.05, 0.8], "wave_crest": [0.2, 0.6],
+                              "lifetime": [1.0, 5.0], "drag": 0.5, "radius": 0.004})
+        s.whitewater_radius = 0.0  # the engine's radius: not written
+        s.whitewater_wave_crest_min, s.whitewater_wave_crest_max = 0.05, 0.5  # defaults again
+        self.assertEqual(bpy.ops.flip.export_shot(filepath=path), {"FINISHED"})
+        ww = json.load(open(path))["whitewater"]
+        self.assertNotIn("radius", ww)
+        self.assertNotIn("wave_crest", ww)
+        s.whitewater_radius = 0.004
+        if not BIN:
+            self.skipTest("the export checked; no flip binary (FLIP_TEST_BIN unset) to bake it")
+        bake_or_skip(self)
+        scene_json = json.load(open(os.path.join(d, "scene", "scene.json")))
+        self.assertEqual(scene_json["whitewater"]["emission_rate"], 3.0e8)
+        m = manifest(d)
+        self.assertTrue(m["complete"])
+        self.assertEqual(len(m["frames"]), 4)
+        self.assertAlmostEqual(m["whitewater"]["radius"], 0.004, places=7)
+        self.assertEqual(m["whitewater"]["max_particles"], 300000)
+        kids = sorted(c.flip_cache.whitewater_kind for c in s.result.children)
+        self.assertEqual(kids, ["BUBBLE", "FOAM", "SPRAY"])
+
+
 class RemeshTest(unittest.TestCase):
     def test_remesh_existing_cache(self):
         need_engine()
@@ -857,6 +921,9 @@ class FakeLayout:
         self.log.append(("progress", kw.get("text", "")))
 
     def box(self):
+        return self
+
+    def split(self, **kw):
         return self
 
     def column(self, **kw):
