@@ -449,7 +449,7 @@ fn a_tank_sloshes_with_the_linear_period() {
     let signal = slosh();
     let crossings: Vec<f64> = signal
         .windows(2)
-        .filter(|w| w[0].1 * w[1].1 < 0.0)
+        .filter(|w| (w[0].1 >= 0.0) != (w[1].1 >= 0.0))
         .map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1))
         .collect();
     let period = 2.0 * (crossings.last().unwrap() - crossings[0]) / (crossings.len() - 1) as f64;
@@ -481,10 +481,11 @@ fn a_tank_sloshes_with_the_linear_period() {
 /// the wave's 0.138 J (kinetic peaks 0.159 -> 0.225 J); at cfl 0.5 by 0.011 J;
 /// with the FLIP ratio 0 (PIC) it falls by 0.023 J, without the density
 /// projection by 0.096 J (with a 1.5% volume loss). Advecting in the
-/// projected field alone (both RK2 stages in `faces`) makes it fall (0.030
-/// J) but moves the measured period by +32%, unexplained yet: the issue's
-/// open item on the advection. Ignored until it is fixed; the bound is the
-/// dam break's, 1% of the wave's energy.
+/// projected field alone (both RK2 stages in `faces`, not the P2G field
+/// `faces_old`) brings the largest gain to 0.0043 J (3% of the wave's) and
+/// the period to -0.88%, but a free fall then drops 5.4% too far
+/// (tests/engine.rs): the issue's open item on the advection. Ignored until
+/// it is fixed; the bound is 1% of the wave's energy.
 #[test]
 #[ignore = "the sloshing tank gains energy at cfl 1 (issue 28, open)"]
 fn a_sloshing_tank_never_gains_energy() {
