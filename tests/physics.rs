@@ -480,12 +480,18 @@ fn a_tank_sloshes_with_the_linear_period() {
 /// solid). It does not yet: over 3 s the total rises by 0.087 J, 63% of
 /// the wave's 0.138 J (kinetic peaks 0.159 -> 0.225 J); at cfl 0.5 by 0.011 J;
 /// with the FLIP ratio 0 (PIC) it falls by 0.023 J, without the density
-/// projection by 0.096 J (with a 1.5% volume loss). Advecting in the
-/// projected field alone (both RK2 stages in `faces`, not the P2G field
-/// `faces_old`) brings the largest gain to 0.0043 J (3% of the wave's) and
-/// the period to -0.88%, but a free fall then drops 5.4% too far
-/// (tests/engine.rs): the issue's open item on the advection. Ignored until
-/// it is fixed; the bound is 1% of the wave's energy.
+/// projection by 0.096 J (with a 1.5% volume loss). The cause is the time
+/// centring, not the P2G field's divergence: advecting by (start + end) / 2
+/// of the substep's fields is the trapezoidal rule for positions beside an
+/// explicit velocity update, which amplifies an oscillation (a harmonic
+/// oscillator gains energy under it), while positions moved by the end
+/// field alone are symplectic Euler. Measured: both RK2 stages in the
+/// projected end field (`faces`) bring the largest gain to 0.0043 J (3% of
+/// the wave's; period -0.88%) but a free fall then drops 5.4% too far
+/// (tests/engine.rs); the trapezoid over the last substep's projected
+/// faces and this one's (divergence-free both) still gains 0.091 J.
+/// Ignored until the advection is changed; the bound is 1% of the wave's
+/// energy.
 #[test]
 #[ignore = "the sloshing tank gains energy at cfl 1 (issue 28, open)"]
 fn a_sloshing_tank_never_gains_energy() {
