@@ -488,3 +488,47 @@ fn the_liquid_points_carry_speed_vorticity_age_and_source() {
     assert!(lo < 0.06 && hi > t_end - 0.06, "source ages {lo} .. {hi}");
     assert!(vort_max > 0.5, "no vorticity in a splashing tank");
 }
+
+/// `flip inspect` checks the whitewater files: a whole cache passes, a
+/// file cut short or a count the manifest misstates is named.
+#[test]
+fn inspect_checks_the_whitewater_files() {
+    let t = tempfile::tempdir().unwrap();
+    let c = bake(&dam_break("cpu", 20, ""), t.path());
+    let inspect = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_flip"))
+            .arg("inspect")
+            .arg(t.path())
+            .output()
+            .unwrap()
+    };
+    let o = inspect();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rel = c.manifest.frames[19].extra["whitewater"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let path = t.path().join(&rel);
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(bytes.len() > 1000);
+    std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
+    let o = inspect();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        !o.status.success() && err.contains("frame 20") && err.contains("whitewater"),
+        "{err}"
+    );
+    std::fs::write(&path, &bytes).unwrap();
+    // A count the manifest misstates.
+    let mpath = t.path().join("cache.json");
+    let text = std::fs::read_to_string(&mpath).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["frames"][19]["whitewater_count"][1] = serde_json::json!(1);
+    std::fs::write(&mpath, serde_json::to_string(&m).unwrap()).unwrap();
+    let o = inspect();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        !o.status.success() && err.contains("the manifest says"),
+        "{err}"
+    );
+}

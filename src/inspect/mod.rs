@@ -98,6 +98,7 @@ fn row(
         m
     });
     problems.extend(validate::check_mesh(dir, e));
+    problems.extend(validate::check_whitewater(dir, e));
     let row = FrameRow {
         frame: e.frame,
         time: e.time,

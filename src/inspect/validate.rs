@@ -264,6 +264,54 @@ pub fn check_mesh(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
     }
 }
 
+/// The frame's whitewater, when the manifest lists it: it must exist,
+/// parse, hold the listed count of each kind (`whitewater_count`), only
+/// kinds 0-2, finite values and ids rising along the file.
+pub fn check_whitewater(dir: &Path, e: &FrameEntry) -> Vec<Problem> {
+    let Some(rel) = e.extra.get("whitewater").and_then(|v| v.as_str()) else {
+        return Vec::new();
+    };
+    let p = |message: String| {
+        vec![Problem {
+            frame: Some(e.frame),
+            message,
+        }]
+    };
+    let path = dir.join(rel);
+    if !path.is_file() {
+        return p(format!("listed whitewater {rel} is missing"));
+    }
+    let d = match crate::cache::ply::read_diffuse(&path) {
+        Err(err) => return p(format!("whitewater unreadable: {err}")),
+        Ok(d) => d,
+    };
+    if let Some(listed) = e.extra.get("whitewater_count") {
+        let counts = d.counts();
+        if *listed != serde_json::json!(counts) {
+            return p(format!(
+                "whitewater holds [spray, foam, bubble] = {counts:?} but the manifest says {listed}"
+            ));
+        }
+    }
+    if d.kinds.iter().any(|&k| k > 2) {
+        return p(format!("whitewater {rel} has a type other than 0, 1, 2"));
+    }
+    let finite = d
+        .positions
+        .iter()
+        .chain(&d.velocities)
+        .flatten()
+        .chain(&d.life)
+        .all(|x| x.is_finite());
+    if !finite {
+        return p(format!("whitewater {rel} has NaN or infinite values"));
+    }
+    if d.ids.windows(2).any(|w| w[0] >= w[1]) {
+        return p(format!("whitewater {rel}: ids do not rise along the file"));
+    }
+    Vec::new()
+}
+
 /// Flood products and the scene bundle the manifest names must exist.
 pub fn check_listed_files(dir: &Path, m: &Manifest) -> Vec<Problem> {
     use crate::cache::{bundle, manifest};
