@@ -33,7 +33,9 @@ pub fn write_points(w: &mut impl Write, frame: &PointFrame, comment: &str) -> st
 }
 
 /// [`write_points`] with the render attributes after `id` (float speed,
-/// float vorticity, float age, ushort source: 42 bytes per point).
+/// float vorticity, float age, uint source: 44 bytes per point; the source
+/// a uint, not a ushort, so readers that know only the common 32-bit types
+/// read it).
 pub fn write_points_with(
     w: &mut impl Write,
     frame: &PointFrame,
@@ -54,11 +56,11 @@ pub fn write_points_with(
         let at = header.len() - "end_header\n".len();
         header.insert_str(
             at,
-            "property float speed\nproperty float vorticity\nproperty float age\nproperty ushort source\n",
+            "property float speed\nproperty float vorticity\nproperty float age\nproperty uint source\n",
         );
     }
     w.write_all(header.as_bytes())?;
-    let mut buf = Vec::with_capacity(42 * 4096);
+    let mut buf = Vec::with_capacity(44 * 4096);
     for chunk in 0..n.div_ceil(4096) {
         buf.clear();
         for i in chunk * 4096..((chunk + 1) * 4096).min(n) {
@@ -70,7 +72,7 @@ pub fn write_points_with(
                 for v in [a.speed[i], a.vorticity[i], a.age[i]] {
                     buf.extend_from_slice(&v.to_le_bytes());
                 }
-                buf.extend_from_slice(&a.source[i].to_le_bytes());
+                buf.extend_from_slice(&(a.source[i] as u32).to_le_bytes());
             }
         }
         w.write_all(&buf)?;

@@ -98,12 +98,12 @@ pub fn read_frame(dir: &Path, e: &FrameEntry) -> (Option<PointFrame>, Vec<Proble
 }
 
 /// Bytes per particle the cache format fixes: six f32 and one u32, and
-/// with the render attributes three f32 and a u16 more.
+/// with the render attributes three f32 and a u32 more.
 pub const RECORD_BYTES: u64 = 28;
-pub const RECORD_BYTES_WITH_ATTRIBUTES: u64 = 42;
+pub const RECORD_BYTES_WITH_ATTRIBUTES: u64 = 44;
 
 /// The reader accepts any binary PLY with the right properties; the cache
-/// format is stricter: 28-byte records right after the header (42 with the
+/// format is stricter: 28-byte records right after the header (44 with the
 /// render attributes).
 fn record_size(path: &Path, count: usize) -> Result<(), String> {
     use std::io::Read;
@@ -125,7 +125,7 @@ fn record_size(path: &Path, count: usize) -> Result<(), String> {
     let (record, layout) = if header.contains("property float speed\n") {
         (
             RECORD_BYTES_WITH_ATTRIBUTES,
-            "float x y z vx vy vz, uint id, float speed vorticity age, ushort source",
+            "float x y z vx vy vz, uint id, float speed vorticity age, uint source",
         )
     } else {
         (RECORD_BYTES, "float x y z vx vy vz, uint id")

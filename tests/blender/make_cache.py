@@ -112,8 +112,8 @@ def write_points(path, frame, n, extras=False):
             % (frame, (frame - 1) / 30.0, n))
     if extras:
         head += ("property float speed\nproperty float vorticity\nproperty float age\n"
-                 "property ushort source\n")
-        rec = struct.Struct("<6fI3fH")
+                 "property uint source\n")
+        rec = struct.Struct("<6fI3fI")
         body = b"".join(rec.pack(*(particle(frame, i) + point_extras(frame, i))) for i in range(n))
     else:
         rec = struct.Struct("<6fI")

@@ -100,7 +100,7 @@ _PLY_SIZES = {"float": 4, "uint": 4, "int": 4, "ushort": 2, "short": 2, "uchar":
 
 def ply_layout(data):
     """(body offset, record size, vertex count, {name: offset}) of a particle PLY,
-    from its header: records may carry extra properties after id (42 bytes with the
+    from its header: records may carry extra properties after id (44 bytes with the
     engine's speed vorticity age source), so nothing assumes 28 bytes."""
     end = data.index(b"end_header\n") + len(b"end_header\n")
     offs, size, count = {}, 0, 0
