@@ -268,7 +268,7 @@ class LiquidExtrasTests(Tmp):
         self.assertIsNone(m.point_source_name(7))
         path = m.points_path(2)
         v = ply.parse_header(open(path, "rb").read(), path).element("vertex")
-        self.assertEqual(v.record_size, 42)
+        self.assertEqual(v.record_size, 44)
         n = make_cache.point_count(2, 120)
         for np in self.modes():
             fr = ply.read_points(path, use_numpy=np, expected_count=n)
