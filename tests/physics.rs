@@ -488,10 +488,13 @@ fn a_tank_sloshes_with_the_linear_period() {
 /// field alone are symplectic Euler. Measured: both RK2 stages in the
 /// projected end field (`faces`) bring the largest gain to 0.0043 J (3% of
 /// the wave's; period -0.88%) but a free fall then drops 5.4% too far
-/// (tests/engine.rs); the trapezoid over the last substep's projected
-/// faces and this one's (divergence-free both) still gains 0.091 J.
-/// Ignored until the advection is changed; the bound is 1% of the wave's
-/// energy.
+/// (tests/engine.rs), the piston wavemaker's waves come out 10.2% low
+/// (0.0529 m against theory's 0.0589; +6.7% with the trapezoid, which may
+/// be this same gain) and the box pushed into a tank raises the level 3.7%
+/// short (0.6% with the trapezoid; tests/motion.rs bounds 10% and 2%); the
+/// trapezoid over the last substep's projected faces and this one's
+/// (divergence-free both) still gains 0.091 J. Ignored until the
+/// advection is changed; the bound is 1% of the wave's energy.
 #[test]
 #[ignore = "the sloshing tank gains energy at cfl 1 (issue 28, open)"]
 fn a_sloshing_tank_never_gains_energy() {
