@@ -183,6 +183,8 @@ fn surge_front_follows_martin_and_moyce() {
     .unwrap();
     let scale = (2.0 * G / a).sqrt();
     let (mut worst, mut sum, mut n) = (0f64, 0f64, 0);
+    // (T, measured Z, simulated Z), dimensionless.
+    let mut points: Vec<(f64, f64, f64)> = Vec::new();
     for line in data
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with('T'))
@@ -210,8 +212,40 @@ fn surge_front_follows_martin_and_moyce() {
         worst = worst.max(err.abs());
         sum += err.abs();
         n += 1;
+        points.push((tt, z, sim));
     }
     assert!(n >= 6, "only {n} measurements compared");
+    // The shape: the front leads the measurement at every point (the
+    // experiment's gate took time to lift; a solver that lags is wrong
+    // otherwise), and once the surge is under way (T >= 3) it runs at the
+    // measured speed: least-squares slopes dZ/dT within 5% (measured
+    // -2.5%), whatever the offset the start left. (A bed of Manning n =
+    // 0.03 slows the front until it lags at T = 4.4 and 5.1: these checks
+    // fail, while the mean error alone improves to about 6.5% and passes.)
+    assert!(
+        points.iter().all(|p| p.2 > p.1),
+        "the front lags the measurement somewhere: {points:?}"
+    );
+    let slope = |pick: fn(&(f64, f64, f64)) -> f64| {
+        let late: Vec<&(f64, f64, f64)> = points.iter().filter(|p| p.0 >= 3.0).collect();
+        let m = late.len() as f64;
+        let (tx, zy) = (
+            late.iter().map(|p| p.0).sum::<f64>() / m,
+            late.iter().map(|p| pick(p)).sum::<f64>() / m,
+        );
+        let num: f64 = late.iter().map(|p| (p.0 - tx) * (pick(p) - zy)).sum();
+        let den: f64 = late.iter().map(|p| (p.0 - tx).powi(2)).sum();
+        num / den
+    };
+    let (measured, simulated) = (slope(|p| p.1), slope(|p| p.2));
+    println!(
+        "late front speed dZ/dT: measured {measured:.3}, simulated {simulated:.3} ({:+.1}%)",
+        100.0 * (simulated / measured - 1.0)
+    );
+    assert!(
+        (simulated / measured - 1.0).abs() <= 0.05,
+        "late front speed {simulated} vs {measured}"
+    );
     println!(
         "Martin & Moyce n^2=2: mean |error| {:.1}%, worst {:.1}% over {n} points",
         100.0 * sum / n as f64,
