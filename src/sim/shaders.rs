@@ -38,11 +38,18 @@ pub fn source(name: &str) -> String {
         .map(|(_, s)| s)
         .unwrap_or_else(|| panic!("unknown kernel {name}: add it to its group's WGSL table"));
     let mut src = format!("{}{COMMON}\n{body}", crate::sim::contract::wgsl_prelude());
-    for h in HELPERS {
-        if uses(h, body) {
-            src.push('\n');
-            src.push_str(h);
-        }
+    // A helper may call another's functions (motion.wgsl's push_out calls
+    // distance.wgsl's): take what the kernel or any helper taken calls, to
+    // a fixed point, each once, in the table's order.
+    let mut taken = [false; HELPERS.len()];
+    let mut calls = body.to_string();
+    while let Some(i) = (0..HELPERS.len()).find(|&i| !taken[i] && uses(HELPERS[i], &calls)) {
+        taken[i] = true;
+        calls.push_str(HELPERS[i]);
+    }
+    for (h, _) in HELPERS.iter().zip(taken).filter(|(_, t)| *t) {
+        src.push('\n');
+        src.push_str(h);
     }
     src
 }

@@ -127,30 +127,10 @@ def keys_of(obj):
     return out
 
 
-_PLY_SIZES = {"float": 4, "uint": 4, "int": 4, "ushort": 2, "short": 2, "uchar": 1,
-              "char": 1, "double": 8}
-
-
-def ply_layout(data):
-    """(body offset, record size, vertex count, {name: offset}) of a particle PLY,
-    from its header: records may carry extra properties after id (44 bytes with the
-    engine's speed vorticity age source), so nothing assumes 28 bytes."""
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    offs, size, count = {}, 0, 0
-    for line in data[:end].decode("ascii").splitlines():
-        w = line.split()
-        if len(w) == 3 and w[0] == "element" and w[1] == "vertex":
-            count = int(w[2])
-        elif len(w) == 3 and w[0] == "property":
-            offs[w[2]] = size
-            size += _PLY_SIZES[w[1]]
-    return end, size, count, offs
-
-
 def columns(path):
     """(xs, ys, zs, count) of a PLY frame's positions (properties found by name)."""
     data = open(path, "rb").read()
-    end, size, n, offs = ply_layout(data)
+    end, size, n, offs = harness.ply_layout(data)
     f = struct.Struct("<f")
     xs, ys, zs = [], [], []
     for i in range(n):

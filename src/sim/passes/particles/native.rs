@@ -194,16 +194,8 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
         xn = q;
     }
 
-    for _ in 0..3 {
-        let phi = distance(xn);
-        if phi >= m {
-            break;
-        }
-        let Some(n) = normal(lat.sdf_gradient(i.sdf, xn)) else {
-            break;
-        };
-        xn = axpy(xn, m - phi, n);
-        stop_relative(&mut v, n, lat.solid_velocity(i.solid_vel, xn));
+    if i.obstacles {
+        (xn, v) = lat.push_out(i.sdf, i.solid_vel, xn, v, m);
     }
 
     let c = lat.cell_of(xn);

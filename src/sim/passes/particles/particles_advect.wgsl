@@ -115,19 +115,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         xn = q;
     }
 
-    // A few projections: one is exact on a face, edges and corners of the
-    // interpolated distance field need a second look.
-    for (var it = 0; it < 3; it = it + 1) {
-        let phi = sample_sdf(xn);
-        if (phi >= m) { break; }
-        let grad = sdf_gradient(xn);
-        let len = length(grad);
-        if (len <= 1.0e-12) { break; }
-        let n = grad / len;
-        xn = xn + (m - phi) * n;
-        let vn = dot(v - solid_velocity(xn), n);
-        if (vn < 0.0) { v = v - vn * n; }
-    }
+    let pushed = push_out(xn, v, m);
+    xn = pushed.x;
+    v = pushed.v;
 
     // The interpolated distance field rounds off convex corners; a particle
     // it leaves inside a solid cell steps out through the nearest free face.

@@ -304,23 +304,8 @@ pub fn advance(lat: &Lattice, w: &WhitewaterParams, l: &Liquid, d: &mut Diffuse)
     }
 
     let m = p.collision_margin;
-    let pushes = if l.obstacles { 3 } else { 0 };
-    for _ in 0..pushes {
-        let phi = lat.sample_sdf(l.sdf, xn);
-        if phi >= m {
-            break;
-        }
-        let grad = lat.sdf_gradient(l.sdf, xn);
-        let len = length(grad);
-        if len <= 1.0e-12 {
-            break;
-        }
-        let n = grad.map(|c| c / len);
-        xn = axpy(m - phi, n, xn);
-        let vn = dot(sub3(v, lat.solid_velocity(l.solid_vel, xn)), n);
-        if vn < 0.0 {
-            v = axpy(-vn, n, v);
-        }
+    if l.obstacles {
+        (xn, v) = lat.push_out(l.sdf, l.solid_vel, xn, v, m);
     }
 
     let lo = [0, 1, 2].map(|a| p.origin[a] + m);

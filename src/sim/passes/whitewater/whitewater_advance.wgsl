@@ -57,17 +57,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     }
 
     let m = P.collision_margin;
-    for (var it = 0; it < 3; it = it + 1) {
-        let phi = sample_sdf(xn);
-        if (phi >= m) { break; }
-        let grad = sdf_gradient(xn);
-        let len = length(grad);
-        if (len <= 1.0e-12) { break; }
-        let n = grad / len;
-        xn = xn + (m - phi) * n;
-        let vn = dot(v - solid_velocity(xn), n);
-        if (vn < 0.0) { v = v - vn * n; }
-    }
+    let pushed = push_out(xn, v, m);
+    xn = pushed.x;
+    v = pushed.v;
 
     let lo = P.origin.xyz + vec3<f32>(m);
     let hi = P.origin.xyz + vec3<f32>(P.dims.xyz) * P.h - vec3<f32>(m);
