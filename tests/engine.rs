@@ -92,7 +92,7 @@ fn hydrostatic_tank_stays_at_rest_and_keeps_its_volume() {
 }
 
 #[test]
-fn free_fall_follows_z0_minus_half_g_t_squared() {
+fn free_fall_follows_the_symplectic_euler_path() {
     let gpu = gpu();
     let dir = tempfile::tempdir().unwrap();
     let cache = bake_to(
@@ -107,8 +107,27 @@ fn free_fall_follows_z0_minus_half_g_t_squared() {
     let t = f.time;
     assert!((t - 0.3).abs() < 1e-9);
     let z = centroid(&cache.points(10).unwrap())[2];
-    let expected = z0 - 0.5 * G * t * t;
-    let drop = z0 - expected;
+    // The advection moves particles through the substep's end field
+    // (symplectic Euler, docs/method.md): after the kick v_k = -g t_k the
+    // particle moves v_k dt_k, so the drop is g sum(t_k dt_k) =
+    // g (t^2 + sum dt_k^2) / 2, half a kick ahead of z0 - g t^2 / 2. The
+    // substeps are replayed as the bake chose them: from the speed read
+    // back after each one, g t_k.
+    let (mut now, mut sum_dt2) = (0.0f64, 0.0f64);
+    for frame in 1..=9 {
+        let end = frame as f64 / 30.0;
+        while end - now > 1e-12 {
+            let dt = flip::sim::timestep::next_dt(end - now, G * now, 0.0625, G, 1.0);
+            now += dt;
+            sum_dt2 += dt * dt;
+        }
+    }
+    let drop = 0.5 * G * (t * t + sum_dt2);
+    println!(
+        "free fall over {t} s: fell {:.5} m, symplectic Euler {drop:.5} m, z0 - g t^2/2 {:.5} m",
+        z0 - z,
+        0.5 * G * t * t
+    );
     assert!(
         ((z0 - z) - drop).abs() < 0.01 * drop,
         "fell {} m, expected {drop} m",

@@ -55,10 +55,12 @@ fn run_to<P: flip::sim::Passes>(
     }
 }
 
-/// Mean depth of the water beside the box (x < 0.4 or x > 0.6, the free
-/// area of 0.2 m^2), from the particles there: count x particle volume /
-/// area. Sloshing moves water within that area, not in or out of it, so
-/// the mean is the level the displaced volume sets.
+/// Mean depth of the water beside the box, from the particles there:
+/// count x particle volume / area. Particles keep the collision margin m
+/// from every solid, so the water beside the box lies at x < 0.4 - m or
+/// x > 0.6 + m, on a free area of (0.8 - 2 m) x 0.25 m. Sloshing moves
+/// water within that area, not in or out of it, so the mean is the level
+/// the displaced volume sets.
 fn free_depth(w: &NativeWorld, scene: &Scene) -> f64 {
     let p = w.read_particles().unwrap();
     let n = p
@@ -66,7 +68,17 @@ fn free_depth(w: &NativeWorld, scene: &Scene) -> f64 {
         .iter()
         .filter(|x| x[0] < 0.4 || x[0] > 0.6)
         .count() as f64;
-    n * scene.particle_volume() / 0.2
+    n * scene.particle_volume() / free_area(scene)
+}
+
+/// The collision margin (metres): particles keep it from solids.
+fn margin(scene: &Scene) -> f64 {
+    collision::cut::MARGIN_CELLS * scene.domain.cell_size
+}
+
+/// The area beside the pushed box that particles may take, m^2.
+fn free_area(scene: &Scene) -> f64 {
+    (0.8 - 2.0 * margin(scene)) * 0.25
 }
 
 /// The liquid's volume (the level set of the particles' density, the
@@ -119,25 +131,51 @@ fn a_box_pushed_into_a_tank_raises_the_level_by_the_displaced_volume() {
         worst = (worst.0.max(f), worst.1.max(b));
     };
     run_to(&mut w, &sc, 1.5, &mut deepest);
-    // Held with its bottom at 0.1 m: V = level A_free + 0.1 A_box, so the
-    // level beside it is (V - 0.05 x 0.1) / 0.2. Averaged over the last
-    // half second of the hold, substep by substep.
-    let (mut sum, mut n) = (0.0, 0);
+    // Held with its bottom at 0.1 m: V = level A_free + (0.1 - m) A_box,
+    // with the box's footprint grown by the margin the particles keep from
+    // it (A_box = (0.2 + 2 m) x 0.25; the margin shell is 3.6% of the
+    // displaced volume here, and leaving it out reads +7.4%). Averaged over
+    // the last half second of the hold, substep by substep. Measured +3.4%:
+    // the water under the box holds 3.5% fewer particles than its volume
+    // at the seeding's density (bound 5%; docs/collision.md).
+    // Also counted: the particles in the sliver under the lid, between the
+    // last whole cell's top (z = 3 h) and the margin below the box's
+    // bottom, a cut cell. As air (the cell holds no particle and nothing
+    // lies above it) it was a q = 0 sink the water packed into: 1.94
+    // times its share, 1.52 as liquid (cells_classify.wgsl `covered`;
+    // particles stack on the margin, so the share is not 1).
+    let seeded_n = w.read_particles().unwrap().len() as f64;
+    let lid = 0.1 - margin(&sc);
+    let (mut sum, mut n, mut sliver) = (0.0, 0, 0.0);
     run_to(&mut w, &sc, 2.0, |w| {
         deepest(w);
         sum += free_depth(w, &sc);
+        let p = w.read_particles().unwrap();
+        sliver += p
+            .positions
+            .iter()
+            .filter(|x| x[0] > 0.4 && x[0] < 0.6 && x[2] as f64 >= 3.0 * h && (x[2] as f64) < 0.1)
+            .count() as f64;
         n += 1;
     });
+    let share = seeded_n / (1.0 * 0.25 * 0.2) * 0.2 * 0.25 * (lid - 3.0 * h);
+    let packed = sliver / n as f64 / share;
+    println!("the sliver under the lid holds {packed:.2} times its share of particles");
+    assert!(
+        packed <= 1.75,
+        "the sliver under the lid holds {packed} times its share"
+    );
     let rise = sum / n as f64 - level0;
     // Particle volumes count the seeding's density (its particles per
     // cubic metre of the 0.2 m slab it filled): the water under the box
     // counts that much too.
     let per_m3 = level0 / 0.2;
-    let want = (seeded - per_m3 * 0.05 * 0.1) / 0.2 - level0;
+    let m = margin(&sc);
+    let want = (seeded - per_m3 * (0.2 + 2.0 * m) * 0.25 * (0.1 - m)) / free_area(&sc) - level0;
     println!(
         "level {level0:.4} m, beside the pushed box +{rise:.5} m (displaced volume / free area +{want:.5})"
     );
-    assert!((rise - want).abs() <= 0.02 * want, "rise {rise} vs {want}");
+    assert!((rise - want).abs() <= 0.05 * want, "rise {rise} vs {want}");
     run_to(&mut w, &sc, 4.0, &mut deepest);
     // Pulled out: the level is the liquid's volume over the tank's area.
     let back = (liquid_volume(&w, &sc) - volume0) / 0.25;

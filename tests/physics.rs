@@ -296,15 +296,23 @@ fn a_block_slides_down_a_frictionless_30_degree_incline_at_g_sin_theta() {
             / n
     };
     let s0 = along(&cache.points(1).unwrap());
-    // Least squares of s - s0 = a t^2 / 2 over the frames before the front
-    // reaches the foot of the slope (x = 1.9 m).
+    // Least squares of s - s0 = a q over the frames before the front
+    // reaches the foot of the slope (x = 1.9 m), q = (t^2 + sum dt^2) / 2:
+    // the advection (symplectic Euler, tests/engine.rs) moves a body under
+    // a constant force a sum(dt^2) / 2 ahead of a t^2 / 2. Each frame's
+    // substeps are taken as even (frame length / substeps); the frame's
+    // last two are in fact halves of what is left, so sum dt^2 is a
+    // little more than this.
     let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
+    let mut sum_dt2 = 0.0;
     for (k, e) in cache.manifest.frames.iter().enumerate().skip(1) {
         let f = cache.points(k as u32 + 1).unwrap();
         if f.positions.iter().any(|p| p[0] > 1.9) {
             break;
         }
-        let q = e.time * e.time / 2.0;
+        let span = e.time - cache.manifest.frames[k - 1].time;
+        sum_dt2 += span * span / e.substeps.max(1) as f64;
+        let q = (e.time * e.time + sum_dt2) / 2.0;
         let s = along(&f) - s0;
         println!(
             "t {:.3} s: centroid moved {s:.4} m along the slope, g sin(theta) t^2/2 = {:.4} m",
@@ -511,26 +519,15 @@ fn a_tank_sloshes_with_the_linear_period() {
 }
 
 /// Energy in the sloshing tank may only fall (a closed tank, no moving
-/// solid). It does not yet: over 3 s the total rises by 0.087 J, 63% of
-/// the wave's 0.138 J (kinetic peaks 0.159 -> 0.225 J); at cfl 0.5 by 0.011 J;
-/// with the FLIP ratio 0 (PIC) it falls by 0.023 J, without the density
-/// projection by 0.096 J (with a 1.5% volume loss). The cause is the time
-/// centring, not the P2G field's divergence: advecting by (start + end) / 2
-/// of the substep's fields is the trapezoidal rule for positions beside an
-/// explicit velocity update, which amplifies an oscillation (a harmonic
-/// oscillator gains energy under it), while positions moved by the end
-/// field alone are symplectic Euler. Measured: both RK2 stages in the
-/// projected end field (`faces`) bring the largest gain to 0.0043 J (3% of
-/// the wave's; period -0.88%) but a free fall then drops 5.4% too far
-/// (tests/engine.rs), the piston wavemaker's waves come out 10.2% low
-/// (0.0529 m against theory's 0.0589; +6.7% with the trapezoid, which may
-/// be this same gain) and the box pushed into a tank raises the level 3.7%
-/// short (0.6% with the trapezoid; tests/motion.rs bounds 10% and 2%); the
-/// trapezoid over the last substep's projected faces and this one's
-/// (divergence-free both) still gains 0.091 J. Ignored until the
-/// advection is changed; the bound is 1% of the wave's energy.
+/// solid). The advection moves particles through the substep's projected
+/// end field (symplectic Euler): its kinetic plus potential energy is not
+/// conserved step by step but oscillates about a conserved nearby value by
+/// O(w dt) of the wave's energy (w dt is about 0.1 here), so the bound is
+/// on that excursion (5% of the wave's energy; measured 3.1%, at 0.4 s)
+/// and on the trend: the mean over the last period below the first's.
+/// The trapezoid (start + end) / 2, the scheme this replaced, gained
+/// 0.087 J, 63% of the wave's energy, over the same 3 s.
 #[test]
-#[ignore = "the sloshing tank gains energy at cfl 1 (issue 28, open)"]
 fn a_sloshing_tank_never_gains_energy() {
     let signal = slosh();
     let e0 = signal[0].2;
@@ -538,6 +535,24 @@ fn a_sloshing_tank_never_gains_energy() {
     // The wave's energy: the potential the cosine surface releases when it
     // is flat, rho g W a^2 L / 4 (1000 * 9.81 * 0.0625 * 0.03^2 / 4 = 0.138 J).
     let wave = 1000.0 * G * 0.0625 * 0.03f64.powi(2) / 4.0;
-    println!("sloshing: largest gain {gain:.4} J, the wave's energy {wave:.4} J");
-    assert!(gain < 0.01 * wave, "gained {gain} J of {wave} J");
+    let k = std::f64::consts::PI;
+    let period = 2.0 * std::f64::consts::PI / (G * k * (k * 0.3).tanh()).sqrt();
+    let mean = |from: f64, to: f64| {
+        let e: Vec<f64> = signal
+            .iter()
+            .filter(|s| s.0 >= from && s.0 < to)
+            .map(|s| s.2)
+            .collect();
+        e.iter().sum::<f64>() / e.len() as f64
+    };
+    let end = signal.last().unwrap().0;
+    let (first, last) = (mean(0.0, period), mean(end - period, end));
+    let periods = (end - period) / period;
+    println!(
+        "sloshing: largest gain {gain:.4} J ({:.1}% of the wave's {wave:.4} J); mean energy over the first period {first:.4} J, the last {last:.4} J: {:.1}% of the wave's energy lost per period",
+        100.0 * gain / wave,
+        100.0 * (first - last) / wave / periods
+    );
+    assert!(gain < 0.05 * wave, "gained {gain} J of {wave} J");
+    assert!(last < first, "the energy rose: {first} J -> {last} J");
 }

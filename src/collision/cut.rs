@@ -269,6 +269,10 @@ pub const MARGIN_CELLS: f64 = 0.05;
 /// reads at most 10x its particles.
 const MIN_FILL: f64 = 0.1;
 
+/// How much finer than the particles' lattice `density_scale` samples the
+/// open space.
+const FINE: usize = 2;
+
 /// Factor that brings the density splat of a cut cell back to 1 where the
 /// liquid fills all the space particles may take (the distance field at
 /// least the collision margin): the splat of such a filling (the regular
@@ -296,7 +300,12 @@ pub fn density_scale_in(
     out: &mut [f32],
 ) {
     let (grid, sdf) = (&field.grid, &field.sdf[..]);
-    let per_axis = (ppc as f64).cbrt().round().max(1.0) as usize;
+    // The filling is sampled FINE times finer than the particles' lattice
+    // (each point a FINE^-3 share of a particle): a sliver of open space
+    // thinner than the lattice's quarter-cell offset would hold no lattice
+    // point, yet particles sit there (down to the collision margin), and
+    // the cell would read heavy at rest.
+    let per_axis = (ppc as f64).cbrt().round().max(1.0) as usize * FINE;
     let h = grid.cell_size;
     let s = h / per_axis as f64;
     let margin = MARGIN_CELLS * h;
@@ -353,7 +362,7 @@ pub fn density_scale_in(
         }
     }
     let rho = crate::metrics::density(&pts, grid, Some(closed));
-    let inv = 1.0 / ppc.max(1) as f64;
+    let inv = 1.0 / (ppc.max(1) as f64 * (FINE * FINE * FINE) as f64);
     for k in lo[2]..hi[2] {
         for j in lo[1]..hi[1] {
             for i in lo[0]..hi[0] {

@@ -27,10 +27,18 @@ fn wet_neighbour(c: vec3<i32>) -> bool {
     return false;
 }
 
-// Whether the cell above c holds particles (c is not a dry bank cell).
-fn wet_above(c: vec3<i32>) -> bool {
-    let jn = neighbour_cell(c, 5u);
-    return jn >= 0 && count[u32(jn)] > 0u;
+// Whether liquid covers c: the cell above holds particles (c is not a dry
+// bank cell), or c lies under a ceiling (its top face closed: the underside
+// of an obstacle, a lid) with particles in the open cell below. Under a
+// ceiling nothing can lie above, and such a cell as air is a q = 0 sink
+// pressed against the solid: the liquid drains into it and packs there
+// (measured under a lid, tests/motion.rs).
+fn covered(c: vec3<i32>) -> bool {
+    let up = neighbour_cell(c, 5u);
+    if (up >= 0 && count[u32(up)] > 0u) { return true; }
+    let down = neighbour_cell(c, 4u);
+    return face_open[neighbour_face(c, 5u)] == 0.0 && down >= 0
+        && face_open[neighbour_face(c, 4u)] != 0.0 && count[u32(down)] > 0u;
 }
 
 @compute @workgroup_size(64)
@@ -47,12 +55,12 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         t = SOLID;
     } else if (P.relax_to_target != 0.0) {
         if (count[c] > 0u || rest_target[c] > 1.0e-3) { t = FLUID; }
-    } else if (scale > 1.0 && (count[c] > 0u || (wet_neighbour(cell_decode(c)) && wet_above(cell_decode(c))))) {
+    } else if (scale > 1.0 && (count[c] > 0u || (wet_neighbour(cell_decode(c)) && covered(cell_decode(c))))) {
         // A cut cell (collision/cut.rs) with liquid in it, or next to it
         // and under it, is liquid whatever its density reads: its open part
         // may be too thin for a particle, and as air (or spray) it would be
         // a q = 0 sink under water into which the liquid drains. A dry bank
-        // cell (nothing above it) stays air: as liquid it would hold no
+        // cell (nothing above it, and no ceiling) stays air: as liquid it would hold no
         // pressure and pull the shore water down. (Measured on water at
         // rest over a 30 degree slope, docs/method.md: of the rules tried,
         // this one leaves the least spurious motion.)

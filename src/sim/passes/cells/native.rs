@@ -30,7 +30,14 @@ pub fn cells_classify(
             None => false,
         })
     };
-    let wet_above = |c| lat.neighbour_cell(c, 5).is_some_and(|j| i.count[j] > 0);
+    // cells_classify.wgsl `covered`: liquid above, or a ceiling above
+    // (the top face closed) with liquid below.
+    let covered = |c| {
+        lat.neighbour_cell(c, 5).is_some_and(|j| i.count[j] > 0)
+            || (i.face_open[lat.neighbour_face(c, 5)] == 0.0
+                && i.face_open[lat.neighbour_face(c, 4)] != 0.0
+                && lat.neighbour_cell(c, 4).is_some_and(|j| i.count[j] > 0))
+    };
     let plane = (p.dims[0] * p.dims[1]) as usize;
     density
         .par_iter_mut()
@@ -52,8 +59,7 @@ pub fn cells_classify(
                     AIR
                 }
             } else if scale > 1.0
-                && (count > 0
-                    || (wet_neighbour(lat.cell_decode(c)) && wet_above(lat.cell_decode(c))))
+                && (count > 0 || (wet_neighbour(lat.cell_decode(c)) && covered(lat.cell_decode(c))))
             {
                 FLUID
             } else if count > 0 {

@@ -231,20 +231,6 @@ impl Tri {
         });
         s
     }
-
-    /// Sample of the blend a (1 - t) + b t, blended per corner as the
-    /// shaders do.
-    #[inline(always)]
-    pub fn sample_blend(&self, a: &[f32], b: &[f32], t: f32) -> f32 {
-        assert_eq!(a.len(), b.len());
-        let mut s = 0.0f32;
-        self.corners(a.len(), |w, i| {
-            // SAFETY: `corners` checked i < a.len() == b.len().
-            let (va, vb) = unsafe { (*a.get_unchecked(i), *b.get_unchecked(i)) };
-            s += w * (va * (1.0 - t) + vb * t);
-        });
-        s
-    }
 }
 
 /// The uniform's grid, with the indexing helpers every kernel uses.

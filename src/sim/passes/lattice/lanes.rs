@@ -1,6 +1,6 @@
 //! The three face grids' stencils of one point sampled side by side, one
 //! SSE2 lane per axis (x86-64 baseline): each lane multiplies and adds in
-//! `Tri::sample_three` / `sample_blend`'s order, with the same products
+//! `Tri::sample_three`'s order, with the same products
 //! ((wx wy) wz per corner, no fused multiply-add), so every sample is the
 //! scalar one to the bit. Why: the advection's stencils were ~a third of
 //! its pass, the pass ~30% of a res-64 substep; in lanes the weights and
@@ -78,25 +78,6 @@ pub fn sample_three(t: &[Tri; 3], a: &[f32], b: &[f32], c: &[f32]) -> [[f32; 3];
     }
 }
 
-/// `[t[k].sample_blend(a, b, s) for k]`.
-#[inline(always)]
-pub fn sample_blend(t: &[Tri; 3], a: &[f32], b: &[f32], s: f32) -> [f32; 3] {
-    assert_eq!(a.len(), b.len());
-    // SAFETY: as `sample_three`.
-    unsafe {
-        let (keep, take) = (_mm_set1_ps(1.0 - s), _mm_set1_ps(s));
-        let mut sum = _mm_setzero_ps();
-        corners(t, a.len(), |w, i| {
-            let blend = _mm_add_ps(
-                _mm_mul_ps(gather(a, i), keep),
-                _mm_mul_ps(gather(b, i), take),
-            );
-            sum = _mm_add_ps(sum, _mm_mul_ps(w, blend));
-        });
-        lanes3(sum)
-    }
-}
-
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::super::*;
@@ -136,7 +117,6 @@ mod tests {
         for x in pts {
             let t = lat.face_tris(x);
             let lanes3 = super::sample_three(&t, &a, &b, &c);
-            let blend = super::sample_blend(&t, &a, &b, 0.5);
             for axis in 0..3 {
                 let s = t[axis].sample_three(&a, &b, &c);
                 for f in 0..3 {
@@ -146,8 +126,6 @@ mod tests {
                         "{x:?} axis {axis}"
                     );
                 }
-                let sb = t[axis].sample_blend(&a, &b, 0.5);
-                assert_eq!(blend[axis].to_bits(), sb.to_bits(), "{x:?} axis {axis}");
             }
         }
     }

@@ -10,13 +10,12 @@ pub fn g2p_gather(d: &wgpu::Device, s: &SimState) -> SinglePass {
     SinglePass::new(d, s, "g2p_gather", &[RO, RW, RO, RO], &b, Over::Particles)
 }
 
-/// RK2 advection plus the displacement, wall marching and collisions.
+/// RK2 advection in the end field plus the displacement, wall marching and collisions.
 pub fn particles_advect(d: &wgpu::Device, s: &SimState) -> SinglePass {
     let b = [
         &s.pos,
         &s.vel,
         &s.faces,
-        &s.faces_old,
         &s.sdf,
         &s.reduce,
         &s.solid,
@@ -28,7 +27,7 @@ pub fn particles_advect(d: &wgpu::Device, s: &SimState) -> SinglePass {
         d,
         s,
         "particles_advect",
-        &[RW, RW, RO, RO, RO, RW, RO, RO, RO, RO],
+        &[RW, RW, RO, RO, RW, RO, RO, RO, RO],
         &b,
         Over::Particles,
     )

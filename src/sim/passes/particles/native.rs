@@ -1,5 +1,5 @@
 //! The particle passes in native code, each named and written like its
-//! shader: particles_advect (RK2, the density displacement, wall marching,
+//! shader: particles_advect (RK2 in the end field, the density displacement, wall marching,
 //! collisions, open faces), with g2p_gather fused in front of it, and
 //! particles_relax (the seeding's gradient step).
 
@@ -64,19 +64,6 @@ fn sample_three(t: &[Tri; 3], a: &[f32], b: &[f32], c: &[f32]) -> [[f32; 3]; 3] 
     }
 }
 
-/// The three stencils' samples of a (1 - s) + b s (as `sample_three`).
-#[inline(always)]
-fn sample_blend(t: &[Tri; 3], a: &[f32], b: &[f32], s: f32) -> V3 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        crate::sim::passes::lattice::lanes::sample_blend(t, a, b, s)
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        t.map(|t| t.sample_blend(a, b, s))
-    }
-}
-
 /// The density displacement, at most half a cell long.
 fn cap_displacement(lat: &Lattice, mut d: V3) -> V3 {
     let len = length(d);
@@ -88,16 +75,14 @@ fn cap_displacement(lat: &Lattice, mut d: V3) -> V3 {
     d
 }
 
-fn grid_velocity(i: &AdvectIn<'_>, t: &[Tri; 3], w_new: f32) -> V3 {
-    if w_new == 0.0 {
-        // old (1 - 0) + new 0 is old: the start-of-step field alone.
-        return [
-            t[0].sample(i.faces_old),
-            t[1].sample(i.faces_old),
-            t[2].sample(i.faces_old),
-        ];
-    }
-    [0, 1, 2].map(|a| t[a].sample_blend(i.faces_old, i.faces, w_new))
+/// The end field at the stencils' point (particles_advect.wgsl
+/// `grid_velocity`).
+fn grid_velocity(i: &AdvectIn<'_>, t: &[Tri; 3]) -> V3 {
+    [
+        t[0].sample(i.faces),
+        t[1].sample(i.faces),
+        t[2].sample(i.faces),
+    ]
 }
 
 fn axpy(x: V3, s: f32, d: V3) -> V3 {
@@ -141,18 +126,15 @@ fn advect_one(lat: &Lattice, i: &AdvectIn<'_>, pos: &mut [f32; 4], vel: &mut [f3
                 // g2p_gather.wgsl
                 let flip = v[a] + (pic - old);
                 v[a] = pic * (1.0 - r) + flip * r;
-                k1[a] = old;
+                k1[a] = pic;
                 d[a] = shift;
             }
             (k1, cap_displacement(lat, d))
         }
-        None => (
-            grid_velocity(i, &at_x, 0.0),
-            displacement(lat, i.shift, &at_x),
-        ),
+        None => (grid_velocity(i, &at_x), displacement(lat, i.shift, &at_x)),
     };
     let xm = axpy(x, 0.5 * p.dt, k1);
-    let k2 = sample_blend(&tris(lat, xm), i.faces_old, i.faces, 0.5);
+    let k2 = grid_velocity(i, &tris(lat, xm));
     let mut xn = axpy(x, p.dt, k2);
     xn = [xn[0] + d[0], xn[1] + d[1], xn[2] + d[2]];
     let solid_cell = |q: V3| i.solid[lat.cell_index(lat.cell_of(q))] != 0;

@@ -1,12 +1,14 @@
-// Particle advection, the seed's leapfrog/midpoint scheme made second order
-// in time as well: the first stage reads the grid velocity at the start of
-// the substep (faces_old), the midpoint stage the average of start and end
-// (faces_old + faces) / 2, so a body in free fall lands exactly on
-// z0 - g t^2 / 2. Both fields satisfy the wall condition. The density
-// projection's displacement grad psi (density_rhs.wgsl) is added to the
-// position only. Then collisions: a path that would cross into an obstacle
-// slides along its surface (no particle jumps a one-cell wall, whatever
-// the speed),
+// Particle advection: RK2 (midpoint) in space through the substep's
+// projected end field (`faces`), so in time the positions take the
+// velocity the substep's kick has just given (symplectic Euler, or
+// leapfrog with the velocities at half steps): the scheme keeps an
+// oscillation's energy bounded, where averaging the start and end fields
+// (the trapezoidal rule beside the explicit kick) gains it (1 + w^2 dt^2 / 2
+// per step for a harmonic oscillator; docs/method.md). A free fall runs
+// g sum(dt^2) / 2 ahead of z0 - g t^2 / 2. The density projection's
+// displacement grad psi (density_rhs.wgsl) is added to the position only.
+// Then collisions: a path that would cross into an obstacle slides along
+// its surface (no particle jumps a one-cell wall, whatever the speed),
 // particles are projected out of solids along the distance-field gradient
 // (normal velocity into the solid removed) and kept inside the domain walls.
 // A particle that ends beyond an open face of the domain is removed: marked
@@ -19,18 +21,17 @@
 @group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> faces: array<f32>;
-@group(0) @binding(4) var<storage, read> faces_old: array<f32>;
-@group(0) @binding(5) var<storage, read> sdf: array<f32>;
-@group(0) @binding(6) var<storage, read_write> reduce: array<atomic<u32>>;
-@group(0) @binding(7) var<storage, read> solid: array<u32>;
+@group(0) @binding(4) var<storage, read> sdf: array<f32>;
+@group(0) @binding(5) var<storage, read_write> reduce: array<atomic<u32>>;
+@group(0) @binding(6) var<storage, read> solid: array<u32>;
 // grad psi on the faces (faces_psi_gradient.wgsl).
-@group(0) @binding(8) var<storage, read> shift: array<f32>;
+@group(0) @binding(7) var<storage, read> shift: array<f32>;
 // 1 in a sink's cells; a scene without sinks binds a buffer shorter than
 // the grid (every sink test then reads false).
-@group(0) @binding(9) var<storage, read> sink: array<u32>;
+@group(0) @binding(8) var<storage, read> sink: array<u32>;
 // The moving solids' velocity on the faces (motion.wgsl): the push-out
 // removes the velocity into a solid relative to the solid's own.
-@group(0) @binding(10) var<storage, read> solid_vel: array<f32>;
+@group(0) @binding(9) var<storage, read> solid_vel: array<f32>;
 
 fn displacement(x: vec3<f32>) -> vec3<f32> {
     var d = vec3<f32>(0.0);
@@ -51,18 +52,15 @@ fn solid_cell(x: vec3<f32>) -> bool {
     return solid[cell_index(cell_of(x))] != 0u;
 }
 
-fn sample_faces(axis: u32, x: vec3<f32>, w_new: f32) -> f32 {
-    let st = face_stencil(axis, x);
-    var s = 0.0;
-    for (var k = 0u; k < 8u; k = k + 1u) {
-        let f = face_index(axis, st.base + corner(k));
-        s = s + corner_weight(k, st.fr) * mix(faces_old[f], faces[f], w_new);
+fn grid_velocity(x: vec3<f32>) -> vec3<f32> {
+    var u = vec3<f32>(0.0);
+    for (var a = 0u; a < 3u; a = a + 1u) {
+        let st = face_stencil(a, x);
+        for (var k = 0u; k < 8u; k = k + 1u) {
+            u[a] = u[a] + corner_weight(k, st.fr) * faces[face_index(a, st.base + corner(k))];
+        }
     }
-    return s;
-}
-
-fn grid_velocity(x: vec3<f32>, w_new: f32) -> vec3<f32> {
-    return vec3<f32>(sample_faces(0u, x, w_new), sample_faces(1u, x, w_new), sample_faces(2u, x, w_new));
+    return u;
 }
 
 @compute @workgroup_size(64)
@@ -73,9 +71,9 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (particle_dead(pos[p].w)) { return; }
     let x = pos[p].xyz;
     var v = vel[p].xyz;
-    let k1 = grid_velocity(x, 0.0);
+    let k1 = grid_velocity(x);
     let xm = x + 0.5 * P.dt * k1;
-    let k2 = grid_velocity(xm, 0.5);
+    let k2 = grid_velocity(xm);
     var xn = x + P.dt * k2 + displacement(x);
 
     // March the straight path in quarter cells against the distance field.
