@@ -199,8 +199,8 @@ fn a_box_pushed_into_a_tank_raises_the_level_by_the_displaced_volume() {
 /// from w^2 = g k tanh(kd). Here d = 0.25 m, kd = 1 (T = 1.149 s). The paddle ramps up over its first period; the gauge at
 /// x = 2 m (1.8 m from it) sees steady waves from 3 s until the far wall's
 /// reflection returns (7.5 s at the group speed). S = 0.06 m gives waves
-/// of 2.4 cells (H = 0.0589 m); at S = 0.03 m (1.2 cells) the height read
-/// +14.3%, the period +1.1%: a wave one cell high is not resolved.
+/// of 2.4 cells (H = 0.0589 m): measured -6.6%, period -0.15%
+/// (docs/collision.md).
 fn piston(backend: &str) -> (Scene, f64, f64) {
     let (d, kd, stroke) = (0.25f64, 1.0f64, 0.06f64);
     let k = kd / d;
