@@ -22,6 +22,7 @@ mod physics;
 mod pressure;
 pub mod shallow;
 mod shapes;
+mod substeps;
 mod whitewater;
 pub use breach::{Breach, BreachSize};
 pub use coupling::Coupling;
@@ -38,6 +39,7 @@ pub use shallow::{Level, Model, ShallowWater};
 pub use shapes::polygon_contains;
 pub(crate) use shapes::{is_one, is_zero, one};
 pub use shapes::{Aabb, Clip, Fill, Region};
+pub use substeps::SubstepCap;
 pub use whitewater::Whitewater;
 
 /// A scene file that cannot be read, parsed or accepted.

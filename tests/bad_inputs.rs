@@ -506,13 +506,33 @@ fn blow_up_names_frame_time_and_cause_and_keeps_finished_frames() {
     assert!(
         msg.contains("blew up at frame 2")
             && msg.contains("t = 0.0000 s")
-            && msg.contains("CFL explosion"),
+            && msg.contains("substep cap reached: max speed 2.000e2 m/s")
+            && msg.contains("over 2 (physics.max_substeps)"),
         "{msg}"
     );
     assert!(!msg.contains("panicked"), "{msg}");
     let out = t.path().join("out");
     assert_eq!(listed(&out), vec![1]);
     assert_listed_frames_valid(&out);
+}
+
+/// A run that is fast for its cells and frames but not blowing up fits the
+/// cap derived from its plausible speed (scene::substeps): the dam break at
+/// one frame a second takes more than the 64 substeps a frame a fixed cap
+/// allowed.
+#[test]
+fn a_fast_run_fits_the_derived_substep_cap() {
+    let t = tempfile::tempdir().unwrap();
+    let s = r#"{"domain":{"min":[0,0,0],"max":[2,0.25,1],"cell_size":0.0625},
+      "fluid":[{"box":{"min":[0,0,0],"max":[0.5,0.25,0.5]}}],
+      "pressure":{"backend":"cpu"},
+      "output":{"fps":1,"frames":3,"checkpoint_every":0}}"#;
+    std::fs::write(t.path().join("s.json"), s).unwrap();
+    let o = flip(&["bake", "s.json", "-o", "out", "-q"], t.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let c = Cache::open(&t.path().join("out")).unwrap();
+    let most = c.manifest.frames.iter().map(|f| f.substeps).max().unwrap();
+    assert!(most > 64, "at most {most} substeps a frame");
 }
 
 fn scene_plus_into(scene: &str, extra: &str) -> String {

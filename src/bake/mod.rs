@@ -157,31 +157,35 @@ pub(crate) fn advance_to(
     let cell = scene.domain.cell_size;
     let cfl = scene.physics.cfl;
     let frame_dt = span;
-    // The frame's substeps at today's speed; far too many is a blow-up
-    // before any is taken (the substep is still re-chosen before each one).
+    // The frame's substeps at today's speed; more than the cap stops the
+    // bake before any is taken (the substep is still re-chosen before each
+    // one).
+    let cap = scene.substep_cap();
     let planned =
         ((end - world.time()) / timestep::max_dt(world.max_speed(), cell, g_norm, cfl)).ceil();
     // (A NaN speed plans NaN substeps: a blow-up too.)
-    if planned.is_nan() || planned > scene.physics.max_substeps as f64 {
+    if planned.is_nan() || planned > cap.cap as f64 {
         return Err(SimError::BlowUp {
             frame,
             time: world.time(),
-            cause: format!(
-                "CFL explosion: max speed {:.3e} m/s would need {planned} substeps (physics.max_substeps = {})",
-                world.max_speed(), scene.physics.max_substeps
+            cause: over_cap(
+                world.max_speed(),
+                &format!("would need {planned} substeps"),
+                cap,
             ),
         }
         .into());
     }
     let (mut n, mut iterations, mut last) = (0u64, 0u64, None);
     while end - world.time() > 1e-9 * frame_dt {
-        if n >= scene.physics.max_substeps as u64 {
+        if n >= cap.cap as u64 {
             return Err(SimError::BlowUp {
                 frame,
                 time: world.time(),
-                cause: format!(
-                    "CFL explosion: max speed {:.3e} m/s, {n} substeps and the frame not done (physics.max_substeps = {})",
-                    world.max_speed(), scene.physics.max_substeps
+                cause: over_cap(
+                    world.max_speed(),
+                    &format!("took {n} substeps and the frame is not done"),
+                    cap,
                 ),
             }
             .into());
@@ -854,4 +858,26 @@ impl<'a> Bake<'a> {
         self.summary.gpu = crate::gpu::counters::now() - counts0;
         Ok(self.summary)
     }
+}
+
+/// Why a frame stopped at the substep cap: the speed, the cap and where
+/// the cap comes from. A speed beyond ten times the scene's plausible one
+/// (or not finite) is called a CFL explosion; below it the flow may be
+/// real, and the message says how to allow it.
+fn over_cap(speed: f64, what: &str, cap: crate::scene::SubstepCap) -> String {
+    let v = cap.plausible_speed;
+    let source = match cap.derived {
+        true => format!(
+            "the cap derived from the scene's fastest plausible speed, {v:.3} m/s: twice the largest of the free fall over the domain's height and the sources', fluid blocks' and moving obstacles' speeds"
+        ),
+        false => "physics.max_substeps".to_string(),
+    };
+    let kind = match speed.is_finite() && speed <= 10.0 * v {
+        true => "substep cap reached",
+        false => "CFL explosion",
+    };
+    format!(
+        "{kind}: max speed {speed:.3e} m/s {what}, over {} ({source}); set physics.max_substeps higher if the flow is meant to be this fast",
+        cap.cap
+    )
 }

@@ -26,8 +26,11 @@ pub struct Physics {
     /// Seeding jitter, as a share of a particle's sub-cell (0: a regular
     /// lattice, which aliases with the grid in FLIP; at most 0.9).
     pub jitter: f64,
-    /// Upper bound on substeps per frame; more is reported as a blow-up.
-    pub max_substeps: u32,
+    /// Upper bound on substeps per frame (more stops the bake, naming the
+    /// speed and the cap). Absent: derived from the scene's fastest
+    /// plausible speed ([`Scene::substep_cap`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_substeps: Option<u32>,
     /// Manning's roughness of the bed, s/m^(1/3) (0: free slip; docs/flood.md).
     pub manning_n: f64,
 }
@@ -43,7 +46,7 @@ impl Default for Physics {
             density: 1000.0,
             free_surface: FreeSurface::GhostFluid,
             jitter: 0.9,
-            max_substeps: 64,
+            max_substeps: None,
             manning_n: 0.0,
         }
     }
@@ -105,7 +108,9 @@ impl Physics {
                 format!("must be a positive density in kg/m^3, got {}", p.density),
             ));
         }
-        bad.count("physics.max_substeps", p.max_substeps)?;
+        if let Some(n) = p.max_substeps {
+            bad.count("physics.max_substeps", n)?;
+        }
         Ok(())
     }
 }
