@@ -39,7 +39,6 @@ pub use shallow::{Level, Model, ShallowWater};
 pub use shapes::polygon_contains;
 pub(crate) use shapes::{is_one, is_zero, one};
 pub use shapes::{Aabb, Clip, Fill, Region};
-pub use substeps::SubstepCap;
 pub use whitewater::Whitewater;
 
 /// A scene file that cannot be read, parsed or accepted.

@@ -160,7 +160,7 @@ pub(crate) fn advance_to(
     // The frame's substeps at today's speed; more than the cap stops the
     // bake before any is taken (the substep is still re-chosen before each
     // one).
-    let cap = scene.substep_cap();
+    let cap = timestep::substep_cap(scene);
     let planned =
         ((end - world.time()) / timestep::max_dt(world.max_speed(), cell, g_norm, cfl)).ceil();
     // (A NaN speed plans NaN substeps: a blow-up too.)
@@ -864,7 +864,7 @@ impl<'a> Bake<'a> {
 /// the cap comes from. A speed beyond ten times the scene's plausible one
 /// (or not finite) is called a CFL explosion; below it the flow may be
 /// real, and the message says how to allow it.
-fn over_cap(speed: f64, what: &str, cap: crate::scene::SubstepCap) -> String {
+fn over_cap(speed: f64, what: &str, cap: timestep::SubstepCap) -> String {
     let v = cap.plausible_speed;
     let source = match cap.derived {
         true => format!(

@@ -28,7 +28,7 @@ pub struct Physics {
     pub jitter: f64,
     /// Upper bound on substeps per frame (more stops the bake, naming the
     /// speed and the cap). Absent: derived from the scene's fastest
-    /// plausible speed ([`Scene::substep_cap`]).
+    /// plausible speed (`sim::timestep::substep_cap`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_substeps: Option<u32>,
     /// Manning's roughness of the bed, s/m^(1/3) (0: free slip; docs/flood.md).
