@@ -177,14 +177,17 @@ fn a_box_pushed_into_a_tank_raises_the_level_by_the_displaced_volume() {
     );
     assert!((rise - want).abs() <= 0.05 * want, "rise {rise} vs {want}");
     run_to(&mut w, &sc, 4.0, &mut deepest);
-    // Pulled out: the level is the liquid's volume over the tank's area.
-    let back = (liquid_volume(&w, &sc) - volume0) / 0.25;
+    // Pulled out: the liquid's volume is back to the start's, within half
+    // the project's +-1% (none lost in the box, none made by the push).
+    let change = liquid_volume(&w, &sc) / volume0 - 1.0;
+    let back = change * volume0 / 0.25;
     println!(
-        "pulled out: level {back:+.5} m from the start; deepest particle inside the box: {:.3} h in the moving distance field, {:.3} h in the exact box",
+        "pulled out: volume {:+.3}% (level {back:+.5} m) from the start; deepest particle inside the box: {:.3} h in the moving distance field, {:.3} h in the exact box",
+        100.0 * change,
         worst.0 / h,
         worst.1 / h
     );
-    assert!(back.abs() <= 0.02 * want, "level moved {back} m");
+    assert!(change.abs() <= 0.005, "volume changed {:.3}%", 100.0 * change);
     assert!(
         worst.0 <= 0.25 * h,
         "a particle was {:.3} h inside the moving distance field",
