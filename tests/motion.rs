@@ -187,7 +187,11 @@ fn a_box_pushed_into_a_tank_raises_the_level_by_the_displaced_volume() {
         worst.0 / h,
         worst.1 / h
     );
-    assert!(change.abs() <= 0.005, "volume changed {:.3}%", 100.0 * change);
+    assert!(
+        change.abs() <= 0.005,
+        "volume changed {:.3}%",
+        100.0 * change
+    );
     assert!(
         worst.0 <= 0.25 * h,
         "a particle was {:.3} h inside the moving distance field",
