@@ -679,8 +679,7 @@ impl<'a> Bake<'a> {
             return Ok(Advanced::default());
         }
         let frame_dt = 1.0 / self.scene.output.fps;
-        let g = self.scene.physics.gravity;
-        let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let g_norm = self.scene.physics.gravity_norm();
         let (substeps, iterations_total, last) = advance_frame(
             &mut self.world,
             &self.scene,

@@ -247,7 +247,7 @@ pub fn bake(
     let xdt = coupling.exchange_dt(frame_dt);
     let per_frame = (frame_dt / xdt).round() as u32;
     let g = fscene.physics.gravity;
-    let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let g_norm = fscene.physics.gravity_norm();
     let rho = scene.physics.density;
     let start = {
         let (s, _) = sw.read()?;

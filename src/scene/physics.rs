@@ -64,6 +64,12 @@ pub enum FreeSurface {
 }
 
 impl Physics {
+    /// |gravity|, m/s^2.
+    pub fn gravity_norm(&self) -> f64 {
+        let g = self.gravity;
+        (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt()
+    }
+
     pub(super) fn validate(&self, bad: &Invalid) -> Result<(), SceneError> {
         let p = self;
         if !finite(&p.gravity) {

@@ -12,7 +12,7 @@ impl Scene {
     /// and rotations are not counted).
     pub fn plausible_speed(&self) -> f64 {
         let g = self.physics.gravity;
-        let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let g_norm = self.physics.gravity_norm();
         let height = if g_norm > 0.0 {
             (0..3)
                 .map(|a| (self.domain.max[a] - self.domain.min[a]) * (g[a] / g_norm).abs())

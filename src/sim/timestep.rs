@@ -60,8 +60,7 @@ pub fn substep_cap(scene: &crate::scene::Scene) -> SubstepCap {
             plausible_speed: v,
         };
     }
-    let g = scene.physics.gravity;
-    let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let g_norm = scene.physics.gravity_norm();
     let dt = max_dt(v, scene.domain.cell_size, g_norm, scene.physics.cfl);
     let need = match dt > 0.0 {
         true => CAP_HEADROOM / (scene.output.fps * dt),
