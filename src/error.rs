@@ -147,6 +147,38 @@ pub enum SimError {
     Snapshot(String),
 }
 
+/// An ensemble (`flip ensemble`) that cannot be planned or reduced.
+#[derive(Debug, thiserror::Error)]
+pub enum EnsembleError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The spec file, its field and what is wrong with it.
+    #[error("ensemble spec {path}: {field}: {message}")]
+    Spec {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    /// A member's scene that the scene format refuses, with the member's
+    /// parameters (the draw that made it).
+    #[error("member {member} ({parameters}): {source}")]
+    Member {
+        member: usize,
+        parameters: String,
+        #[source]
+        source: SceneError,
+    },
+    /// Members whose rasters cannot be reduced together.
+    #[error("{path}: {message}")]
+    Raster { path: PathBuf, message: String },
+    #[error(transparent)]
+    Cache(#[from] CacheError),
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error(transparent)]
@@ -161,6 +193,8 @@ pub enum Error {
     Gpu(#[from] GpuError),
     #[error(transparent)]
     Sim(#[from] SimError),
+    #[error(transparent)]
+    Ensemble(#[from] EnsembleError),
     #[error("interrupted")]
     Interrupted,
     /// Meshing settings out of range; `field` is relative to the `mesh` section.

@@ -10,6 +10,7 @@ pub mod budget;
 pub mod cache;
 pub mod collision;
 pub mod coupled;
+pub mod ensemble;
 pub mod error;
 pub mod fault;
 pub mod flood;

@@ -3,11 +3,13 @@
 //! with `anyhow` here and nowhere in the library. One file per subcommand.
 
 mod bake;
+mod ensemble;
 mod floodmap;
 mod free;
 mod gpu;
 mod inspect;
 mod mesh;
+mod scheduler;
 mod voxelize;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +42,9 @@ pub enum Command {
     /// Delete a cache's own files (frames, meshes, products, checkpoints,
     /// bundle, manifest); any other file in the folder is kept.
     Free(free::FreeArgs),
+    /// Bake a scene over drawn parameters (Ray or a local pool) and map the
+    /// probability of flooding (docs/ensembles.md).
+    Ensemble(ensemble::EnsembleArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -52,6 +57,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Floodmap(a) => floodmap::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Free(a) => free::run(a),
+        Command::Ensemble(a) => ensemble::run(a),
     }
 }
 

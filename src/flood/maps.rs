@@ -40,10 +40,25 @@ fn range(layer: Layer, values: &[f32], shown: &[bool]) -> (f64, f64) {
     }
 }
 
+/// A raster to draw: values, which cells are coloured (the rest show the
+/// ground in grey), the colour range and the words around it.
+pub struct MapView<'a> {
+    /// Columns along x and y.
+    pub dims: [u32; 2],
+    pub cell_size: f64,
+    /// One per column, x fastest, south row first.
+    pub values: &'a [f32],
+    pub shown: &'a [bool],
+    pub ground: &'a [f32],
+    pub range: (f64, f64),
+    pub title: String,
+    pub subtitle: String,
+    pub unit: &'a str,
+}
+
 /// Renders one layer. Cells that never flooded show the ground instead.
 pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
     let g = *acc.grid();
-    let (nx, ny) = (g.dims[0], g.dims[1]);
     let values = acc.layer(layer);
     let shown: Vec<bool> = (0..values.len())
         .map(|c| match layer {
@@ -51,8 +66,33 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
             _ => acc.is_flooded(c) && values[c] != NODATA,
         })
         .collect();
-    let (lo, hi) = range(layer, &values, &shown);
-    let ground = acc.ground();
+    let subtitle = match acc.span() {
+        Some((t0, t1)) => format!(
+            "threshold {} m, t = {} .. {} s",
+            label(acc.threshold()),
+            label(t0),
+            label(t1)
+        ),
+        None => format!("threshold {} m, no samples", label(acc.threshold())),
+    };
+    render_view(&MapView {
+        dims: [g.dims[0], g.dims[1]],
+        cell_size: g.cell_size,
+        range: range(layer, &values, &shown),
+        values: &values,
+        shown: &shown,
+        ground: acc.ground(),
+        title: format!("{} ({})", layer.title(), layer.unit()),
+        subtitle,
+        unit: layer.unit(),
+    })
+}
+
+/// Draws a [`MapView`]: north up, a colour bar, a scale bar.
+pub fn render_view(v: &MapView) -> Canvas {
+    let [nx, ny] = v.dims;
+    let (lo, hi) = v.range;
+    let (values, shown, ground) = (v.values, v.shown, v.ground);
     let (glo, ghi) = ground
         .iter()
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
@@ -67,25 +107,22 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
     let height = TOP + body_h + BOTTOM;
     let mut c = Canvas::new(width, height, WHITE);
 
-    let title = format!("{} ({})", layer.title(), layer.unit());
     c.text(
-        &title,
+        &v.title,
         LEFT as i32,
         12,
         Anchor::Left,
         TextSize::Title,
         BLACK,
     );
-    let sub = match acc.span() {
-        Some((t0, t1)) => format!(
-            "threshold {} m, t = {} .. {} s",
-            label(acc.threshold()),
-            label(t0),
-            label(t1)
-        ),
-        None => format!("threshold {} m, no samples", label(acc.threshold())),
-    };
-    c.text(&sub, LEFT as i32, 29, Anchor::Left, TextSize::Small, BLACK);
+    c.text(
+        &v.subtitle,
+        LEFT as i32,
+        29,
+        Anchor::Left,
+        TextSize::Small,
+        BLACK,
+    );
 
     for j in 0..ny {
         for i in 0..nx {
@@ -93,7 +130,7 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
             let colour: Rgb = if shown[col] {
                 viridis((values[col] as f64 - lo) / (hi - lo))
             } else {
-                ground_grey((ground[col] - glo) as f64 / gspan)
+                ground_grey((ground.get(col).copied().unwrap_or(glo) - glo) as f64 / gspan)
             };
             // Row j = 0 is the south edge: drawn at the bottom.
             c.fill_rect(
@@ -114,14 +151,14 @@ pub fn render(acc: &FloodAccumulator, layer: Layer) -> Canvas {
         body_h,
         lo,
         hi,
-        layer.unit(),
+        v.unit,
     );
     draw_scale_bar(
         &mut c,
         LEFT as i32,
         (TOP + map_h + 18) as i32,
         map_w,
-        g.cell_size / px as f64,
+        v.cell_size / px as f64,
     );
     c
 }
