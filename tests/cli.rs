@@ -448,6 +448,44 @@ fn a_bake_that_would_overwrite_a_foreign_file_is_refused_naming_it() {
     }
 }
 
+/// A bake killed while it wrote its scene bundle (a worker lost mid-bake)
+/// leaves only files its cache owns: the same bake into the same folder
+/// goes ahead without --force, whether the kill came while the bundle's
+/// `scene/scene.json` was half written or between two of its copies.
+#[test]
+fn a_bake_killed_while_bundling_its_scene_bakes_again_into_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/breach_valley");
+    for f in ["scene_breach.json", "valley.asc", "valley.prj"] {
+        std::fs::copy(sample.join(f), dir.path().join(f)).unwrap();
+    }
+    let scene = dir.path().join("scene_breach.json");
+    let out = dir.path().join("out");
+    let o = bake_into(&scene, &out, &["--frames", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bundle = out.join("scene");
+    // Killed writing the bundle's scene (it comes before the copies): its
+    // temporary form only.
+    std::fs::remove_dir_all(&bundle).unwrap();
+    std::fs::create_dir_all(&bundle).unwrap();
+    std::fs::write(bundle.join(".scene.json.tmp"), "{\"vers").unwrap();
+    let o = bake_into(&scene, &out, &["--frames", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(bundle.join("scene.json").is_file());
+    // Killed between two copies: a half-written copy of a listed file.
+    std::fs::write(bundle.join(".valley.prj.tmp"), "PROJCS[").unwrap();
+    let o = bake_into(&scene, &out, &["--frames", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(bundle.join("valley.prj")).unwrap(),
+        std::fs::read(sample.join("valley.prj")).unwrap()
+    );
+    // ... and `flip free` takes it with the rest of the cache's own files.
+    let o = flip().arg("free").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.exists(), "flip free left the cache's files");
+}
+
 /// A bake holds `.flip-bake.lock`: a second bake into the folder is refused
 /// while the holder lives; a lock whose process is gone is taken over.
 #[test]

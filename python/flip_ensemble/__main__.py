@@ -34,6 +34,9 @@ def main(argv=None):
             done, failed = run_plan(a.plan, scheduler="pool" if a.pool else "ray",
                                     address=a.address, cpus_per_member=a.cpus_per_member,
                                     workers=a.workers, max_retries=a.max_retries, quiet=a.quiet)
+        except KeyboardInterrupt:
+            print("flip_ensemble: interrupted", file=sys.stderr)
+            return 130
         except (ValueError, RuntimeError, OSError) as e:
             print("flip_ensemble: %s" % e, file=sys.stderr)
             return 2

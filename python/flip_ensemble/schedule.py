@@ -62,7 +62,8 @@ def _run_pool(tasks, cpus, workers, max_retries, on_done):
                 print("retrying after: %s" % e, file=sys.stderr, flush=True)
 
     out = {}
-    with ThreadPoolExecutor(max_workers=workers or default_workers(cpus)) as pool:
+    pool = ThreadPoolExecutor(max_workers=workers or default_workers(cpus))
+    try:
         futures = {pool.submit(attempt, fn, args): key for key, fn, args in tasks}
         for f in as_completed(futures):
             key = futures[f]
@@ -73,6 +74,12 @@ def _run_pool(tasks, cpus, workers, max_retries, on_done):
             out[key] = o
             if on_done:
                 on_done(o)
+    except KeyboardInterrupt:
+        # Ctrl-C reached the children too (one process group): queued tasks
+        # are dropped, running ones end with their children.
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return out
 
 

@@ -63,6 +63,14 @@ pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), Ca
                 .collect()
         })
         .unwrap_or_default();
+    // The bundle's scene first: it names the copies that follow, so a bake
+    // killed between two copies leaves files its cache owns (listed), never
+    // copies that a re-bake into the folder would take for someone else's.
+    std::fs::create_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
+    let path = cache_dir.join(SCENE_FILE);
+    let text = serde_json::to_vec_pretty(&bundled_scene(scene))
+        .map_err(|e| CacheError::format(&path, e.to_string()))?;
+    write_if_changed(&path, &text)?;
     let mut keep = vec![cache_dir.join(SCENE_FILE)];
     for rel in bundled_files(scene, scene_dir) {
         let rel = &rel;
@@ -88,11 +96,6 @@ pub fn write(cache_dir: &Path, scene: &Scene, scene_dir: &Path) -> Result<(), Ca
         write_if_changed(&to, &bytes)?;
         keep.push(to);
     }
-    std::fs::create_dir_all(&root).map_err(|e| CacheError::io(&root, e))?;
-    let path = cache_dir.join(SCENE_FILE);
-    let text = serde_json::to_vec_pretty(&bundled_scene(scene))
-        .map_err(|e| CacheError::format(&path, e.to_string()))?;
-    write_if_changed(&path, &text)?;
     remove_earlier(&root, &earlier, &keep)
 }
 

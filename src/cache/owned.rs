@@ -86,6 +86,7 @@ pub fn cache_pattern(rel: &Path) -> bool {
     let plain = |name: &str| untemp(name).unwrap_or(name).to_owned();
     match parts.as_slice() {
         [name] => plain(name) == "cache.json",
+        [dir, name] if *dir == bundle::DIR => plain(name) == "scene.json",
         [dir, name] if *dir == "points" || *dir == "mesh" || *dir == "whitewater" => {
             numbered(&plain(name), "frame_", ".ply")
         }
@@ -212,7 +213,13 @@ impl Holdings {
             if rel == Path::new(LOCK_FILE) {
                 continue;
             }
-            if cache && (listed.contains(&rel) || cache_pattern(&rel)) {
+            // A listed file's temporary form (`.NAME.tmp`) is the cache's
+            // too: what a bake killed mid-write leaves.
+            let untemped = rel
+                .file_name()
+                .and_then(|n| untemp(&n.to_string_lossy()).map(|u| rel.with_file_name(u)));
+            let listed_temp = untemped.is_some_and(|u| listed.contains(&u));
+            if cache && (listed.contains(&rel) || listed_temp || cache_pattern(&rel)) {
                 h.owned.push(rel);
             } else {
                 h.foreign.push(rel);
@@ -400,6 +407,8 @@ mod tests {
             "flood/max_depth.tif",
             "flood/extent.geojson",
             "flood/lines/.weir.csv.tmp",
+            "scene/scene.json",
+            "scene/.scene.json.tmp",
         ] {
             assert!(cache_pattern(Path::new(own)), "{own}");
         }
@@ -415,6 +424,7 @@ mod tests {
             "flood/gauges/bridge.csv",
             "flood/lines/weir.csv",
             "scene.json",
+            "scene/notes.txt",
             "frame_000001.ply",
         ] {
             assert!(!cache_pattern(Path::new(foreign)), "{foreign}");
