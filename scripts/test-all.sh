@@ -3,9 +3,10 @@
 # on the real wgpu path: lavapipe when there is no GPU), then the Blender
 # add-on on the version matrix of scripts/test-blender.sh (Blender 3.4 binary and
 # UI, bpy 4.2, 4.5, 5.0 and the newest 5.x) on a cache baked by the engine.
-# Installs what is missing (Vulkan driver, GDAL's gdalinfo, Blender, xvfb, one venv per bpy version)
-# when root. Ends with one line "N passed, N failed" (Rust tests, plus one per
-# Blender suite); non-zero exit on any failure.
+# then flip_ensemble's tests (ensembles and farm renders on a local Ray cluster).
+# Installs what is missing (Vulkan driver, GDAL's gdalinfo, Blender, xvfb, one venv per bpy
+# version, .venv-ensemble with Ray) when root. Ends with one line "N passed, N failed"
+# (Rust tests, one per Blender suite, one per Python test); non-zero exit on any failure.
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -22,6 +23,8 @@ bash scripts/ensure-gdal.sh || status=1
 # Blender, xvfb and the bpy venvs download while the Rust side compiles.
 bash scripts/prepare-blender.sh >"$LOG/prepare.log" 2>&1 &
 PREPARE=$!
+bash scripts/ensure-ray.sh >"$LOG/ray.log" 2>&1 &
+RAYPREP=$!
 
 echo "== cargo test"
 cargo test --no-fail-fast 2>&1 | tee "$LOG/cargo.log" | grep -v 'XDG_RUNTIME_DIR'
@@ -60,6 +63,24 @@ if [ -n "$line" ]; then
   failed=$((failed + $(echo "$line" | awk '{print $3}')))
 else
   failed=$((failed + 1)); status=1
+fi
+
+echo "== ensembles and farm renders (python/tests, flip_ensemble on Ray)"
+if wait "$RAYPREP" && [ -x .venv-ensemble/bin/python ]; then
+  FLIP_TEST_BIN="$ROOT/target/debug/flip" .venv-ensemble/bin/python -m unittest discover \
+    -s python/tests -v >"$LOG/py.log" 2>&1
+  grep -E '(ok|FAIL|ERROR|skipped.*)$' "$LOG/py.log" | grep -E '^test' 
+  tail -3 "$LOG/py.log"
+  ran=$(grep -Eo '^Ran [0-9]+ test' "$LOG/py.log" | awk '{print $2}')
+  ran=${ran:-0}
+  bad=$(grep -Eo '(failures|errors)=[0-9]+' "$LOG/py.log" | awk -F= '{s+=$2} END {print s+0}')
+  skip=$(grep -Eo 'skipped=[0-9]+' "$LOG/py.log" | awk -F= '{s+=$2} END {print s+0}')
+  passed=$((passed + ran - bad - skip)); failed=$((failed + bad))
+  [ "$ran" != "0" ] || { echo "python ran no test"; failed=$((failed + 1)); }
+  [ "$skip" = "0" ] || echo "($skip Python tests skipped: see the reasons above)"
+else
+  cat "$LOG/ray.log"
+  echo ".venv-ensemble missing: the ensemble tests did not run"; failed=$((failed + 1)); status=1
 fi
 
 echo
