@@ -4,6 +4,7 @@
 
 mod bake;
 mod ensemble;
+mod farm;
 mod floodmap;
 mod free;
 mod gpu;
@@ -45,6 +46,9 @@ pub enum Command {
     /// Bake a scene over drawn parameters (Ray or a local pool) and map the
     /// probability of flooding (docs/ensembles.md).
     Ensemble(ensemble::EnsembleArgs),
+    /// Render a cache's frames with Blender on a Ray cluster (or a local
+    /// pool), a chunk per task, a lost chunk retried (docs/ensembles.md).
+    RenderFarm(farm::FarmArgs),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -58,6 +62,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Inspect(a) => inspect::run(a),
         Command::Free(a) => free::run(a),
         Command::Ensemble(a) => ensemble::run(a),
+        Command::RenderFarm(a) => farm::run(a),
     }
 }
 
