@@ -60,7 +60,11 @@ fn the_same_seed_plans_the_same_members_and_each_scene_carries_its_draws() {
     for m in members {
         let d = m["dir"].as_str().unwrap();
         let sa = std::fs::read(a.join(d).join("scene.json")).unwrap();
-        assert_eq!(sa, std::fs::read(b.join(d).join("scene.json")).unwrap(), "{d}");
+        assert_eq!(
+            sa,
+            std::fs::read(b.join(d).join("scene.json")).unwrap(),
+            "{d}"
+        );
         let scene: Value = serde_json::from_slice(&sa).unwrap();
         let w = m["parameters"]["breach_width"].as_f64().unwrap();
         let n = m["parameters"]["manning_n"].as_f64().unwrap();
@@ -70,16 +74,25 @@ fn the_same_seed_plans_the_same_members_and_each_scene_carries_its_draws() {
         assert_eq!(scene["output"]["frames"], 121, "the spec's `set`");
         // The DEM by an absolute path: a member bakes from its own folder.
         let dem = scene["obstacles"][0]["dem"].as_str().unwrap();
-        assert!(Path::new(dem).is_absolute() && Path::new(dem).is_file(), "{dem}");
+        assert!(
+            Path::new(dem).is_absolute() && Path::new(dem).is_file(),
+            "{dem}"
+        );
         strata.push(((w - 8.0) / 24.0 * 20.0) as usize);
         assert_eq!(m["status"], "pending");
     }
     strata.sort();
-    assert_eq!(strata, (0..20).collect::<Vec<_>>(), "one width per 1/20 stratum");
+    assert_eq!(
+        strata,
+        (0..20).collect::<Vec<_>>(),
+        "one width per 1/20 stratum"
+    );
     // Another seed, other members.
     let other = spec_in(dir.path(), |s| s["seed"] = json!(1960));
     let c = dir.path().join("c");
-    assert!(run(&[&other, Path::new("-o"), &c], &["--plan-only"]).status.success());
+    assert!(run(&[&other, Path::new("-o"), &c], &["--plan-only"])
+        .status
+        .success());
     assert_ne!(
         std::fs::read(c.join("members/0000/scene.json")).unwrap(),
         std::fs::read(a.join("members/0000/scene.json")).unwrap()
@@ -89,8 +102,16 @@ fn the_same_seed_plans_the_same_members_and_each_scene_carries_its_draws() {
 #[test]
 fn a_bad_spec_names_its_field_and_writes_nothing() {
     let cases: Vec<(&str, Box<dyn Fn(&mut Value)>, &str)> = vec![
-        ("unknown field", Box::new(|s| s["memebrs"] = json!(3)), "memebrs"),
-        ("no members", Box::new(|s| s["members"] = json!(0)), "members"),
+        (
+            "unknown field",
+            Box::new(|s| s["memebrs"] = json!(3)),
+            "memebrs",
+        ),
+        (
+            "no members",
+            Box::new(|s| s["members"] = json!(0)),
+            "members",
+        ),
         (
             "pointer past the obstacles",
             Box::new(|s| s["parameters"][0]["path"] = json!("/obstacles/5/breach/width")),
@@ -121,7 +142,10 @@ fn a_bad_spec_names_its_field_and_writes_nothing() {
         let o = run(&[&spec, Path::new("-o"), &out], &["--plan-only"]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{what}: accepted");
-        assert!(err.contains(needle), "{what}: does not name {needle}: {err}");
+        assert!(
+            err.contains(needle),
+            "{what}: does not name {needle}: {err}"
+        );
         assert!(!err.contains("panicked"), "{what}: {err}");
         assert!(!out.exists(), "{what}: wrote {}", out.display());
     }
@@ -144,7 +168,11 @@ fn body(path: &Path) -> Vec<f32> {
     let t = std::fs::read_to_string(path).unwrap();
     t.lines()
         .skip(6)
-        .flat_map(|l| l.split_whitespace().map(|v| v.parse::<f32>().unwrap()).collect::<Vec<_>>())
+        .flat_map(|l| {
+            l.split_whitespace()
+                .map(|v| v.parse::<f32>().unwrap())
+                .collect::<Vec<_>>()
+        })
         .collect()
 }
 
@@ -159,7 +187,14 @@ fn done_members_are_reduced_into_the_maps_worked_by_hand() {
         s["maps"] = json!({"depths": [0.5], "quantiles": [0.5, 0.95]});
     });
     let out = dir.path().join("out");
-    assert!(run(&[&spec, Path::new("-o"), &out], &["--plan-only"]).status.success());
+    assert!(run(&[&spec, Path::new("-o"), &out], &["--plan-only"])
+        .status
+        .success());
+    // Members to bake and no scheduler: named before any work starts.
+    let o = run(&[&spec, Path::new("-o"), &out], &["--python", "/nonexistent/python"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("/nonexistent/python") && err.contains("--python"), "{err}");
     // Two columns, one row: column 0 wet in every member, column 1 in one.
     let depths = [[1.0, 0.0], [0.2, 0.0], [2.0, 0.7]];
     let arrivals = [[10.0, -9999.0], [30.0, -9999.0], [20.0, 40.0]];
@@ -176,17 +211,29 @@ fn done_members_are_reduced_into_the_maps_worked_by_hand() {
         .unwrap();
     }
     // The scheduler must not be started: no member is left to bake.
-    let o = run(&[&spec, Path::new("-o"), &out], &["--python", "/nonexistent/python"]);
+    let o = run(
+        &[&spec, Path::new("-o"), &out],
+        &["--python", "/nonexistent/python"],
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("3 done, 0 to bake"), "{err}");
     let maps = out.join("maps");
-    assert_eq!(body(&maps.join("p_depth_gt_0.5.asc")), vec![2.0 / 3.0, 1.0 / 3.0]);
+    assert_eq!(
+        body(&maps.join("p_depth_gt_0.5.asc")),
+        vec![2.0 / 3.0, 1.0 / 3.0]
+    );
     // ranks ceil(q 3) - 1: 1 (q 0.5), 2 (q 0.95)
     assert_eq!(body(&maps.join("max_depth_p50.asc")), vec![1.0, 0.0]);
     assert_eq!(body(&maps.join("max_depth_p95.asc")), vec![2.0, 0.7]);
-    assert_eq!(body(&maps.join("arrival_time_p50.asc")), vec![20.0, -9999.0]);
-    assert_eq!(body(&maps.join("arrival_time_p95.asc")), vec![30.0, -9999.0]);
+    assert_eq!(
+        body(&maps.join("arrival_time_p50.asc")),
+        vec![20.0, -9999.0]
+    );
+    assert_eq!(
+        body(&maps.join("arrival_time_p95.asc")),
+        vec![30.0, -9999.0]
+    );
     for ext in ["png", "tif"] {
         assert!(maps.join(format!("max_depth_p50.{ext}")).is_file(), "{ext}");
     }
@@ -199,8 +246,14 @@ fn done_members_are_reduced_into_the_maps_worked_by_hand() {
         asc(&[1.0, 2.0, 3.0], 3),
     )
     .unwrap();
-    let o = run(&[&spec, Path::new("-o"), &out], &["--python", "/nonexistent/python"]);
+    let o = run(
+        &[&spec, Path::new("-o"), &out],
+        &["--python", "/nonexistent/python"],
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("members/0002/flood/max_depth.asc") && err.contains("share"), "{err}");
+    assert!(
+        err.contains("members/0002/flood/max_depth.asc") && err.contains("share"),
+        "{err}"
+    );
 }

@@ -2,7 +2,7 @@
 //! `flip_ensemble` Python package bake them (Ray or a local pool), then
 //! reduces their flood rasters into the ensemble's maps (library).
 
-use super::scheduler::{python_command, SchedulerArgs};
+use super::scheduler::{check_python, python_command, SchedulerArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use flip::ensemble;
@@ -48,6 +48,7 @@ pub fn run(a: EnsembleArgs) -> anyhow::Result<()> {
     let t1 = Instant::now();
     let interrupted = Arc::new(AtomicBool::new(false));
     if pending > 0 {
+        check_python(&a.scheduler)?;
         let flip = std::env::current_exe().context("locating the flip binary")?;
         let plan = prep.write_plan(&flip)?;
         // Ctrl-C reaches the scheduler too (same process group): it stops

@@ -2,7 +2,7 @@
 //! with Blender as Ray tasks (or in a local pool), chunk by chunk, through
 //! the `flip_ensemble` scheduler (docs/ensembles.md, "Farm renders").
 
-use super::scheduler::{python_command, SchedulerArgs};
+use super::scheduler::{check_python, python_command, SchedulerArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use std::path::PathBuf;
@@ -43,6 +43,7 @@ pub struct FarmArgs {
 }
 
 pub fn run(a: FarmArgs) -> anyhow::Result<()> {
+    check_python(&a.scheduler)?;
     let mut cmd = python_command(&a.scheduler, "farm");
     cmd.arg("--cache")
         .arg(&a.cache)

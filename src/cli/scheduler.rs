@@ -45,6 +45,35 @@ impl SchedulerArgs {
     }
 }
 
+/// Checks that the Python runs and imports flip_ensemble (and Ray, unless
+/// `--pool`), so a missing package is named before any work starts.
+pub fn check_python(a: &SchedulerArgs) -> anyhow::Result<()> {
+    let import = if a.pool {
+        "import flip_ensemble"
+    } else {
+        "import flip_ensemble, ray"
+    };
+    let out = Command::new(a.python_name())
+        .args(["-c", import])
+        .output()
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "cannot run {} ({e}): give --python PATH or set FLIP_PYTHON",
+                a.python_name()
+            )
+        })?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let last = err.lines().last().unwrap_or("").trim();
+        anyhow::bail!(
+            "{} cannot `{import}` ({last}): install the scheduler with `bash scripts/ensure-ray.sh` (then --python .venv-ensemble/bin/python) or `pip install ./python`{}",
+            a.python_name(),
+            if a.pool { "" } else { "; --pool runs without Ray" }
+        );
+    }
+    Ok(())
+}
+
 /// `PYTHON -m flip_ensemble SUBCOMMAND` with the scheduler's options.
 pub fn python_command(a: &SchedulerArgs, subcommand: &str) -> Command {
     let mut cmd = Command::new(a.python_name());
