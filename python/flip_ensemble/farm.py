@@ -16,6 +16,7 @@ frame files without a `farm.json` of the same farm is refused: the farm never
 deletes or overwrites a file it did not write.
 """
 
+import json
 import os
 import re
 import shutil
@@ -27,6 +28,7 @@ from .proc import read_json, run_child, write_json
 
 FARM_FILE = "farm.json"
 STATE_DIR = ".farm"
+LOCK_FILE = ".flip-farm.lock"
 FORMAT = "flip-farm"
 FRAME_NAME = "frame_%04d.png"
 OUTPUT_TEMPLATE = "frame_####"
@@ -242,6 +244,49 @@ def _check_folder(out, identity):
     return previous if theirs == identity else None
 
 
+def _lock(out):
+    """Takes OUT/.flip-farm.lock (this pid and host) so that one farm at a time
+    renders into a folder; a lock whose process is gone (same host) is taken over.
+    Returns the lock's path."""
+    path = os.path.join(out, LOCK_FILE)
+    me = {"pid": os.getpid(), "host": socket.gethostname(), "started": time.time()}
+    for _ in range(3):
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            held = read_json(path)
+            if not isinstance(held, dict):
+                # being written this instant, or not ours
+                time.sleep(0.2)
+                held = read_json(path)
+            if not isinstance(held, dict) or "pid" not in held:
+                raise FarmError("%s exists and is not a farm lock: refusing to render into %s"
+                                % (path, out))
+            if held.get("host") == me["host"] and not _alive(int(held["pid"])):
+                try:
+                    os.unlink(path)  # left by a farm that is gone
+                except FileNotFoundError:
+                    pass
+                continue
+            raise FarmError("%s: another farm (pid %s on %s) is rendering into this folder; "
+                            "if it is gone, remove the lock" % (path, held.get("pid"),
+                                                                held.get("host")))
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(me) + "\n")
+        return path
+    raise FarmError("%s: could not take the farm lock" % path)
+
+
+def _unlock(path):
+    held = read_json(path)
+    if isinstance(held, dict) and held.get("pid") == os.getpid() \
+            and held.get("host") == socket.gethostname():
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            pass
+
+
 def _check_extra(extra):
     for arg in extra:
         opt = arg.split("=", 1)[0]
@@ -350,7 +395,19 @@ def render_farm(cache, out, frames=None, chunk=10, blend=None, blender="blender"
         "status": "running",
     }
     os.makedirs(out, exist_ok=True)
-    previous = _check_folder(out, _identity(farm))
+    _check_folder(out, _identity(farm))
+    lock = _lock(out)
+    try:
+        return _render_locked(farm, out, first, last, chunk, exe, headless, blend, cache, extra,
+                              scheduler, address, cpus_per_chunk, workers, max_retries,
+                              on_chunk, t0)
+    finally:
+        _unlock(lock)
+
+
+def _render_locked(farm, out, first, last, chunk, exe, headless, blend, cache, extra,
+                   scheduler, address, cpus_per_chunk, workers, max_retries, on_chunk, t0):
+    previous = _check_folder(out, _identity(farm))  # again, now that no other farm writes
     farm["resumed"] = previous is not None
     farm_path = os.path.join(out, FARM_FILE)
     # leftovers of a farm killed earlier: every attempt of it has ended

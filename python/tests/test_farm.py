@@ -227,6 +227,25 @@ class FarmFolderTest(unittest.TestCase):
         self.assertEqual(rec["missing"], list(range(1, 9)))
         self.assertEqual([c["attempts"] for c in rec["chunks"]], [1, 1])
 
+    def test_lock_held_refused_stale_taken_over(self):
+        out = os.path.join(self.d, "out")
+        os.makedirs(out)
+        lock = os.path.join(out, farm_mod.LOCK_FILE)
+        host = farm_mod.socket.gethostname()
+        with open(lock, "w") as f:
+            json.dump({"pid": os.getppid(), "host": host}, f)
+        with self.assertRaises(FarmError) as e:
+            self.farm(out)
+        self.assertIn("another farm (pid %d" % os.getppid(), str(e.exception))
+        self.assertFalse(os.path.exists(os.path.join(out, "farm.json")))
+        gone = subprocess.Popen(["true"])
+        gone.wait()
+        with open(lock, "w") as f:
+            json.dump({"pid": gone.pid, "host": host}, f)
+        rec = self.farm(out)  # /bin/false: the chunks fail, but the farm ran
+        self.assertEqual(len(rec["missing"]), 8)
+        self.assertFalse(os.path.exists(lock))
+
     def test_reserved_headless_args(self):
         with self.assertRaises(FarmError) as e:
             self.farm(os.path.join(self.d, "out"), extra=["--output", "/tmp/x"])
