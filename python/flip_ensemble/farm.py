@@ -375,6 +375,14 @@ def render_farm(cache, out, frames=None, chunk=10, blend=None, blender="blender"
         raise FarmError("chunk must be at least 1 frame, not %d" % chunk)
     if cpus_per_chunk < 1:
         raise FarmError("cpus_per_chunk must be at least 1, not %d" % cpus_per_chunk)
+    if scheduler == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError as e:
+            raise FarmError("the Ray scheduler needs the `ray` package (pip install ./python, "
+                            "which pins it), or use the local pool (--pool): %s" % e)
+    elif scheduler != "pool":
+        raise FarmError("scheduler must be 'ray' or 'pool', not %r" % scheduler)
 
     farm = {
         "format": FORMAT,
