@@ -191,10 +191,16 @@ fn done_members_are_reduced_into_the_maps_worked_by_hand() {
         .status
         .success());
     // Members to bake and no scheduler: named before any work starts.
-    let o = run(&[&spec, Path::new("-o"), &out], &["--python", "/nonexistent/python"]);
+    let o = run(
+        &[&spec, Path::new("-o"), &out],
+        &["--python", "/nonexistent/python"],
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("/nonexistent/python") && err.contains("--python"), "{err}");
+    assert!(
+        err.contains("/nonexistent/python") && err.contains("--python"),
+        "{err}"
+    );
     // Two columns, one row: column 0 wet in every member, column 1 in one.
     let depths = [[1.0, 0.0], [0.2, 0.0], [2.0, 0.7]];
     let arrivals = [[10.0, -9999.0], [30.0, -9999.0], [20.0, 40.0]];

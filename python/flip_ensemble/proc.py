@@ -54,8 +54,12 @@ class ChildFailed(Exception):
 
     def __init__(self, cmd, code, tail):
         super().__init__("%s exited with %d: %s" % (os.path.basename(cmd[0]), code, tail))
+        self.cmd = cmd
         self.code = code
         self.tail = tail
+
+    def __reduce__(self):  # Ray ships it between processes
+        return (ChildFailed, (self.cmd, self.code, self.tail))
 
 
 class ChildKilled(Exception):
@@ -64,7 +68,11 @@ class ChildKilled(Exception):
 
     def __init__(self, cmd, sig):
         super().__init__("%s killed by signal %d" % (os.path.basename(cmd[0]), sig))
+        self.cmd = cmd
         self.sig = sig
+
+    def __reduce__(self):  # Ray ships it between processes
+        return (ChildKilled, (self.cmd, self.sig))
 
 
 def run_child(cmd, attempt_file, env=None, log_file=None):

@@ -1,4 +1,4 @@
-//! `flip render-farm CACHE -o OUT --frames A-B`: renders a cache's frames
+//! `flip render-farm CACHE -o OUT [--frames A-B]`: renders a cache's frames
 //! with Blender as Ray tasks (or in a local pool), chunk by chunk, through
 //! the `flip_ensemble` scheduler (docs/ensembles.md, "Farm renders").
 
@@ -14,9 +14,9 @@ pub struct FarmArgs {
     /// Folder of the rendered frames (frame_NNNN.png) and farm.json.
     #[arg(short, long)]
     pub out: PathBuf,
-    /// Frames to render, A-B (inclusive).
+    /// Frames to render, A-B (inclusive); default: the cache's range.
     #[arg(long)]
-    pub frames: String,
+    pub frames: Option<String>,
     /// Frames per task (one Blender process each).
     #[arg(long)]
     pub chunk: Option<u32>,
@@ -49,10 +49,11 @@ pub fn run(a: FarmArgs) -> anyhow::Result<()> {
         .arg(&a.cache)
         .arg("--out")
         .arg(&a.out)
-        .arg("--frames")
-        .arg(&a.frames)
         .arg("--cpus-per-chunk")
         .arg(a.cpus_per_chunk.max(1).to_string());
+    if let Some(f) = &a.frames {
+        cmd.arg("--frames").arg(f);
+    }
     if let Some(c) = a.chunk {
         cmd.arg("--chunk").arg(c.to_string());
     }
