@@ -122,6 +122,12 @@ def cli(*args, timeout=300):
                           capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
 
+def flip_cli(cache, *args, timeout=300):
+    """`flip render-farm CACHE ...`: the binary's front door to the same farm."""
+    return subprocess.run([FLIP, "render-farm", cache, "--python", sys.executable] + list(args),
+                          capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
 class Killer(threading.Thread):
     """Kills one chunk's first attempt with SIGKILL once its first frame is published
     (and while its Blender still runs): the worker (`which="worker_pid"`, Ray) or
@@ -262,8 +268,8 @@ class PoolFarmTest(unittest.TestCase):
     def test_cli_pool_then_resume(self):
         out = os.path.join(TMP, "pool")
         t0 = time.time()
-        p = cli("--cache", CACHE, "--out", out, "--frames", "3-8", "--chunk", "3", "--pool",
-                "--workers", "2", "--blender", BLENDER, "--", *FAST)
+        p = flip_cli(CACHE, "-o", out, "--frames", "3-8", "--chunk", "3", "--pool",
+                     "--workers", "2", "--blender", BLENDER, "--", *FAST)
         self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
         lines = [ln for ln in p.stdout.splitlines() if ln.startswith("chunk ")]
         self.assertEqual(sorted(ln.split()[1] for ln in lines), ["0003-0005", "0006-0008"])
