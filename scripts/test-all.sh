@@ -69,7 +69,8 @@ echo "== ensembles and farm renders (python/tests, flip_ensemble on Ray)"
 if wait "$RAYPREP" && [ -x .venv-ensemble/bin/python ]; then
   FLIP_TEST_BIN="$ROOT/target/debug/flip" .venv-ensemble/bin/python -m unittest discover \
     -s python/tests -v >"$LOG/py.log" 2>&1
-  grep -E '(ok|FAIL|ERROR|skipped.*)$' "$LOG/py.log" | grep -E '^test' 
+  grep -E '^test_' "$LOG/py.log" | cut -c1-160
+  grep -E '^(FAIL|ERROR):' "$LOG/py.log"
   tail -3 "$LOG/py.log"
   ran=$(grep -Eo '^Ran [0-9]+ test' "$LOG/py.log" | awk '{print $2}')
   ran=${ran:-0}
