@@ -25,24 +25,20 @@ def _frames(text):
     return first, last
 
 
-def _positive(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError("not a whole number: %r" % text)
-    if n < 1:
-        raise argparse.ArgumentTypeError("must be at least 1, not %d" % n)
-    return n
+def _at_least(lo):
+    """An argparse type: a whole number >= lo."""
+    def parse(text):
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError("not a whole number: %r" % text)
+        if n < lo:
+            raise argparse.ArgumentTypeError("must be at least %d, not %d" % (lo, n))
+        return n
+    return parse
 
 
-def _count(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError("not a whole number: %r" % text)
-    if n < 0:
-        raise argparse.ArgumentTypeError("must be at least 0, not %d" % n)
-    return n
+_positive, _count = _at_least(1), _at_least(0)
 
 
 def _ranges(frames):

@@ -170,7 +170,7 @@ pub fn finish(prep: &Prepared, timings: Value) -> Result<Finished, EnsembleError
         maps,
         reduce_seconds,
     };
-    write_record_with(prep, &records, &out, Value::Object(t))?;
+    write_record_with(prep, &records, &out.maps, Value::Object(t))?;
     Ok(out)
 }
 
@@ -199,12 +199,7 @@ fn reduce_members(
     let ground = crate::flood::asc::read_asc(&first.join("ground.asc"))
         .ok()
         .filter(|g| g.ncols == frame.ncols && g.nrows == frame.nrows)
-        .map(|g| {
-            (0..g.nrows)
-                .flat_map(|j| (0..g.ncols).map(move |i| (i, j)))
-                .map(|(i, j)| g.at(i, j).unwrap_or(0.0) as f32)
-                .collect::<Vec<f32>>()
-        });
+        .map(|g| reduce::south_first(&g));
     let ctx = products::Context {
         frame: &frame,
         members: rasters.len(),
@@ -216,19 +211,13 @@ fn reduce_members(
 
 fn write_record(prep: &Prepared, timings: &Value) -> Result<(), EnsembleError> {
     let records: Vec<Option<Record>> = prep.members.iter().map(|m| m.record(&prep.root)).collect();
-    let f = Finished {
-        done: 0,
-        failed: Vec::new(),
-        maps: Default::default(),
-        reduce_seconds: 0.0,
-    };
-    write_record_with(prep, &records, &f, timings.clone())
+    write_record_with(prep, &records, &Default::default(), timings.clone())
 }
 
 fn write_record_with(
     prep: &Prepared,
     records: &[Option<Record>],
-    f: &Finished,
+    maps: &std::collections::BTreeMap<String, String>,
     timings: Value,
 ) -> Result<(), EnsembleError> {
     let members: Vec<Value> = prep
@@ -250,7 +239,7 @@ fn write_record_with(
             })
         })
         .collect();
-    let complete = !f.maps.is_empty();
+    let complete = !maps.is_empty();
     let doc = json!({
         "format": FORMAT,
         "version": 1,
@@ -260,7 +249,7 @@ fn write_record_with(
         "complete": complete,
         "members_done": records.iter().filter(|r| r.as_ref().is_some_and(|r| r.is_done())).count(),
         "members": members,
-        "maps": f.maps,
+        "maps": maps,
         "timings": timings,
     });
     let path = prep.root.join(ENSEMBLE_FILE);

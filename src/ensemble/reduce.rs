@@ -16,7 +16,7 @@
 use crate::error::EnsembleError;
 use crate::flood::asc::{read_asc, AscGrid};
 use crate::flood::raster::NODATA;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// One member's rasters, south row first (the writers' order).
 #[derive(Debug, Clone)]
@@ -34,7 +34,8 @@ pub struct Frame {
     pub cell_size: f64,
 }
 
-fn south_first(g: &AscGrid) -> Vec<f32> {
+/// `g`'s values south row first, its NODATA as ours.
+pub fn south_first(g: &AscGrid) -> Vec<f32> {
     let mut out = Vec::with_capacity(g.ncols * g.nrows);
     for j in 0..g.nrows {
         for i in 0..g.ncols {
@@ -165,11 +166,6 @@ pub fn stems(depths: &[f64], quantiles: &[f64]) -> Vec<String> {
             .map(|q| format!("arrival_time_p{}", tag(q * 100.0))),
     );
     out
-}
-
-/// The member folders' flood paths, for messages.
-pub fn flood_dir(root: &Path, member_dir: &Path, flood: &str) -> PathBuf {
-    root.join(member_dir).join(flood)
 }
 
 #[cfg(test)]
